@@ -1,5 +1,7 @@
 //! The crate's error type.
 
+use std::path::{Path, PathBuf};
+
 use thiserror::Error;
 
 /// Everything that can go wrong when building or running a simulation.
@@ -109,6 +111,45 @@ pub enum Error {
     /// An observable was asked for something it has no data for.
     #[error("observable: {0}")]
     Observable(&'static str),
+    /// Reading or writing a file failed at the operating-system level.
+    #[error("{}: {message}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The kind of failure (not found, permission denied, ...).
+        kind: std::io::ErrorKind,
+        /// The operating system's message.
+        message: String,
+    },
+    /// A file was read but its content is not what was expected: truncated, corrupt, written
+    /// by another program or by an incompatible version of this crate.
+    #[error("{}: {reason}", path.display())]
+    FileFormat {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it, in words.
+        reason: String,
+    },
+}
+
+impl Error {
+    /// Wraps an I/O error with the path of the file it concerns (`std::io::Error` is neither
+    /// `Clone` nor `PartialEq`, so its kind and message are kept instead).
+    pub(crate) fn io(path: &Path, error: &std::io::Error) -> Self {
+        Error::Io {
+            path: path.to_path_buf(),
+            kind: error.kind(),
+            message: error.to_string(),
+        }
+    }
+
+    /// A [`Error::FileFormat`] for `path`.
+    pub(crate) fn file_format(path: &Path, reason: impl Into<String>) -> Self {
+        Error::FileFormat {
+            path: path.to_path_buf(),
+            reason: reason.into(),
+        }
+    }
 }
 
 /// Checks that `value` is strictly positive and finite.
