@@ -164,7 +164,7 @@ impl<S: Space> CellList<S> {
         let cell_count = self.cell_start.len() - 1;
         let (n, inverse) = (self.cells_per_axis, self.inverse_cell_edge);
         self.cell_of.resize(positions.len(), 0);
-        threads.chunks_for_each(&mut self.cell_of, CHUNK, |first, cells| {
+        threads.chunks_for_each(&mut self.cell_of, |first, cells| {
             for (cell, &p) in cells.iter_mut().zip(&positions[first..]) {
                 *cell = cell_index::<S>(p, n, inverse);
             }
@@ -442,9 +442,6 @@ impl Segment {
     }
 }
 
-/// The number of particles per parallel work item in the O(N) passes.
-pub(crate) const CHUNK: usize = 16384;
-
 /// Writes to `out[count..]` the candidates `j` whose squared distance `r2` to `ri` lies in
 /// `bounds` (`lower < r2 < upper`), and returns the new count. Branch-free: every candidate is
 /// written and the count advances only for those in range, because about half of them are,
@@ -589,7 +586,6 @@ impl<S: Space> VerletList<S> {
         };
         threads.map_reduce(
             positions.len(),
-            CHUNK,
             |range| {
                 positions[range.clone()]
                     .iter()

@@ -20,7 +20,7 @@
 
 use crate::boundary::PeriodicBox;
 use crate::force::{FORCE_RESOLUTION, PairForce};
-use crate::neighbor::{CHUNK, Segment, VerletList, gather_within};
+use crate::neighbor::{Segment, VerletList, gather_within};
 use crate::parallel::Threads;
 use crate::rng::StepNoise;
 use crate::space::Space;
@@ -131,7 +131,7 @@ where
         work.segments[t].spill = spill;
     }
     let segments = &work.segments;
-    threads.chunks_for_each(forces, CHUNK, |first, chunk| {
+    threads.chunks_for_each(forces, |first, chunk| {
         let mut s = owned.partition_point(|s| s.particles.end <= first);
         for (k, force) in (first..).zip(chunk.iter_mut()) {
             while owned[s].particles.end <= k {

@@ -6,6 +6,10 @@
 
 use crate::error::Error;
 
+/// The fewest particles a thread is given in a per-particle pass: a few microseconds of work,
+/// about what waking a thread costs.
+const MIN_SHARE: usize = 2048;
+
 /// The threads a simulation runs on.
 #[derive(Debug, Clone)]
 pub(crate) struct Threads {
@@ -121,14 +125,22 @@ impl Threads {
         a.iter().zip(b.iter_mut()).for_each(|(x, y)| work(x, y));
     }
 
-    /// Calls `work(first, chunk)` for consecutive chunks of `items` (`first` is the index of the
-    /// chunk's first item), in parallel where possible.
+    /// The length of the runs that a pass over `len` particles is cut into: one run per
+    /// thread, so that each thread goes over the same particles in every pass of a step (the
+    /// pair loop's segments are cut at the same shares) and finds them in its own cache, but
+    /// never so short that waking a thread costs more than the work.
+    pub(crate) fn share(&self, len: usize) -> usize {
+        len.div_ceil(self.count).max(MIN_SHARE)
+    }
+
+    /// Calls `work(first, chunk)` for consecutive chunks of `items` of [`share`](Self::share)
+    /// items each (`first` is the index of the chunk's first item), in parallel where possible.
     pub(crate) fn chunks_for_each<A: Send>(
         &self,
         items: &mut [A],
-        chunk: usize,
         work: impl Fn(usize, &mut [A]) + Sync,
     ) {
+        let chunk = self.share(items.len());
         #[cfg(feature = "parallel")]
         if self.count > 1 {
             use rayon::prelude::*;
@@ -168,17 +180,17 @@ impl Threads {
         (a(), b())
     }
 
-    /// `reduce` of `map(range)` over consecutive ranges of `0..len` of at most `chunk`
+    /// `reduce` of `map(range)` over consecutive ranges of `0..len` of [`share`](Self::share)
     /// indices, in parallel where possible. `reduce` must be associative and commutative
     /// and exact (a maximum, a minimum) for the result not to depend on the threads.
     pub(crate) fn map_reduce<R: Send>(
         &self,
         len: usize,
-        chunk: usize,
         map: impl Fn(std::ops::Range<usize>) -> R + Sync,
         reduce: impl Fn(R, R) -> R + Sync,
         identity: impl Fn() -> R + Sync,
     ) -> R {
+        let chunk = self.share(len);
         let range = |c: usize| c * chunk..((c + 1) * chunk).min(len);
         let chunks = len.div_ceil(chunk);
         #[cfg(feature = "parallel")]

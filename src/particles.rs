@@ -18,7 +18,6 @@
 
 use crate::boundary::PeriodicBox;
 use crate::error::{Error, positive};
-use crate::neighbor::CHUNK;
 use crate::parallel::Threads;
 use crate::space::Space;
 use rand::SeedableRng;
@@ -235,7 +234,7 @@ fn gather<T: Copy + Default + Send + Sync>(
 ) {
     scratch.resize(order.len(), T::default());
     let source = &*array;
-    threads.chunks_for_each(scratch, CHUNK, |first, chunk| {
+    threads.chunks_for_each(scratch, |first, chunk| {
         for (value, &k) in chunk.iter_mut().zip(&order[first..]) {
             *value = source[k as usize];
         }

@@ -22,7 +22,7 @@ use crate::boundary::PeriodicBox;
 use crate::error::{Error, positive};
 use crate::force::{NoForce, PairForce};
 use crate::integrate::{Integrator, StepState, VelocityVerlet};
-use crate::neighbor::{CHUNK, VerletList};
+use crate::neighbor::VerletList;
 use crate::observe::PressureTensor;
 use crate::pair_loop::{self, ForceWork, Interactions, PairInputs, PairVirial};
 use crate::parallel::Threads;
@@ -440,7 +440,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator> Simulation<S, F, 
             &|state| integrator.before_forces(state),
         );
         let periodic_box = &self.periodic_box;
-        threads.chunks_for_each(&mut self.particles.positions, CHUNK, |_, chunk| {
+        threads.chunks_for_each(&mut self.particles.positions, |_, chunk| {
             for r in chunk {
                 *r = periodic_box.wrap(*r);
             }
@@ -472,7 +472,6 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator> Simulation<S, F, 
         let velocities = &self.particles.velocities;
         let first_too_fast = threads.map_reduce(
             velocities.len(),
-            CHUNK,
             |range| {
                 let first = range.start;
                 velocities[range]
@@ -647,18 +646,30 @@ fn step_state<'a, S: Space>(
     }
 }
 
-/// Calls `work` on consecutive runs of at most [`CHUNK`] particles of `state`, in parallel
-/// where possible (the integrator's contract: particles are independent within a half step).
+/// Calls `work` on consecutive runs of about [`Threads::share`] particles of `state`, in
+/// parallel where possible (the integrator's contract: particles are independent within a half
+/// step).
 fn in_chunks<S: Space>(
     threads: &Threads,
     state: StepState<'_, S>,
     work: &(impl Fn(StepState<'_, S>) + Sync),
 ) {
+    let share = threads.share(state.positions.len());
+    in_runs(threads, state, share, work);
+}
+
+fn in_runs<S: Space>(
+    threads: &Threads,
+    state: StepState<'_, S>,
+    share: usize,
+    work: &(impl Fn(StepState<'_, S>) + Sync),
+) {
     let n = state.positions.len();
-    if threads.count() == 1 || n <= CHUNK {
+    if threads.count() == 1 || n <= share {
         return work(state);
     }
-    let mid = n / 2;
+    // Split at a multiple of the share, so that the runs are those of the other passes.
+    let mid = share * n.div_ceil(share).div_ceil(2);
     let (positions_a, positions_b) = state.positions.split_at_mut(mid);
     let (velocities_a, velocities_b) = state.velocities.split_at_mut(mid);
     let predicted = state.predicted_velocities;
@@ -678,7 +689,7 @@ fn in_chunks<S: Space>(
     let a = half(positions_a, velocities_a, predicted_a, forces_a, species_a);
     let b = half(positions_b, velocities_b, predicted_b, forces_b, species_b);
     threads.join(
-        || in_chunks(threads, a, work),
-        || in_chunks(threads, b, work),
+        || in_runs(threads, a, share, work),
+        || in_runs(threads, b, share, work),
     );
 }
