@@ -3,6 +3,7 @@
 //! ```text
 //! cargo run --release --example fluid -- [--dim 2|3] [--density N] [--box L] [--rc RC] [--kt KT]
 //!     [--sigma S] [--s S] [--a A] [--dt DT] [--steps N] [--equil N] [--seed N] [--rdf-out FILE]
+//!     [--save FILE] [--resume FILE]
 //! ```
 //!
 //! Defaults are the paper's 2D solvent (n = 9, rc = 1, kT = 1, sigma = 3, s = 1/2, a from the
@@ -14,12 +15,25 @@
 //! (eq 39) every 10 timed steps, with `q_max = min(3 rc, L/2)` and `dq = 0.01` (the paper's bin
 //! width), and writes it to `FILE` as CSV with the header `q,g`. The time spent sampling it is
 //! measured separately and left out of the throughput.
+//!
+//! With `--save FILE` it writes a checkpoint of the final state (atomically). With
+//! `--resume FILE` it continues from one instead of random positions: `--equil` is ignored
+//! (the checkpoint's step counter already counts the steps of the run that wrote it) and it
+//! runs `--steps` more. The system flags describe the system as always and must be those of
+//! the run that wrote the checkpoint (`--dim`, `--density`, `--box`, `--rc`, `--kt`,
+//! `--sigma`, `--s`, `--a`, `--dt`, `--seed`); a difference is an error naming it, so that a
+//! resumed run is never silently another system. `--threads` and `--skin` may differ: the
+//! trajectory does not depend on them. So `--steps 200 --save a.chk` followed by
+//! `--resume a.chk --steps 200` ends in the same state (`state_hash`) as one run of
+//! `--steps 400`, both after the same `--equil` steps.
 
 use clap::Parser;
 use dpd::observe::RadialDistribution;
 use dpd::params;
 use dpd::prelude::*;
+use dpd::simulation::Checkpoint;
 use std::io::BufWriter;
+use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
@@ -62,7 +76,8 @@ struct Args {
     /// Timed steps.
     #[arg(long, default_value_t = 5000)]
     steps: u64,
-    /// Untimed equilibration steps.
+    /// Untimed equilibration steps (ignored with --resume: the checkpoint's step counter
+    /// already counts those of the run that wrote it).
     #[arg(long, default_value_t = 1000)]
     equil: u64,
     /// Seed of the initial state and of the noise.
@@ -76,7 +91,67 @@ struct Args {
     skin: Option<f64>,
     /// Write the time-averaged radial distribution function here (CSV, header `q,g`).
     #[arg(long)]
-    rdf_out: Option<std::path::PathBuf>,
+    rdf_out: Option<PathBuf>,
+    /// Write a checkpoint of the final state here (after --equil and --steps).
+    #[arg(long)]
+    save: Option<PathBuf>,
+    /// Continue from this checkpoint instead of random positions, for --steps more steps (no
+    /// --equil). The system flags must be those of the run that wrote it; a difference is an
+    /// error. `--steps N --save F` then `--resume F --steps M` ends in the state of one run of
+    /// `--steps N+M`.
+    #[arg(long)]
+    resume: Option<PathBuf>,
+}
+
+type Fluid<S> = SimulationBuilder<S, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet>;
+
+/// The builder the flags describe: from random positions, or from the checkpoint of
+/// `--resume` after checking that it is of the same system; and the equilibration steps.
+fn starting_point<S: Space>(args: &Args, a: f64) -> Result<(Fluid<S>, u64), String> {
+    let text = |e: Error| e.to_string();
+    let periodic_box = PeriodicBox::<S>::cubic(args.edge).map_err(text)?;
+    let weight = PowerLaw::new(args.s).map_err(text)?;
+    let force = SoftRepulsion::new(a, args.rc).map_err(text)?;
+    let thermostat =
+        DpdThermostat::from_sigma_and_temperature(args.sigma, args.kt, args.rc, weight)
+            .map_err(text)?;
+    let integrator = VelocityVerlet::new();
+    let Some(path) = &args.resume else {
+        let particles = ParticleSet::random_fluid(&periodic_box, args.density, args.kt, args.seed)
+            .map_err(text)?;
+        let builder = Simulation::builder(periodic_box)
+            .particles(particles)
+            .pair_force(force)
+            .thermostat(thermostat)
+            .integrator(integrator)
+            .time_step(args.dt)
+            .seed(args.seed);
+        return Ok((builder, args.equil));
+    };
+    let checkpoint = Checkpoint::<S, _, _, _>::load(path).map_err(text)?;
+    let count = (args.density * periodic_box.volume()).round() as usize;
+    let differences = [
+        ("box", checkpoint.periodic_box != periodic_box),
+        ("particle count", checkpoint.particles.len() != count),
+        ("force", checkpoint.force != force),
+        ("thermostat", checkpoint.thermostat != thermostat),
+        ("integrator", checkpoint.integrator != integrator),
+        ("time step", checkpoint.time_step != args.dt),
+        ("seed", checkpoint.seed != args.seed),
+    ];
+    if let Some((what, _)) = differences.iter().find(|(_, differs)| *differs) {
+        return Err(format!(
+            "{}: the checkpoint's {what} is not the one the flags give; resume with the flags \
+             of the run that wrote it",
+            path.display()
+        ));
+    }
+    eprintln!(
+        "resuming from step {} of {}",
+        checkpoint.step,
+        path.display()
+    );
+    Ok((SimulationBuilder::from_checkpoint(checkpoint), 0))
 }
 
 fn main() -> ExitCode {
@@ -109,21 +184,7 @@ fn run<S: Space>(args: &Args) -> Result<String, String> {
         )
         .map_err(text)?,
     };
-    let periodic_box = PeriodicBox::<S>::cubic(args.edge).map_err(text)?;
-    let weight = PowerLaw::new(args.s).map_err(text)?;
-    let builder = Simulation::builder(periodic_box)
-        .particles(
-            ParticleSet::random_fluid(&periodic_box, args.density, args.kt, args.seed)
-                .map_err(text)?,
-        )
-        .pair_force(SoftRepulsion::new(a, args.rc).map_err(text)?)
-        .thermostat(
-            DpdThermostat::from_sigma_and_temperature(args.sigma, args.kt, args.rc, weight)
-                .map_err(text)?,
-        )
-        .integrator(VelocityVerlet::new())
-        .time_step(args.dt)
-        .seed(args.seed);
+    let (builder, equil) = starting_point::<S>(args, a)?;
     let builder = match args.threads {
         Some(threads) => builder.threads(threads),
         None => builder,
@@ -140,12 +201,13 @@ fn run<S: Space>(args: &Args) -> Result<String, String> {
             let file = std::fs::File::create(path)
                 .map_err(|e| format!("cannot create RDF file {}: {e}", path.display()))?;
             let q_max = (3.0 * args.rc).min(0.5 * args.edge);
-            let rdf = RadialDistribution::new(&periodic_box, q_max, RDF_BIN_WIDTH).map_err(text)?;
+            let rdf =
+                RadialDistribution::new(sim.periodic_box(), q_max, RDF_BIN_WIDTH).map_err(text)?;
             Some((rdf, BufWriter::new(file), path))
         }
         None => None,
     };
-    sim.run(args.equil).map_err(text)?;
+    sim.run(equil).map_err(text)?;
     let (mut temperature, mut pressure, mut samples) = (0.0, 0.0, 0u64);
     let mut rdf_time = Duration::ZERO;
     let start = Instant::now();
@@ -183,6 +245,14 @@ fn run<S: Space>(args: &Args) -> Result<String, String> {
             rdf.bin_count(),
             rdf.q_range(),
             rdf_time.as_secs_f64(),
+            path.display()
+        );
+    }
+    if let Some(path) = &args.save {
+        sim.save_checkpoint(path).map_err(text)?;
+        eprintln!(
+            "checkpoint of step {} written to {}",
+            sim.current_step(),
             path.display()
         );
     }

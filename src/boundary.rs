@@ -19,13 +19,37 @@
 
 use crate::error::{Error, positive};
 use crate::space::Space;
+use serde::{Deserialize, Serialize};
 
 /// A periodic box `[0, L_x) x [0, L_y) (x [0, L_z))`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+///
+/// As data it is `{ edges = [L_x, L_y, ...] }`, checked on loading as by [`PeriodicBox::new`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "BoxData<S>", into = "BoxData<S>", bound = "")]
 pub struct PeriodicBox<S: Space> {
     edges: S::Vector,
     half_edges: S::Vector,
     inverse_edges: S::Vector,
+}
+
+/// The serialised form of [`PeriodicBox`]: its edges (the rest follows from them).
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields, bound = "")]
+struct BoxData<S: Space> {
+    edges: S::Vector,
+}
+
+impl<S: Space> TryFrom<BoxData<S>> for PeriodicBox<S> {
+    type Error = Error;
+    fn try_from(data: BoxData<S>) -> Result<Self, Error> {
+        Self::new(data.edges)
+    }
+}
+
+impl<S: Space> From<PeriodicBox<S>> for BoxData<S> {
+    fn from(b: PeriodicBox<S>) -> Self {
+        Self { edges: b.edges }
+    }
 }
 
 impl<S: Space> PeriodicBox<S> {
@@ -89,7 +113,7 @@ impl<S: Space> PeriodicBox<S> {
         for axis in 0..S::DIM {
             let (x, l) = (position[axis], self.edges[axis]);
             // One fold covers every particle that moved less than a box edge in a step; the
-            // general formula (a library call for `floor`) is for everything else.
+            // remainder (a library call) is for everything else.
             wrapped[axis] = if x >= l {
                 x - l
             } else if x < 0.0 {
@@ -98,14 +122,15 @@ impl<S: Space> PeriodicBox<S> {
                 x
             };
             if !(0.0..l).contains(&wrapped[axis]) && x.is_finite() {
-                let mut w = x - l * (x * self.inverse_edges[axis]).floor();
-                // The rounded quotient can be off by one either way, and a tiny negative
-                // coordinate plus L rounds to L itself.
+                // `%` is exact (|w| < L), unlike `x - L floor(x / L)`, which loses every digit
+                // of a coordinate many box edges away (found by tests/fuzz.rs). A tiny negative
+                // remainder plus L rounds to L itself, whose image is 0.
+                let mut w = x % l;
                 if w < 0.0 {
                     w += l;
                 }
                 if w >= l {
-                    w -= l;
+                    w = 0.0;
                 }
                 wrapped[axis] = w;
             }

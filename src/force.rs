@@ -15,6 +15,7 @@
 //! ```
 
 use crate::error::{Error, finite, positive};
+use serde::{Deserialize, Serialize};
 
 /// The resolution of the total forces a simulation computes (DPD force units): pair forces
 /// are rounded to the nearest multiple of `2^-34` and summed exactly in 64-bit integers, which
@@ -54,7 +55,10 @@ pub trait PairForce: Send + Sync {
 /// assert_eq!(t.species_count(), 2);
 /// # Ok::<(), dpd::Error>(())
 /// ```
-#[derive(Debug, Clone, PartialEq)]
+///
+/// As data it is its rows, checked on loading as by [`SpeciesPairTable::from_rows`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "Vec<Vec<f64>>", into = "Vec<Vec<f64>>")]
 pub struct SpeciesPairTable {
     count: usize,
     values: Vec<f64>,
@@ -93,6 +97,14 @@ impl SpeciesPairTable {
         self.count
     }
 
+    /// The rows of the table.
+    pub fn rows(&self) -> Vec<Vec<f64>> {
+        self.values
+            .chunks(self.count)
+            .map(<[f64]>::to_vec)
+            .collect()
+    }
+
     /// The value for the pair of species `(a, b)`.
     ///
     /// # Panics
@@ -103,17 +115,63 @@ impl SpeciesPairTable {
     }
 }
 
+impl TryFrom<Vec<Vec<f64>>> for SpeciesPairTable {
+    type Error = Error;
+    fn try_from(rows: Vec<Vec<f64>>) -> Result<Self, Error> {
+        Self::from_rows(rows)
+    }
+}
+
+impl From<SpeciesPairTable> for Vec<Vec<f64>> {
+    fn from(table: SpeciesPairTable) -> Self {
+        table.rows()
+    }
+}
+
 /// The DPD soft repulsion `F_C = a_ij (1 - r/rc) e_ij` (eqs 2 and 9).
-#[derive(Debug, Clone, PartialEq)]
+///
+/// As data it is `{ rc = 1.0, a = { uniform = 25.0 } }` or
+/// `{ rc = 1.0, a = { per_species = [[25.0, 40.0], [40.0, 25.0]] } }`, checked on loading as
+/// by [`SoftRepulsion::new`] and [`SoftRepulsion::per_species`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "SoftRepulsionData", into = "SoftRepulsionData")]
 pub struct SoftRepulsion {
     cutoff: f64,
     repulsion: Repulsion,
 }
 
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 enum Repulsion {
     Uniform(f64),
     PerSpecies(SpeciesPairTable),
+}
+
+/// The serialised form of [`SoftRepulsion`], with the paper's names.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SoftRepulsionData {
+    rc: f64,
+    a: Repulsion,
+}
+
+impl TryFrom<SoftRepulsionData> for SoftRepulsion {
+    type Error = Error;
+    fn try_from(data: SoftRepulsionData) -> Result<Self, Error> {
+        match data.a {
+            Repulsion::Uniform(a) => Self::new(a, data.rc),
+            Repulsion::PerSpecies(table) => Self::per_species(table, data.rc),
+        }
+    }
+}
+
+impl From<SoftRepulsion> for SoftRepulsionData {
+    fn from(force: SoftRepulsion) -> Self {
+        Self {
+            rc: force.cutoff,
+            a: force.repulsion,
+        }
+    }
 }
 
 impl SoftRepulsion {
@@ -180,7 +238,8 @@ impl PairForce for SoftRepulsion {
 }
 
 /// No conservative force: an ideal gas under the thermostat alone.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(from = "crate::data::NoParameters", into = "crate::data::NoParameters")]
 pub struct NoForce;
 
 impl PairForce for NoForce {

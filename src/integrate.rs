@@ -22,6 +22,7 @@
 
 use crate::error::Error;
 use crate::space::Space;
+use serde::{Deserialize, Serialize};
 
 /// What an integrator may read and change during a step. Per-particle arrays are in the same
 /// (cell) order; masses are per species.
@@ -65,7 +66,8 @@ pub trait Integrator: Send + Sync {
 /// The explicit Euler scheme of eq 11: `v(t + dt) = v + F(t) dt / m`, `r(t + dt) = r + v(t) dt`.
 ///
 /// First order; kept for fidelity to the paper. Its temperature error grows like `gamma dt`.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(from = "crate::data::NoParameters", into = "crate::data::NoParameters")]
 pub struct ExplicitEuler;
 
 impl Integrator for ExplicitEuler {
@@ -93,7 +95,10 @@ impl Integrator for ExplicitEuler {
 ///
 /// `lambda = 1/2` (the default, [`VelocityVerlet::new`]) is plain velocity Verlet, with the
 /// forces evaluated at the half-step velocity; Groot and Warren recommend `lambda = 0.65`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+///
+/// As data it is `{ lambda = 0.65 }`, checked on loading as by [`VelocityVerlet::groot_warren`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "VelocityVerletData", into = "VelocityVerletData")]
 pub struct VelocityVerlet {
     lambda: f64,
 }
@@ -128,6 +133,26 @@ impl VelocityVerlet {
     /// The parameter `lambda`.
     pub fn lambda(&self) -> f64 {
         self.lambda
+    }
+}
+
+/// The serialised form of [`VelocityVerlet`].
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct VelocityVerletData {
+    lambda: f64,
+}
+
+impl TryFrom<VelocityVerletData> for VelocityVerlet {
+    type Error = Error;
+    fn try_from(data: VelocityVerletData) -> Result<Self, Error> {
+        Self::groot_warren(data.lambda)
+    }
+}
+
+impl From<VelocityVerlet> for VelocityVerletData {
+    fn from(vv: VelocityVerlet) -> Self {
+        Self { lambda: vv.lambda }
     }
 }
 

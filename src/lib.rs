@@ -37,6 +37,7 @@
 //! ```
 
 pub mod boundary;
+mod data;
 pub mod error;
 pub mod force;
 pub mod integrate;

@@ -34,6 +34,12 @@ impl Threads {
                     pool: None,
                     count: 1,
                 }),
+                // Rayon silently caps a pool at its maximum, which would leave the segment
+                // count (and its buffers) at the request: `usize::MAX` panicked.
+                Some(count) if count > rayon::max_num_threads() => Err(Error::Threads(format!(
+                    "{count} threads requested, rayon supports at most {}",
+                    rayon::max_num_threads()
+                ))),
                 Some(count) => {
                     let pool = rayon::ThreadPoolBuilder::new()
                         .num_threads(count)

@@ -25,9 +25,19 @@ use rand::SeedableRng;
 use rand::distr::{Distribution, StandardUniform};
 use rand_distr::StandardNormal;
 use rand_xoshiro::Xoshiro256PlusPlus;
+use serde::{Deserialize, Serialize};
+
+/// The number of species a simulation supports: species indices are `0..MAX_SPECIES`. Per-species
+/// arrays (the masses) are as long as the largest index, so an absurd index such as
+/// `u32::MAX` must be refused before it allocates gigabytes.
+pub const MAX_SPECIES: u32 = 1 << 16;
 
 /// Input particles: positions, velocities and species, particle `k` getting id `k`.
-#[derive(Debug, Clone, PartialEq)]
+///
+/// As data it is three arrays of equal length; like any `ParticleSet`, it is checked against
+/// the box when a simulation is built.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, bound = "")]
 pub struct ParticleSet<S: Space> {
     /// Positions, inside the box (DPD length units).
     pub positions: Vec<S::Vector>,
@@ -103,7 +113,8 @@ impl<S: Space> ParticleSet<S> {
         self.positions.is_empty()
     }
 
-    /// Checks lengths, positions (finite, inside the box) and velocities (finite).
+    /// Checks lengths, positions (finite, inside the box), velocities (finite) and species
+    /// (below [`MAX_SPECIES`]).
     pub(crate) fn validate(&self, periodic_box: &PeriodicBox<S>) -> Result<(), Error> {
         let n = self.positions.len();
         if n < 2 || n > u32::MAX as usize {
@@ -135,6 +146,13 @@ impl<S: Space> ParticleSet<S> {
             return Err(Error::VelocityNotFinite {
                 index,
                 velocity: format!("{:?}", self.velocities[index]),
+            });
+        }
+        if let Some(&species) = self.species.iter().find(|&&s| s >= MAX_SPECIES) {
+            return Err(Error::OutOfRange {
+                name: "particle species",
+                value: f64::from(species),
+                range: "[0, MAX_SPECIES = 65536)",
             });
         }
         Ok(())

@@ -34,6 +34,8 @@ pub trait Space:
     /// A position, velocity or force.
     type Vector: Copy
         + Debug
+        + serde::Serialize
+        + serde::de::DeserializeOwned
         + Default
         + PartialEq
         + Send

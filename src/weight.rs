@@ -32,6 +32,7 @@
 //! ```
 
 use crate::error::{Error, positive};
+use serde::{Deserialize, Serialize};
 use std::fmt::Debug;
 
 /// A dimensionless weight `w(x)` of the reduced pair distance `x = r / rc`.
@@ -52,7 +53,8 @@ pub trait WeightFunction: Copy + Debug + Send + Sync {
 }
 
 /// The linear weight `w(x) = 1 - x` (eq 9), the usual conservative weight `w_C`.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(from = "crate::data::NoParameters", into = "crate::data::NoParameters")]
 pub struct Linear;
 
 impl WeightFunction for Linear {
@@ -66,7 +68,10 @@ impl WeightFunction for Linear {
 ///
 /// The paper uses `s = 1/2`; Groot and Warren use `s = 2`. The exponents 1/2, 1, 2 and 4 use
 /// square roots and products instead of `powf`, so they cost a few cycles per pair.
-#[derive(Debug, Clone, Copy, PartialEq)]
+///
+/// As data it is `{ exponent = s }`, checked on loading as by [`PowerLaw::new`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "PowerLawData", into = "PowerLawData")]
 pub struct PowerLaw {
     exponent: f64,
     form: Form,
@@ -103,6 +108,28 @@ impl PowerLaw {
     /// The exponent `s`.
     pub fn exponent(&self) -> f64 {
         self.exponent
+    }
+}
+
+/// The serialised form of [`PowerLaw`]: its exponent alone (the evaluation form follows).
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PowerLawData {
+    exponent: f64,
+}
+
+impl TryFrom<PowerLawData> for PowerLaw {
+    type Error = Error;
+    fn try_from(data: PowerLawData) -> Result<Self, Error> {
+        Self::new(data.exponent)
+    }
+}
+
+impl From<PowerLaw> for PowerLawData {
+    fn from(w: PowerLaw) -> Self {
+        Self {
+            exponent: w.exponent,
+        }
     }
 }
 

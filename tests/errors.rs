@@ -160,9 +160,35 @@ fn error_messages_name_the_quantity() {
     );
 }
 
+/// Regression (found by tests/fuzz.rs): a valid friction and temperature whose product
+/// overflows gave a thermostat with an infinite noise amplitude.
+#[test]
+fn derived_thermostat_parameters_must_be_finite() {
+    let t = DpdThermostat::from_gamma_and_temperature(1e300, 1e10, 1.0, weight());
+    assert!(is_not_positive(t, "noise amplitude sigma", f64::INFINITY));
+    let t = DpdThermostat::from_sigma_and_temperature(1e200, 1.0, 1.0, weight());
+    assert!(is_not_positive(t, "friction gamma", f64::INFINITY));
+    let t = DpdThermostat::from_gamma_and_sigma(1e-300, 1e200, 1.0, weight());
+    assert!(is_not_positive(t, "temperature kT", f64::INFINITY));
+}
+
 // ---------------------------------------------------------------------------------------------
 // boxes and neighbour lists
 // ---------------------------------------------------------------------------------------------
+
+/// Regression (found by tests/fuzz.rs): `x - L floor(x / L)` lost every digit of a coordinate
+/// far from the box and left it outside; the remainder is exact.
+#[test]
+fn a_far_coordinate_wraps_into_the_box() {
+    let b = PeriodicBox::<D3>::new(glam::DVec3::new(5.56676424694843e-309, 1e-300, 7.6)).unwrap();
+    let far = glam::DVec3::new(1e-300, -7.6, 1e17);
+    assert!(b.contains(b.wrap(far)), "{:?}", b.wrap(far));
+    let b = PeriodicBox::<D2>::cubic(3.0).unwrap();
+    assert_eq!(
+        b.wrap(glam::DVec2::new(1e16 + 2.0, -1e16)),
+        glam::DVec2::new(0.0, 2.0)
+    );
+}
 
 fn box_edges_must_be_positive<S: Space>() {
     for bad in NOT_POSITIVE {
@@ -354,6 +380,36 @@ fn at_least_two_particles<S: Space>() {
     set.velocities.truncate(2);
     set.species.truncate(2);
     assert!(builder(set).build().is_ok());
+}
+
+/// A species index beyond `MAX_SPECIES` would make the default masses gigabytes long.
+fn absurd_species_index<S: Space>() {
+    for bad in [dpd::particles::MAX_SPECIES, u32::MAX] {
+        let mut set = few_particles::<S>(5.0);
+        set.species[1] = bad;
+        match build_error(set) {
+            Error::OutOfRange { name, value, .. } => {
+                assert_eq!((name, value), ("particle species", f64::from(bad)));
+            }
+            other => panic!("species {bad}: {other:?}"),
+        }
+    }
+    let mut set = few_particles::<S>(5.0);
+    set.species[1] = dpd::particles::MAX_SPECIES - 1;
+    assert!(builder(set).build().is_ok());
+}
+
+/// Regression: rayon caps a pool at its maximum thread count, while the simulation kept the
+/// requested count for its segments, so `threads(usize::MAX)` panicked (capacity overflow).
+#[test]
+fn absurd_thread_count_is_an_error() {
+    for bad in [usize::MAX, 1 << 40, 70_000] {
+        let result = builder::<D2>(few_particles(5.0)).threads(bad).build();
+        match result {
+            Err(Error::Threads(message)) => assert!(message.contains("at most"), "{message}"),
+            other => panic!("{bad} threads: {:?}", other.map(|_| ())),
+        }
+    }
 }
 
 fn random_fluid_arguments<S: Space>() {
@@ -845,6 +901,11 @@ macro_rules! dimension_tests {
             #[test]
             fn fewer_than_two_particles() {
                 at_least_two_particles::<$space>();
+            }
+
+            #[test]
+            fn species_beyond_max_species() {
+                absurd_species_index::<$space>();
             }
 
             #[test]

@@ -30,6 +30,10 @@ use crate::particles::{ParticleSet, Particles};
 use crate::rng::NoiseStream;
 use crate::space::Space;
 use crate::thermostat::{NoThermostat, PairThermostat};
+use serde::{Deserialize, Serialize};
+
+mod checkpoint;
+pub use checkpoint::{CHECKPOINT_FORMAT_VERSION, Checkpoint};
 
 /// The skin used when neither the thermostat nor the initial velocities give a temperature to
 /// choose one from (DPD length units).
@@ -65,24 +69,71 @@ fn automatic_skin(
 }
 
 /// Builds a [`Simulation`]; every setting is checked in [`build`](Self::build).
-#[derive(Debug, Clone)]
+///
+/// A builder's settings are data (serde): `box`, `particles`, `force`, `thermostat`,
+/// `integrator`, `time_step`, `seed`, `neighbor_skin`, `species_masses` and `threads`, each
+/// part checked on loading as by its constructor and the whole in `build`. The state a builder
+/// from [`from_checkpoint`](Self::from_checkpoint) resumes (step, forces) is not part of it:
+/// that is what a [`Checkpoint`] is for.
+///
+/// ```
+/// use dpd::prelude::*;
+/// let settings = r#"
+///     time_step = 0.04
+///     seed = 7
+///     box = { edges = [5.0, 5.0, 5.0] }
+///     force = { rc = 1.0, a = { uniform = 25.0 } }
+///     thermostat = { gamma = 4.5, kT = 1.0, rc = 1.0, weight = { exponent = 2.0 } }
+///     integrator = { lambda = 0.65 }
+/// "#;
+/// let builder: SimulationBuilder<D3, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet> =
+///     toml::from_str(settings).unwrap();
+/// let b = PeriodicBox::<D3>::cubic(5.0)?;
+/// let mut sim = builder.particles(ParticleSet::random_fluid(&b, 3.0, 1.0, 7)?).build()?;
+/// sim.run(10)?;
+/// # Ok::<(), dpd::Error>(())
+/// ```
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    bound(
+        serialize = "F: Serialize, T: Serialize, I: Serialize",
+        deserialize = "F: Deserialize<'de>, T: Deserialize<'de>, I: Deserialize<'de>"
+    )
+)]
 pub struct SimulationBuilder<S: Space, F, T, I> {
+    #[serde(rename = "box")]
     periodic_box: PeriodicBox<S>,
+    #[serde(default)]
     particles: Option<ParticleSet<S>>,
     force: F,
     thermostat: T,
     integrator: I,
+    #[serde(rename = "time_step", default)]
     dt: Option<f64>,
+    #[serde(default)]
     seed: u64,
+    #[serde(rename = "neighbor_skin", default)]
     skin: Option<f64>,
+    #[serde(rename = "species_masses", default)]
     masses: Vec<f64>,
+    #[serde(default)]
     threads: Option<usize>,
+    /// The step to start from (a checkpoint's; 0 otherwise).
+    #[serde(skip)]
+    step: u64,
+    /// The forces the integrator carries into the first step, in particle-id order (a
+    /// checkpoint's); computed at the start when absent.
+    #[serde(skip)]
+    forces: Option<Vec<S::Vector>>,
 }
 
 impl<S: Space, F, T, I> SimulationBuilder<S, F, T, I> {
-    /// The particles to start from.
+    /// The particles to start from. On a builder from a checkpoint this discards the
+    /// checkpoint's forces, which are then computed for the new particles.
     pub fn particles(mut self, particles: ParticleSet<S>) -> Self {
         self.particles = Some(particles);
+        self.forces = None;
         self
     }
 
@@ -117,6 +168,8 @@ impl<S: Space, F, T, I> SimulationBuilder<S, F, T, I> {
             skin: self.skin,
             masses: self.masses,
             threads: self.threads,
+            step: self.step,
+            forces: self.forces,
         };
         (self.force, self.thermostat, self.integrator, rest)
     }
@@ -173,6 +226,8 @@ impl<S: Space> SimulationBuilder<S, (), (), ()> {
             skin: self.skin,
             masses: self.masses,
             threads: self.threads,
+            step: self.step,
+            forces: self.forces,
         }
     }
 }
@@ -184,7 +239,8 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator> SimulationBuilder
     /// [`Error::Missing`] without particles or time step; [`Error::NotPositive`] for a bad time
     /// step or mass; [`Error::BoxTooSmall`] when an edge is shorter than twice the largest
     /// cutoff; [`Error::UnknownSpecies`] for a species the force or the masses do not cover;
-    /// and the particle checks of [`ParticleSet`] (count, lengths, positions, velocities).
+    /// and the particle checks of [`ParticleSet`] (count, lengths, positions, velocities, species);
+    /// from a checkpoint, [`Error::LengthMismatch`] or [`Error::NotFinite`] for its forces.
     pub fn build(self) -> Result<Simulation<S, F, T, I>, Error> {
         let dt = positive("time step dt", self.dt.ok_or(Error::Missing("time step"))?)?;
         let set = self.particles.ok_or(Error::Missing("particles"))?;
@@ -228,7 +284,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator> SimulationBuilder
             thermostat: self.thermostat,
             integrator: self.integrator,
             dt,
-            step: 0,
+            step: self.step,
             noise: NoiseStream::new(self.seed),
             particles,
             masses,
@@ -240,7 +296,10 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator> SimulationBuilder
             force_work: ForceWork::default(),
         };
         sim.rebuild_neighbors();
-        sim.pair_forces::<false>(false)?;
+        match self.forces {
+            Some(forces) => sim.restore_forces(&forces)?,
+            None => sim.pair_forces::<false>(false).map(|_| ())?,
+        }
         Ok(sim)
     }
 }
@@ -283,6 +342,8 @@ impl<S: Space> Simulation<S, NoForce, NoThermostat, VelocityVerlet> {
             skin: None,
             masses: Vec::new(),
             threads: None,
+            step: 0,
+            forces: None,
         }
     }
 }

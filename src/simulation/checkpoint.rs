@@ -1,0 +1,397 @@
+//! Checkpoints: the complete state of a [`Simulation`] between two steps, saved atomically and
+//! loaded with checks, so that a run can stop and continue bit for bit.
+//!
+//! A checkpoint holds the box, the particles in id order (positions, velocities and species;
+//! the particle at index `k` has id `k`), the forces of the last evaluation (what the
+//! integrators carry into the next step: velocity Verlet's dissipative forces were evaluated
+//! at the half-step or predicted velocities, so they cannot be recomputed from the final
+//! ones), the step counter, the time step, the noise seed (the noise is counter-based, so the
+//! seed and the step are its whole state), the neighbour skin, the species masses and the
+//! physics (force, thermostat, integrator). Floating-point values are stored as their exact
+//! bit patterns. The thread count is not stored: a run continues bit for bit on any number.
+//!
+//! The file is a 24-byte header, then the payload:
+//!
+//! | bytes | content |
+//! |---|---|
+//! | 0..8 | the magic string `DPDCHKPT` |
+//! | 8..12 | the format version, [`CHECKPOINT_FORMAT_VERSION`] (u32, little endian) |
+//! | 12..20 | the payload length in bytes (u64, little endian) |
+//! | 20..24 | the CRC-32 of the payload (u32, little endian) |
+//! | 24.. | the payload: MessagePack encodings of the identity (dimension and the type names of the force, thermostat and integrator), then of the state |
+//!
+//! MessagePack (rmp-serde) stores every `f64` as its 8 bytes, and, unlike postcard, keeps the
+//! message of a part's constructor check that fails while decoding.
+//!
+//! ```
+//! use dpd::prelude::*;
+//! use dpd::simulation::Checkpoint;
+//! let b = PeriodicBox::<D2>::cubic(6.0)?;
+//! let builder = Simulation::builder(b)
+//!     .particles(ParticleSet::random_fluid(&b, 4.0, 1.0, 3)?)
+//!     .pair_force(SoftRepulsion::new(25.0, 1.0)?)
+//!     .thermostat(DpdThermostat::from_gamma_and_temperature(4.5, 1.0, 1.0, PowerLaw::new(0.5)?)?)
+//!     .time_step(0.02);
+//! let mut whole = builder.clone().build()?;
+//! whole.run(40)?;
+//!
+//! let dir = tempfile::tempdir().unwrap();
+//! let path = dir.path().join("run.chk");
+//! let mut first = builder.build()?;
+//! first.run(20)?;
+//! first.save_checkpoint(&path)?;
+//! // The types say what the file must hold; loading checks them.
+//! type Fluid = Checkpoint<D2, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet>;
+//! let mut second = SimulationBuilder::from_checkpoint(Fluid::load(&path)?)
+//!     .threads(1)
+//!     .build()?;
+//! second.run(20)?;
+//! assert_eq!(second.current_step(), 40);
+//! assert_eq!(second.state_hash(), whole.state_hash());
+//! # Ok::<(), dpd::Error>(())
+//! ```
+//!
+//! Bodies (colloids) and a shear offset will join the state in a later format version; a
+//! loader reads exactly the versions it knows and names the one it found otherwise.
+
+use std::any::type_name;
+use std::io::Write;
+use std::path::Path;
+
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+
+use super::{Simulation, SimulationBuilder};
+use crate::boundary::PeriodicBox;
+use crate::error::Error;
+use crate::particles::ParticleSet;
+use crate::space::Space;
+
+/// The version of the checkpoint format this build writes and reads.
+pub const CHECKPOINT_FORMAT_VERSION: u32 = 1;
+
+/// The first bytes of every checkpoint file.
+const MAGIC: &[u8; 8] = b"DPDCHKPT";
+
+/// Magic, version, payload length, checksum.
+const HEADER_LEN: usize = 8 + 4 + 8 + 4;
+
+/// The complete state of a simulation between two steps (see the module docs).
+///
+/// Obtained from [`Simulation::checkpoint`] or [`Checkpoint::load`]; turned back into a
+/// simulation by [`SimulationBuilder::from_checkpoint`], which checks it like any other input.
+/// The fields may be changed before resuming (a new time step, say); the run then continues
+/// from the changed state.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(bound(
+    serialize = "F: Serialize, T: Serialize, I: Serialize",
+    deserialize = "F: Deserialize<'de>, T: Deserialize<'de>, I: Deserialize<'de>"
+))]
+#[non_exhaustive]
+pub struct Checkpoint<S: Space, F, T, I> {
+    /// The periodic box.
+    pub periodic_box: PeriodicBox<S>,
+    /// Positions, velocities and species, in particle-id order.
+    pub particles: ParticleSet<S>,
+    /// The total force on each particle from the last evaluation, in particle-id order.
+    pub forces: Vec<S::Vector>,
+    /// The conservative pair force.
+    pub force: F,
+    /// The thermostat.
+    pub thermostat: T,
+    /// The integrator.
+    pub integrator: I,
+    /// The time step `dt` (DPD time units).
+    pub time_step: f64,
+    /// The number of steps taken.
+    pub step: u64,
+    /// The seed of the pair noise.
+    pub seed: u64,
+    /// The Verlet-list skin (DPD length units).
+    pub neighbor_skin: f64,
+    /// The mass of each species.
+    pub species_masses: Vec<f64>,
+}
+
+/// What a checkpoint is of, decoded and checked before the state so that loading it as the
+/// wrong kind of simulation fails with a clear reason instead of garbage.
+#[derive(Debug, PartialEq, Serialize, Deserialize)]
+struct Identity {
+    dimension: u32,
+    force: String,
+    thermostat: String,
+    integrator: String,
+}
+
+impl Identity {
+    fn of<S: Space, F, T, I>() -> Self {
+        Self {
+            dimension: S::DIM as u32,
+            force: type_name::<F>().to_string(),
+            thermostat: type_name::<T>().to_string(),
+            integrator: type_name::<I>().to_string(),
+        }
+    }
+
+    /// Why a checkpoint of `self` cannot be loaded as `expected`, if it cannot.
+    fn mismatch(&self, expected: &Self) -> Option<String> {
+        if self.dimension != expected.dimension {
+            return Some(format!(
+                "the checkpoint is of a {}D simulation, loaded as {}D",
+                self.dimension, expected.dimension
+            ));
+        }
+        [
+            ("force", &self.force, &expected.force),
+            ("thermostat", &self.thermostat, &expected.thermostat),
+            ("integrator", &self.integrator, &expected.integrator),
+        ]
+        .into_iter()
+        .find(|(_, found, wanted)| found != wanted)
+        .map(|(part, found, wanted)| {
+            format!("the checkpoint's {part} is `{found}`, loaded as `{wanted}`")
+        })
+    }
+}
+
+impl<S: Space, F: Serialize, T: Serialize, I: Serialize> Checkpoint<S, F, T, I> {
+    /// Writes the checkpoint to `path` atomically: to a temporary file in the same directory,
+    /// flushed and synced to disk, then renamed over `path` (and the directory synced), so that
+    /// `path` holds either the old file or the complete new one, whatever happens meanwhile.
+    ///
+    /// # Errors
+    /// [`Error::Io`] when the file cannot be written; [`Error::FileFormat`] when a part does
+    /// not serialise.
+    pub fn save(&self, path: &Path) -> Result<(), Error> {
+        let bytes = self.to_bytes().map_err(|e| Error::file_format(path, e))?;
+        let io = |e: std::io::Error| Error::io(path, &e);
+        let directory = match path.parent() {
+            Some(parent) if !parent.as_os_str().is_empty() => parent,
+            _ => Path::new("."),
+        };
+        let mut temporary = tempfile::Builder::new();
+        temporary.prefix(".dpd-checkpoint");
+        // An ordinary file, readable as the umask allows (tempfile's default, for secrets, is
+        // readable by its owner only).
+        #[cfg(unix)]
+        temporary.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
+        let mut file = temporary.tempfile_in(directory).map_err(io)?;
+        file.write_all(&bytes).map_err(io)?;
+        file.flush().map_err(io)?;
+        file.as_file().sync_all().map_err(io)?;
+        file.persist(path).map_err(|e| io(e.error))?;
+        // The rename is durable once the directory entry is; only Unix can sync a directory.
+        #[cfg(unix)]
+        std::fs::File::open(directory)
+            .and_then(|d| d.sync_all())
+            .map_err(io)?;
+        Ok(())
+    }
+
+    /// Writes the checkpoint, in the file format, to `writer` (not atomically: use
+    /// [`save`](Self::save) for files).
+    ///
+    /// # Errors
+    /// The writer's error, or [`std::io::ErrorKind::InvalidData`] when a part does not
+    /// serialise.
+    pub fn write_to(&self, mut writer: impl Write) -> std::io::Result<()> {
+        let bytes = self
+            .to_bytes()
+            .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))?;
+        writer.write_all(&bytes)
+    }
+
+    fn to_bytes(&self) -> Result<Vec<u8>, String> {
+        let encode_error =
+            |e: rmp_serde::encode::Error| format!("cannot encode the checkpoint: {e}");
+        let mut payload = rmp_serde::to_vec(&Identity::of::<S, F, T, I>()).map_err(encode_error)?;
+        payload.extend(rmp_serde::to_vec(self).map_err(encode_error)?);
+        let mut bytes = Vec::with_capacity(HEADER_LEN + payload.len());
+        bytes.extend_from_slice(MAGIC);
+        bytes.extend_from_slice(&CHECKPOINT_FORMAT_VERSION.to_le_bytes());
+        bytes.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+        bytes.extend_from_slice(&crc32fast::hash(&payload).to_le_bytes());
+        bytes.extend(payload);
+        Ok(bytes)
+    }
+}
+
+impl<S: Space, F, T, I> Checkpoint<S, F, T, I>
+where
+    F: DeserializeOwned,
+    T: DeserializeOwned,
+    I: DeserializeOwned,
+{
+    /// Reads a checkpoint written by [`save`](Self::save) or [`write_to`](Self::write_to) for
+    /// the same dimension and physics types.
+    ///
+    /// # Errors
+    /// [`Error::Io`] when the file cannot be read; [`Error::FileFormat`] naming the reason when
+    /// it is not a checkpoint (wrong magic), has another format version, is truncated or
+    /// corrupt (checksum), is of another dimension or other force, thermostat or integrator
+    /// types, or does not decode (including a part that fails its constructor's checks).
+    pub fn load(path: &Path) -> Result<Self, Error> {
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, &e))?;
+        Self::from_bytes(&bytes).map_err(|reason| Error::file_format(path, reason))
+    }
+
+    /// Decodes a whole file, or says why it cannot be.
+    fn from_bytes(bytes: &[u8]) -> Result<Self, String> {
+        let magic = &bytes[..bytes.len().min(MAGIC.len())];
+        if magic != &MAGIC[..magic.len()] {
+            return Err("not a dpd checkpoint (wrong magic string)".into());
+        }
+        let Some((header, payload)) = bytes.split_first_chunk::<HEADER_LEN>() else {
+            return Err(format!(
+                "truncated: {} bytes, shorter than the {HEADER_LEN}-byte header",
+                bytes.len()
+            ));
+        };
+        let version = u32::from_le_bytes(field(header, 8));
+        let announced = u64::from_le_bytes(field(header, 12));
+        let checksum = u32::from_le_bytes(field(header, 20));
+        if version != CHECKPOINT_FORMAT_VERSION {
+            let by = if version > CHECKPOINT_FORMAT_VERSION {
+                "a newer"
+            } else {
+                "an older"
+            };
+            return Err(format!(
+                "checkpoint format version {version}, written by {by} version of dpd; this one \
+                 reads version {CHECKPOINT_FORMAT_VERSION}"
+            ));
+        }
+        if (payload.len() as u64) < announced {
+            return Err(format!(
+                "truncated: the header announces {announced} payload bytes, the file has {}",
+                payload.len()
+            ));
+        }
+        if payload.len() as u64 > announced {
+            return Err(format!(
+                "{} unexpected bytes after the {announced}-byte payload",
+                payload.len() as u64 - announced
+            ));
+        }
+        let computed = crc32fast::hash(payload);
+        if computed != checksum {
+            return Err(format!(
+                "corrupt: checksum mismatch (stored crc32 {checksum:08x}, computed {computed:08x})"
+            ));
+        }
+        let decode_error =
+            |e: rmp_serde::decode::Error| format!("the payload does not decode: {e}");
+        let mut rest = payload;
+        let identity: Identity = rmp_serde::from_read(&mut rest).map_err(decode_error)?;
+        if let Some(reason) = identity.mismatch(&Identity::of::<S, F, T, I>()) {
+            return Err(reason);
+        }
+        let checkpoint: Self = rmp_serde::from_read(&mut rest).map_err(decode_error)?;
+        if !rest.is_empty() {
+            return Err(format!(
+                "the payload has {} bytes after the state",
+                rest.len()
+            ));
+        }
+        Ok(checkpoint)
+    }
+}
+
+/// The `N` header bytes from `at`.
+fn field<const N: usize>(header: &[u8; HEADER_LEN], at: usize) -> [u8; N] {
+    std::array::from_fn(|k| header[at + k])
+}
+
+impl<S: Space, F: Clone, T: Clone, I: Clone> Simulation<S, F, T, I> {
+    /// The complete current state (see [`Checkpoint`]).
+    pub fn checkpoint(&self) -> Checkpoint<S, F, T, I> {
+        let p = &self.particles;
+        let mut particles = ParticleSet {
+            positions: vec![S::zero(); p.len()],
+            velocities: vec![S::zero(); p.len()],
+            species: vec![0; p.len()],
+        };
+        let mut forces = vec![S::zero(); p.len()];
+        for (slot, &id) in p.ids.iter().enumerate() {
+            let id = id as usize;
+            particles.positions[id] = p.positions[slot];
+            particles.velocities[id] = p.velocities[slot];
+            particles.species[id] = p.species[slot];
+            forces[id] = p.forces[slot];
+        }
+        Checkpoint {
+            periodic_box: self.periodic_box,
+            particles,
+            forces,
+            force: self.force.clone(),
+            thermostat: self.thermostat.clone(),
+            integrator: self.integrator.clone(),
+            time_step: self.dt,
+            step: self.step,
+            seed: self.noise.seed(),
+            neighbor_skin: self.neighbors.skin(),
+            species_masses: self.masses.clone(),
+        }
+    }
+
+    /// Saves [`checkpoint`](Self::checkpoint) to `path` atomically ([`Checkpoint::save`]).
+    ///
+    /// # Errors
+    /// As [`Checkpoint::save`].
+    pub fn save_checkpoint(&self, path: &Path) -> Result<(), Error>
+    where
+        F: Serialize,
+        T: Serialize,
+        I: Serialize,
+    {
+        self.checkpoint().save(path)
+    }
+}
+
+impl<S: Space, F, T, I> Simulation<S, F, T, I> {
+    /// Puts the forces of a checkpoint, in id order, into the particles' current slots.
+    pub(super) fn restore_forces(&mut self, forces: &[S::Vector]) -> Result<(), Error> {
+        let p = &mut self.particles;
+        if forces.len() != p.len() {
+            return Err(Error::LengthMismatch {
+                name: "forces",
+                got: forces.len(),
+                expected: p.len(),
+            });
+        }
+        if let Some(&bad) = forces.iter().find(|&&f| !S::is_finite(f)) {
+            let axis = (0..S::DIM).find(|&a| !bad[a].is_finite()).unwrap_or(0);
+            return Err(Error::NotFinite {
+                name: "checkpoint force",
+                value: bad[axis],
+            });
+        }
+        for (force, &id) in p.forces.iter_mut().zip(&p.ids) {
+            *force = forces[id as usize];
+        }
+        Ok(())
+    }
+}
+
+impl<S: Space, F, T, I> SimulationBuilder<S, F, T, I> {
+    /// A builder that continues the run saved in `checkpoint`: its particles, forces, step,
+    /// physics, time step, seed, skin and masses. The thread count may still be chosen (the
+    /// trajectory does not depend on it), and [`build`](Self::build) checks everything as for
+    /// a new run.
+    pub fn from_checkpoint(checkpoint: Checkpoint<S, F, T, I>) -> Self {
+        Self {
+            periodic_box: checkpoint.periodic_box,
+            particles: Some(checkpoint.particles),
+            force: checkpoint.force,
+            thermostat: checkpoint.thermostat,
+            integrator: checkpoint.integrator,
+            dt: Some(checkpoint.time_step),
+            seed: checkpoint.seed,
+            skin: Some(checkpoint.neighbor_skin),
+            masses: checkpoint.species_masses,
+            threads: None,
+            step: checkpoint.step,
+            forces: Some(checkpoint.forces),
+        }
+    }
+}
