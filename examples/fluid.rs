@@ -3,6 +3,7 @@
 //! ```text
 //! cargo run --release --example fluid -- [--dim 2|3] [--density N] [--box L] [--rc RC] [--kt KT]
 //!     [--sigma S] [--s S] [--a A] [--dt DT] [--steps N] [--equil N] [--seed N] [--rdf-out FILE]
+//!     [--xyz-out FILE] [--dump-out FILE] [--every K] [--thermo-out FILE]
 //! ```
 //!
 //! Defaults are the paper's 2D solvent (n = 9, rc = 1, kT = 1, sigma = 3, s = 1/2, a from the
@@ -14,17 +15,32 @@
 //! (eq 39) every 10 timed steps, with `q_max = min(3 rc, L/2)` and `dq = 0.01` (the paper's bin
 //! width), and writes it to `FILE` as CSV with the header `q,g`. The time spent sampling it is
 //! measured separately and left out of the throughput.
+//!
+//! During the timed steps, `--xyz-out FILE` writes an extended XYZ trajectory (OVITO, ASE) and
+//! `--dump-out FILE` a LAMMPS text dump, a frame every `--every K` steps (default 100), and
+//! `--thermo-out FILE` a CSV thermo log (step, time, kT, pressure tensor, energies) every 10
+//! steps; the time spent writing them is left out of the throughput too. All sampling is on the
+//! steps that are multiples of 10 (of K for frames) counted from the start, equilibration
+//! included. A progress bar with steps/s and the time left is drawn on stderr when stderr is a
+//! terminal, and nothing otherwise. The `summary` line is the last line on stdout.
 
 use clap::Parser;
-use dpd::observe::RadialDistribution;
+use dpd::io::{LammpsDumpWriter, ThermoLog, XyzWriter};
+use dpd::observe::{PressureTensor, RadialDistribution};
 use dpd::params;
 use dpd::prelude::*;
+use dpd::simulation::{Needs, Observer, every, observe_fn};
+use indicatif::{ProgressBar, ProgressFinish, ProgressState, ProgressStyle};
 use std::io::BufWriter;
+use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 /// The RDF bin width (DPD length units), that of the paper's figures.
 const RDF_BIN_WIDTH: f64 = 0.01;
+
+/// Temperature, pressure, the RDF and the thermo log are sampled every this many steps.
+const SAMPLE_INTERVAL: u64 = 10;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -76,7 +92,75 @@ struct Args {
     skin: Option<f64>,
     /// Write the time-averaged radial distribution function here (CSV, header `q,g`).
     #[arg(long)]
-    rdf_out: Option<std::path::PathBuf>,
+    rdf_out: Option<PathBuf>,
+    /// Write an extended XYZ trajectory of the timed steps here.
+    #[arg(long)]
+    xyz_out: Option<PathBuf>,
+    /// Write a LAMMPS text dump of the timed steps here.
+    #[arg(long)]
+    dump_out: Option<PathBuf>,
+    /// Steps between trajectory frames.
+    #[arg(long, default_value_t = 100)]
+    every: u64,
+    /// Write a CSV thermo log of the timed steps here (every 10 steps).
+    #[arg(long)]
+    thermo_out: Option<PathBuf>,
+}
+
+/// An observer whose time is measured, to leave it out of the throughput.
+struct Timed<O> {
+    observer: O,
+    elapsed: Duration,
+}
+
+impl<O> Timed<O> {
+    fn new(observer: O) -> Self {
+        Self {
+            observer,
+            elapsed: Duration::ZERO,
+        }
+    }
+}
+
+impl<S: Space, F, T, I, O: Observer<S, F, T, I>> Observer<S, F, T, I> for Timed<O> {
+    fn needs(&self, step: u64) -> Needs {
+        self.observer.needs(step)
+    }
+
+    fn observe(
+        &mut self,
+        sim: &Simulation<S, F, T, I>,
+        pressure: Option<&PressureTensor<S>>,
+    ) -> Result<(), Error> {
+        let start = Instant::now();
+        let result = self.observer.observe(sim, pressure);
+        self.elapsed += start.elapsed();
+        result
+    }
+
+    fn flush(&mut self) -> Result<(), Error> {
+        let start = Instant::now();
+        let result = self.observer.flush();
+        self.elapsed += start.elapsed();
+        result
+    }
+}
+
+/// A progress bar over `steps` steps on stderr (drawn only when stderr is a terminal), cleared
+/// when it is dropped, also on an error.
+fn progress_bar(steps: u64) -> ProgressBar {
+    let bar = ProgressBar::new(steps).with_finish(ProgressFinish::AndClear);
+    let style = ProgressStyle::with_template("{msg:13} [{bar:25}] {pos}/{len}, {rate}, {eta} left")
+        .expect("a valid template")
+        .with_key(
+            "rate",
+            |state: &ProgressState, out: &mut dyn std::fmt::Write| {
+                write!(out, "{:.0} steps/s", state.per_sec()).unwrap_or_default()
+            },
+        )
+        .progress_chars("=> ");
+    bar.set_style(style);
+    bar
 }
 
 fn main() -> ExitCode {
@@ -134,7 +218,7 @@ fn run<S: Space>(args: &Args) -> Result<String, String> {
     }
     .build()
     .map_err(text)?;
-    // Open the RDF file before running, so that a bad path fails at once.
+    // Open the output files before running, so that a bad path fails at once.
     let mut rdf = match &args.rdf_out {
         Some(path) => {
             let file = std::fs::File::create(path)
@@ -145,26 +229,70 @@ fn run<S: Space>(args: &Args) -> Result<String, String> {
         }
         None => None,
     };
-    sim.run(args.equil).map_err(text)?;
+    let note = format!(
+        "a={a} rc={} sigma={} s={} density={}",
+        args.rc, args.sigma, args.s, args.density
+    );
+    let thermo = args
+        .thermo_out
+        .as_ref()
+        .map(|path| {
+            ThermoLog::create(path, &sim, &note).and_then(|log| every(SAMPLE_INTERVAL, log))
+        })
+        .transpose()
+        .map_err(text)?;
+    let xyz = args
+        .xyz_out
+        .as_ref()
+        .map(|path| XyzWriter::create(path).and_then(|w| every(args.every, w)))
+        .transpose()
+        .map_err(text)?;
+    let dump = args
+        .dump_out
+        .as_ref()
+        .map(|path| LammpsDumpWriter::create(path).and_then(|w| every(args.every, w)))
+        .transpose()
+        .map_err(text)?;
+    let bar = progress_bar(args.equil + args.steps);
+    let progress = || {
+        observe_fn(|sim: &Simulation<S, _, _, _>, _| {
+            bar.set_position(sim.current_step());
+            Ok(())
+        })
+    };
+    bar.set_message("equilibration");
+    sim.run_observed(args.equil, &mut progress())
+        .map_err(text)?;
+    bar.set_message("production");
     let (mut temperature, mut pressure, mut samples) = (0.0, 0.0, 0u64);
     let mut rdf_time = Duration::ZERO;
-    let start = Instant::now();
-    for step in 1..=args.steps {
-        if step % 10 == 0 {
-            pressure += sim.step_with_pressure().map_err(text)?.pressure();
-            temperature += sim.kinetic_temperature();
-            samples += 1;
-            if let Some((rdf, _, _)) = &mut rdf {
-                let rdf_start = Instant::now();
-                rdf.sample(&sim).map_err(text)?;
-                rdf_time += rdf_start.elapsed();
-            }
-        } else {
-            sim.step().map_err(text)?;
+    let sampler = observe_fn(|sim, tensor: Option<&PressureTensor<S>>| {
+        pressure += tensor
+            .ok_or(Error::Observable("the sampler needs the pressure"))?
+            .pressure();
+        temperature += sim.kinetic_temperature();
+        samples += 1;
+        if let Some((rdf, _, _)) = &mut rdf {
+            let rdf_start = Instant::now();
+            rdf.sample(sim)?;
+            rdf_time += rdf_start.elapsed();
         }
-    }
+        Ok(())
+    })
+    .with_pressure();
+    let mut observers = (
+        every(SAMPLE_INTERVAL, sampler).map_err(text)?,
+        Timed::new((thermo, xyz, dump)),
+        progress(),
+    );
+    let start = Instant::now();
+    sim.run_observed(args.steps, &mut observers).map_err(text)?;
+    let elapsed = start.elapsed();
+    let files_time = observers.1.elapsed;
+    drop(observers);
+    bar.finish_and_clear();
     // The throughput is that of the simulation alone.
-    let seconds = (start.elapsed() - rdf_time).as_secs_f64();
+    let seconds = (elapsed - rdf_time - files_time).as_secs_f64();
     eprintln!(
         "neighbour skin {:.3}, list builds {}",
         sim.neighbor_skin(),

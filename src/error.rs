@@ -130,6 +130,10 @@ pub enum Error {
         /// What is wrong with it, in words.
         reason: String,
     },
+    /// The species names of a trajectory file cannot be used: a name that would not survive as
+    /// one column, a name given twice, or a species without a name.
+    #[error("species names: {0}")]
+    SpeciesNames(String),
 }
 
 impl Error {

@@ -19,7 +19,8 @@
 //! Random numbers are counter-based ([`rng`]): the noise of a pair at a step is a function of
 //! the seed, the step and the two particle ids, so runs are reproducible bit for bit. Parameter
 //! design from physics (compressibility, kinetic theory) is in [`params`]; observables in
-//! [`observe`].
+//! [`observe`]; trajectory files and the thermo log in [`io`], written during a run by the
+//! observer hook [`Simulation::run_observed`].
 //!
 //! ```
 //! use dpd::prelude::*;
@@ -40,6 +41,7 @@ pub mod boundary;
 pub mod error;
 pub mod force;
 pub mod integrate;
+pub mod io;
 pub mod neighbor;
 pub mod observe;
 mod pair_loop;

@@ -31,6 +31,9 @@ use crate::rng::NoiseStream;
 use crate::space::Space;
 use crate::thermostat::{NoThermostat, PairThermostat};
 
+mod observer;
+pub use observer::{Every, Needs, ObserveFn, Observer, every, observe_fn};
+
 /// The skin used when neither the thermostat nor the initial velocities give a temperature to
 /// choose one from (DPD length units).
 pub const FALLBACK_SKIN: f64 = 0.3;

@@ -1,0 +1,359 @@
+//! Files: trajectories written during a run and read back, and logs of observables.
+//!
+//! | file | write | read |
+//! |---|---|---|
+//! | extended XYZ trajectory ([`xyz`]; OVITO, ASE) | [`XyzWriter`] | [`XyzReader`] |
+//! | LAMMPS text dump ([`lammps_dump`]; OVITO, VMD) | [`LammpsDumpWriter`] | [`LammpsDumpReader`] |
+//! | thermo log: step, time, `kT`, pressure tensor, energies (CSV) | [`ThermoLog`] | pandas, numpy |
+//!
+//! Every writer is also an [`Observer`](crate::simulation::Observer), so that
+//! [`Simulation::run_observed`] writes it on the steps [`every`](crate::simulation::every)
+//! selects. Trajectories are written in particle-id order whatever the engine's internal
+//! (cell-sorted) order, with every number in the shortest decimal form that reads back as the
+//! same `f64` (Rust's `{:?}`), so that reading a frame back gives the state bit for bit; the
+//! readers accept rows in any id order. A [`Frame`] read back holds a [`ParticleSet`] from which
+//! a new simulation can start.
+//!
+//! When data reaches the disk: writers buffer one record (a frame, a CSV row) and hand it to
+//! the operating system when it is complete, so a run that is killed or fails loses at most
+//! the record being written; nothing is synced to the device (the operating system writes it
+//! out within seconds). An error writing a file is [`Error::Io`] naming the file; a file that
+//! cannot be read is [`Error::FileFormat`] naming the file and the line.
+//!
+//! ```
+//! use dpd::io::{XyzReader, XyzWriter};
+//! use dpd::prelude::*;
+//! use dpd::simulation::every;
+//! let b = PeriodicBox::<D3>::cubic(4.0)?;
+//! let mut sim = Simulation::builder(b)
+//!     .particles(ParticleSet::random_fluid(&b, 3.0, 1.0, 7)?)
+//!     .pair_force(SoftRepulsion::new(25.0, 1.0)?)
+//!     .thermostat(DpdThermostat::from_gamma_and_temperature(4.5, 1.0, 1.0, PowerLaw::new(2.0)?)?)
+//!     .time_step(0.04)
+//!     .build()?;
+//! let path = std::env::temp_dir().join(format!("dpd-io-doc-{}.xyz", std::process::id()));
+//! let mut trajectory = every(10, XyzWriter::create(&path)?)?;
+//! sim.run_observed(50, &mut trajectory)?;
+//! drop(trajectory);
+//! let frames = XyzReader::<D3>::open(&path)?.collect::<Result<Vec<_>, _>>()?;
+//! assert_eq!(frames.len(), 5);
+//! assert_eq!(frames[4].step, 50);
+//! assert_eq!(frames[4].particles.len(), 192);
+//! # std::fs::remove_file(&path).ok();
+//! # Ok::<(), dpd::Error>(())
+//! ```
+
+pub mod lammps_dump;
+mod thermo;
+pub mod xyz;
+
+pub use lammps_dump::{LammpsDumpReader, LammpsDumpWriter};
+pub use thermo::ThermoLog;
+pub use xyz::{SpeciesNames, XyzReader, XyzWriter};
+
+use crate::boundary::PeriodicBox;
+use crate::error::Error;
+use crate::particles::ParticleSet;
+use crate::simulation::Simulation;
+use crate::space::Space;
+use std::fmt::Display;
+use std::io::BufRead;
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+
+/// One frame of a trajectory: the particles in id order (particle `k` has id `k`), the box and
+/// the time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame<S: Space> {
+    /// The number of steps taken since the start of the run.
+    pub step: u64,
+    /// The simulated time (DPD time units).
+    pub time: f64,
+    /// The periodic box.
+    pub periodic_box: PeriodicBox<S>,
+    /// Positions, velocities and species in id order: a simulation built from them starts
+    /// where the frame was taken (with the same step count, set separately).
+    pub particles: ParticleSet<S>,
+}
+
+impl<S: Space> Frame<S> {
+    /// The state of `sim` now, in particle-id order.
+    pub fn of<F, T, I>(sim: &Simulation<S, F, T, I>) -> Self {
+        let p = sim.particles();
+        let n = p.len();
+        let mut particles = ParticleSet {
+            positions: vec![S::zero(); n],
+            velocities: vec![S::zero(); n],
+            species: vec![0; n],
+        };
+        for (slot, &id) in p.ids().iter().enumerate() {
+            let id = id as usize;
+            particles.positions[id] = p.positions()[slot];
+            particles.velocities[id] = p.velocities()[slot];
+            particles.species[id] = p.species()[slot];
+        }
+        Self {
+            step: sim.current_step(),
+            time: sim.time(),
+            periodic_box: *sim.periodic_box(),
+            particles,
+        }
+    }
+}
+
+/// The rows of a frame in id order, whatever order the arrays are in: what the writers write.
+pub(crate) struct Rows<'a, S: Space> {
+    pub(crate) step: u64,
+    pub(crate) time: f64,
+    pub(crate) periodic_box: &'a PeriodicBox<S>,
+    positions: &'a [S::Vector],
+    velocities: &'a [S::Vector],
+    species: &'a [u32],
+    /// The array slot of each id.
+    slot_of_id: &'a [usize],
+}
+
+/// A row: id, species, position, velocity.
+pub(crate) type Row<S> = (u32, u32, <S as Space>::Vector, <S as Space>::Vector);
+
+impl<'a, S: Space> Rows<'a, S> {
+    /// The rows of a frame (already in id order; `slot_of_id` is a buffer to reuse).
+    pub(crate) fn of_frame(frame: &'a Frame<S>, slot_of_id: &'a mut Vec<usize>) -> Self {
+        let p = &frame.particles;
+        slot_of_id.clear();
+        slot_of_id.extend(0..p.len());
+        Self {
+            step: frame.step,
+            time: frame.time,
+            periodic_box: &frame.periodic_box,
+            positions: &p.positions,
+            velocities: &p.velocities,
+            species: &p.species,
+            slot_of_id,
+        }
+    }
+
+    /// The rows of a running simulation (in cell order; `slot_of_id` is a buffer to reuse).
+    pub(crate) fn of_simulation<F, T, I>(
+        sim: &'a Simulation<S, F, T, I>,
+        slot_of_id: &'a mut Vec<usize>,
+    ) -> Self {
+        let p = sim.particles();
+        slot_of_id.clear();
+        slot_of_id.resize(p.len(), 0);
+        for (slot, &id) in p.ids().iter().enumerate() {
+            slot_of_id[id as usize] = slot;
+        }
+        Self {
+            step: sim.current_step(),
+            time: sim.time(),
+            periodic_box: sim.periodic_box(),
+            positions: p.positions(),
+            velocities: p.velocities(),
+            species: p.species(),
+            slot_of_id,
+        }
+    }
+
+    pub(crate) fn len(&self) -> usize {
+        self.slot_of_id.len()
+    }
+
+    /// `(id, species, position, velocity)` in id order.
+    pub(crate) fn iter(&self) -> impl Iterator<Item = Row<S>> + '_ {
+        self.slot_of_id.iter().enumerate().map(|(id, &slot)| {
+            (
+                id as u32,
+                self.species[slot],
+                self.positions[slot],
+                self.velocities[slot],
+            )
+        })
+    }
+}
+
+/// The three cell vectors of a box, as 3D vectors (a 2D box gets a third vector of unit length
+/// along z). A sheared box will have tilted vectors here.
+pub(crate) fn cell_vectors<S: Space>(periodic_box: &PeriodicBox<S>) -> [[f64; 3]; 3] {
+    let edges = periodic_box.edges();
+    let mut cell = [[0.0; 3]; 3];
+    for (axis, vector) in cell.iter_mut().enumerate() {
+        vector[axis] = if axis < S::DIM { edges[axis] } else { 1.0 };
+    }
+    cell
+}
+
+/// Rows read from a file, collected in id order: each id must come exactly once.
+pub(crate) struct IdOrderedRows<S: Space> {
+    particles: ParticleSet<S>,
+    seen: Vec<bool>,
+}
+
+impl<S: Space> IdOrderedRows<S> {
+    pub(crate) fn new(count: usize) -> Self {
+        Self {
+            particles: ParticleSet {
+                positions: vec![S::zero(); count],
+                velocities: vec![S::zero(); count],
+                species: vec![0; count],
+            },
+            seen: vec![false; count],
+        }
+    }
+
+    /// Puts the particle with `id` (counted from 0) in its place.
+    pub(crate) fn insert(&mut self, line: &Line<'_>, row: Row<S>) -> Result<(), Error> {
+        let (id, species, position, velocity) = row;
+        let count = self.seen.len();
+        let k = id as usize;
+        match self.seen.get_mut(k) {
+            None => Err(line.error(format!(
+                "particle id {id} is outside the frame's {count} particles"
+            ))),
+            Some(true) => Err(line.error(format!("particle id {id} appears twice"))),
+            Some(seen) => {
+                *seen = true;
+                self.particles.positions[k] = position;
+                self.particles.velocities[k] = velocity;
+                self.particles.species[k] = species;
+                Ok(())
+            }
+        }
+    }
+
+    pub(crate) fn finish(self) -> ParticleSet<S> {
+        self.particles
+    }
+}
+
+/// A text file read line by line, counting lines for the error messages.
+#[derive(Debug)]
+pub(crate) struct Lines<R> {
+    reader: R,
+    path: PathBuf,
+    buffer: String,
+    number: u64,
+}
+
+/// One line of a file, with where it is.
+pub(crate) struct Line<'a> {
+    pub(crate) text: &'a str,
+    number: u64,
+    path: &'a Path,
+}
+
+impl<R: BufRead> Lines<R> {
+    pub(crate) fn new(reader: R, path: PathBuf) -> Self {
+        Self {
+            reader,
+            path,
+            buffer: String::new(),
+            number: 0,
+        }
+    }
+
+    /// The next line without its line ending, or `None` at the end of the file.
+    pub(crate) fn next(&mut self) -> Result<Option<Line<'_>>, Error> {
+        Ok(if self.advance()? {
+            Some(self.current())
+        } else {
+            None
+        })
+    }
+
+    /// The next line, which must exist: `expected` says what it should hold.
+    pub(crate) fn expect(&mut self, expected: impl Display) -> Result<Line<'_>, Error> {
+        if self.advance()? {
+            Ok(self.current())
+        } else {
+            Err(Error::file_format(
+                &self.path,
+                format!(
+                    "line {}: the file ends inside a frame, where {expected} was expected",
+                    self.number + 1
+                ),
+            ))
+        }
+    }
+
+    /// Reads the next line into the buffer; `false` at the end of the file.
+    fn advance(&mut self) -> Result<bool, Error> {
+        self.buffer.clear();
+        let read = self.reader.read_line(&mut self.buffer).map_err(|e| {
+            if e.kind() == std::io::ErrorKind::InvalidData {
+                Error::file_format(
+                    &self.path,
+                    format!("line {}: not UTF-8 text", self.number + 1),
+                )
+            } else {
+                Error::io(&self.path, &e)
+            }
+        })?;
+        if read > 0 {
+            self.number += 1;
+        }
+        Ok(read > 0)
+    }
+
+    fn current(&self) -> Line<'_> {
+        Line {
+            text: self.buffer.trim_end_matches(['\n', '\r']),
+            number: self.number,
+            path: &self.path,
+        }
+    }
+}
+
+impl Line<'_> {
+    /// A [`Error::FileFormat`] about this line.
+    pub(crate) fn error(&self, reason: impl Display) -> Error {
+        Error::file_format(self.path, format!("line {}: {reason}", self.number))
+    }
+
+    /// `token` read as a `T`; `what` names it in the error.
+    pub(crate) fn parse<T: FromStr>(&self, token: &str, what: &str) -> Result<T, Error> {
+        token
+            .parse()
+            .map_err(|_| self.error(format!("cannot read {what} from '{token}'")))
+    }
+
+    /// The whitespace-separated fields, exactly `count` of them.
+    pub(crate) fn fields(&self, count: usize, what: &str) -> Result<Vec<&str>, Error> {
+        let fields: Vec<&str> = self.text.split_whitespace().collect();
+        if fields.len() == count {
+            Ok(fields)
+        } else {
+            Err(self.error(format!(
+                "expected {count} fields ({what}), found {}",
+                fields.len()
+            )))
+        }
+    }
+}
+
+/// Opens `path` for reading, buffered.
+pub(crate) fn open(path: &Path) -> Result<std::io::BufReader<std::fs::File>, Error> {
+    std::fs::File::open(path)
+        .map(std::io::BufReader::new)
+        .map_err(|e| Error::io(path, &e))
+}
+
+/// Creates (or truncates) `path` for writing.
+pub(crate) fn create(path: &Path) -> Result<std::fs::File, Error> {
+    std::fs::File::create(path).map_err(|e| Error::io(path, &e))
+}
+
+/// The vector with the first `S::DIM` of `components`; in 2D the third must be zero.
+pub(crate) fn vector<S: Space>(
+    line: &Line<'_>,
+    components: [f64; 3],
+    what: &str,
+) -> Result<S::Vector, Error> {
+    if S::DIM == 2 && components[2] != 0.0 {
+        return Err(line.error(format!(
+            "the {what} has a z component {} in a 2D frame",
+            components[2]
+        )));
+    }
+    Ok(S::from_components(&components))
+}
