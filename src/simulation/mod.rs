@@ -35,6 +35,9 @@ use serde::{Deserialize, Serialize};
 mod checkpoint;
 pub use checkpoint::{CHECKPOINT_FORMAT_VERSION, Checkpoint};
 
+mod observer;
+pub use observer::{Every, Needs, ObserveFn, Observer, every, observe_fn};
+
 /// The skin used when neither the thermostat nor the initial velocities give a temperature to
 /// choose one from (DPD length units).
 pub const FALLBACK_SKIN: f64 = 0.3;
