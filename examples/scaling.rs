@@ -32,9 +32,13 @@
 //!
 //! Run it on an otherwise idle machine: the default sweep takes several minutes.
 
+#[path = "common/plot.rs"]
+mod plot;
+
 use clap::Parser;
 use dpd::prelude::*;
-use plotters::prelude::*;
+use plot::{Figure, Panel, Series};
+use plotters::prelude::SeriesLabelPosition;
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -320,12 +324,11 @@ impl Csv {
 
 /// The throughput plot: one line per (dimension, threads), log x axis.
 fn plot(points: &[Point], path: &Path) -> Result<(), String> {
-    let draw_error = |e: &dyn std::fmt::Display| format!("cannot draw {}: {e}", path.display());
     // (N, millions of particle-steps per second) for each (dimension, threads).
-    let mut series: BTreeMap<(usize, usize), Vec<(f64, f64)>> = BTreeMap::new();
+    let mut lines: BTreeMap<(usize, usize), Vec<(f64, f64)>> = BTreeMap::new();
     for p in points {
         let xy = (p.particles as f64, p.particle_steps_per_s() / 1e6);
-        series.entry((p.dim, p.threads)).or_default().push(xy);
+        lines.entry((p.dim, p.threads)).or_default().push(xy);
     }
     let (n_min, n_max) = points.iter().fold((f64::INFINITY, 0.0_f64), |(lo, hi), p| {
         let n = p.particles as f64;
@@ -335,64 +338,37 @@ fn plot(points: &[Point], path: &Path) -> Result<(), String> {
         .iter()
         .map(|p| p.particle_steps_per_s() / 1e6)
         .fold(0.0_f64, f64::max);
-
-    let root = SVGBackend::new(path, (960, 600)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| draw_error(&e))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            "dpd scaling: DPD fluid throughput (velocity Verlet)",
-            ("sans-serif", 24),
-        )
-        .margin(20)
-        .x_label_area_size(50)
-        .y_label_area_size(70)
-        .build_cartesian_2d(
-            (n_min / 1.5..n_max * 1.5).log_scale(),
-            0.0..(rate_max * 1.15).max(1e-3),
-        )
-        .map_err(|e| draw_error(&e))?;
-    chart
-        .configure_mesh()
-        .x_desc("particles N")
-        .y_desc("throughput (million particle-steps / s)")
-        .x_label_formatter(&|n| format!("{n:.0e}"))
-        .y_label_formatter(&|r| format!("{r:.1}"))
-        .axis_desc_style(("sans-serif", 18))
-        .draw()
-        .map_err(|e| draw_error(&e))?;
-    for (i, ((dim, threads), line)) in series.into_iter().enumerate() {
-        let color = Palette99::pick(i).to_rgba();
-        let fluid = if dim == 2 {
-            "2D solvent (n = 9)"
-        } else {
-            "3D Groot-Warren (n = 3)"
-        };
-        let plural = if threads == 1 { "" } else { "s" };
-        chart
-            .draw_series(LineSeries::new(line.iter().copied(), color.stroke_width(2)))
-            .map_err(|e| draw_error(&e))?
-            .label(format!("{fluid}, {threads} thread{plural}"))
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-            });
-        chart
-            .draw_series(PointSeries::of_element(
-                line,
-                4,
-                color.filled(),
-                &|c, s, st| Circle::new(c, s, st),
-            ))
-            .map_err(|e| draw_error(&e))?;
+    let series = lines
+        .into_iter()
+        .map(|((dim, threads), points)| {
+            let fluid = if dim == 2 {
+                "2D solvent (n = 9)"
+            } else {
+                "3D Groot-Warren (n = 3)"
+            };
+            let plural = if threads == 1 { "" } else { "s" };
+            Series {
+                label: format!("{fluid}, {threads} thread{plural}"),
+                points,
+                dashed: false,
+                markers: true,
+            }
+        })
+        .collect();
+    Figure {
+        title: "dpd scaling: DPD fluid throughput (velocity Verlet)".to_string(),
+        size: (960, 600),
+        panels: vec![Panel {
+            x_label: "particles N".to_string(),
+            y_label: "throughput (million particle-steps / s)".to_string(),
+            x_range: n_min / 1.5..n_max * 1.5,
+            y_range: 0.0..(rate_max * 1.15).max(1e-3),
+            log_x: true,
+            legend_position: SeriesLabelPosition::LowerRight,
+            series,
+        }],
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 16))
-        .draw()
-        .map_err(|e| draw_error(&e))?;
-    root.present().map_err(|e| draw_error(&e))
+    .draw(path)
 }
 
 fn run(args: Args) -> Result<(), String> {

@@ -149,6 +149,11 @@ fn excess_compressibility_coefficient(d: usize) -> f64 {
 /// let a3 = repulsion_from_compressibility::<D3>(3.0, 1.0, 1.0, WATER_COMPRESSIBILITY)?;
 /// assert!((a2 - 6.3577).abs() < 1e-4); // 57.22 / 9
 /// assert!((a3 - 23.8414).abs() < 1e-4); // 71.52 / 3; Groot and Warren round it to 25
+/// // The state points of figures 6 and 7: a falls as rc^-3 and is proportional to kT.
+/// let fig6 = repulsion_from_compressibility::<D2>(3.0, 2.0, 1.0, WATER_COMPRESSIBILITY)?;
+/// let fig7 = repulsion_from_compressibility::<D2>(9.0, 1.0, 0.25, WATER_COMPRESSIBILITY)?;
+/// assert!((fig6 - 2.3841).abs() < 1e-4); // 57.22 / (3 * 8)
+/// assert!((fig7 - a2 / 4.0).abs() < 1e-12);
 /// # Ok::<(), dpd::Error>(())
 /// ```
 ///

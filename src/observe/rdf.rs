@@ -37,16 +37,22 @@ use std::io::Write;
 /// with a [`CellList`] of cutoff `q_max`, in O(N) per sample for `q_max` well below the box
 /// edge; after the first sample, sampling allocates nothing.
 ///
+/// The paper's 2D solvent (figure 5 at `n = 9`, in a small box): `a` from water's
+/// compressibility (eq 30), `sigma = 3`, `s = 1/2`, `kT = 1`, `rc = 1`.
+///
 /// ```
 /// use dpd::observe::RadialDistribution;
+/// use dpd::params::{WATER_COMPRESSIBILITY, repulsion_from_compressibility};
 /// use dpd::prelude::*;
+/// let a = repulsion_from_compressibility::<D2>(9.0, 1.0, 1.0, WATER_COMPRESSIBILITY)?; // 6.36
 /// let b = PeriodicBox::<D2>::cubic(6.0)?;
 /// let mut sim = Simulation::builder(b)
 ///     .particles(ParticleSet::random_fluid(&b, 9.0, 1.0, 3)?)
-///     .pair_force(SoftRepulsion::new(57.23 / 9.0, 1.0)?)
+///     .pair_force(SoftRepulsion::new(a, 1.0)?)
 ///     .thermostat(DpdThermostat::from_sigma_and_temperature(3.0, 1.0, 1.0, PowerLaw::new(0.5)?)?)
 ///     .time_step(0.01)
 ///     .build()?;
+/// sim.run(100)?; // from random positions to the fluid's structure
 /// let mut rdf = RadialDistribution::new(sim.periodic_box(), 3.0, 0.05)?; // q_max = 3, dq = 0.05
 /// for _ in 0..20 {
 ///     sim.run(10)?;
@@ -58,6 +64,9 @@ use std::io::Write;
 /// assert!((bins[0].0 - 0.025).abs() < 1e-12);
 /// let tail: f64 = bins[40..].iter().map(|&(_, g)| g).sum::<f64>() / 20.0; // q in [2, 3)
 /// assert!((tail - 1.0).abs() < 0.1);
+/// // The exclusion zone: fewer neighbours than in an ideal gas at q -> 0 (about 0.35 in the
+/// // paper and in long runs), none missing beyond the first shell.
+/// assert!(bins[0].1 > 0.1 && bins[0].1 < 0.7);
 /// let mut csv = Vec::new();
 /// rdf.write_csv(&mut csv).unwrap();
 /// assert!(String::from_utf8(csv).unwrap().starts_with("q,g\n0.025,"));

@@ -1,0 +1,64 @@
+//! What the figure examples share: the output folder option, the CSV tables, the plot
+//! (`plot.rs`) and the exit convention. The simulated figures also share the RDF sweep
+//! (`rdf_sweep.rs`, included by those examples only).
+
+pub mod plot;
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// The output option of every figure.
+#[derive(clap::Args, Debug)]
+pub struct OutputArgs {
+    /// Folder for the CSV and PNG files (created if missing).
+    #[arg(long, default_value = "target/figures")]
+    pub out: PathBuf,
+}
+
+impl OutputArgs {
+    /// The path of `file_name` in the output folder, creating the folder.
+    pub fn path(&self, file_name: &str) -> Result<PathBuf, String> {
+        std::fs::create_dir_all(&self.out)
+            .map_err(|e| format!("cannot create {}: {e}", self.out.display()))?;
+        Ok(self.out.join(file_name))
+    }
+}
+
+/// Writes a table as CSV: the header, then row `i` holds `columns[k][i]` for every column
+/// (all columns have the length of the first).
+pub fn write_csv(path: &Path, header: &[String], columns: &[Vec<f64>]) -> Result<(), String> {
+    let fail = |e: std::io::Error| format!("cannot write {}: {e}", path.display());
+    let mut file = BufWriter::new(File::create(path).map_err(fail)?);
+    writeln!(file, "{}", header.join(",")).map_err(fail)?;
+    let rows = columns.first().map_or(0, Vec::len);
+    for row in 0..rows {
+        let cells: Vec<String> = columns.iter().map(|c| cell(c[row])).collect();
+        writeln!(file, "{}", cells.join(",")).map_err(fail)?;
+    }
+    file.flush().map_err(fail)
+}
+
+/// A number with six decimals and no trailing zeros (`0.01`, `57.219381`, `12500`): more than
+/// the statistics resolve, and a third of the shortest round-trip form's size.
+fn cell(x: f64) -> String {
+    let text = format!("{x:.6}");
+    if text.contains('.') {
+        text.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        text
+    }
+}
+
+/// The examples' exit convention: an error becomes one `error: ...` line on stderr and exit
+/// code 1.
+pub fn exit(result: Result<(), String>) -> ExitCode {
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(message) => {
+            eprintln!("error: {message}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,399 @@
+//! The RDF sweep of figures 5-7: the paper's 2D solvent at several state points, one radial
+//! distribution function each, written as one CSV and one PNG.
+//!
+//! Every state point is the paper's section 5 solvent: box 20 x 20, `sigma = 3`,
+//! `w_D = (1 - r/rc)^(1/2)`, `m = 1`, plain velocity Verlet, and the repulsion `a` of eq 30
+//! ([`params::WATER_COMPRESSIBILITY`]) at that point's `n`, `rc` and `kT`, so that every fluid
+//! has water's compressibility. It starts from random positions, equilibrates, then samples
+//! `g(q)` (eq 39) and the kinetic temperature at fixed time intervals.
+//!
+//! Default run (about a minute per figure on two cores): `dt = min(0.01, 0.34 / zeta)`, where
+//! `zeta = n gamma [w_D]_R / (2 m)` is the kinetic-theory friction rate of a particle (the
+//! friction that limits the step; 0.34 is `zeta dt` of the reference solvent `n = 9, rc = 1,
+//! kT = 1` at `dt = 0.01`, whose temperature is then within 0.3% of `kT`), a particle-step
+//! budget per curve, and a coarser `dq` than the paper's. `--full` uses the paper's `dt =
+//! 0.001` and `dq`, 20 000 equilibration steps and 300 000 sampled steps per curve (the
+//! length of the paper's runs, section 5).
+
+use crate::common::plot::{Figure, Panel, Series};
+use crate::common::{OutputArgs, write_csv};
+use dpd::observe::{RadialDistribution, TimeSeries};
+use dpd::params;
+use dpd::prelude::*;
+use indicatif::{ProgressBar, ProgressStyle};
+use plotters::prelude::SeriesLabelPosition;
+
+/// Box edge, noise amplitude and dissipative weight exponent of the paper's solvent.
+const EDGE: f64 = 20.0;
+const SIGMA: f64 = 3.0;
+const S: f64 = 0.5;
+/// The largest default time step, and the largest `zeta dt` (see the module docs).
+const MAX_TIME_STEP: f64 = 0.01;
+const MAX_FRICTION_STEP: f64 = 0.34;
+/// Default: particle-steps per curve (sampled part), in units of the reference solvent's cost
+/// per particle; equilibration is a quarter of that, and at least this much time.
+const DEFAULT_BUDGET: f64 = 1.5e7;
+const MIN_EQUILIBRATION_TIME: f64 = 5.0;
+/// `--full`: the paper's time step, and the steps of each curve.
+const FULL_TIME_STEP: f64 = 0.001;
+const FULL_EQUILIBRATION_STEPS: u64 = 20_000;
+const FULL_SAMPLED_STEPS: u64 = 300_000;
+/// Time between two samples (DPD time units): several velocity relaxation times (`1 / zeta`
+/// is 0.03 at `n = 9`), so that successive samples differ. The structure decorrelates more
+/// slowly still; the block error of [`Curve::estimate`] allows for that.
+const SAMPLE_INTERVAL_TIME: f64 = 0.2;
+/// `g` at small `q` is the pooled `g` of the pairs closer than this (DPD length units).
+const SMALL_Q: f64 = 0.05;
+/// Blocks for the error of a time average.
+const BLOCKS: usize = 16;
+/// The `g` whose first crossing is reported as the exclusion radius.
+const HALF: f64 = 0.5;
+
+/// The options of the simulated figures.
+#[derive(clap::Args, Debug)]
+pub struct RunArgs {
+    #[command(flatten)]
+    pub output: OutputArgs,
+    /// The paper's statistics: dt = 0.001, its dq, 300 000 sampled steps per curve (long).
+    #[arg(long)]
+    pub full: bool,
+    /// Seed of the initial state and of the noise (each curve adds its index).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Threads (default: all cores, or RAYON_NUM_THREADS).
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+/// A state point: number density `n` (per unit area), cutoff `rc`, temperature `kT`.
+#[derive(Debug, Clone, Copy)]
+pub struct StatePoint {
+    pub density: f64,
+    pub rc: f64,
+    pub kt: f64,
+}
+
+/// One figure: its state points and how to name and bin their curves.
+pub struct Sweep {
+    /// The file stem, e.g. `fig05_rdf_density`.
+    pub file: &'static str,
+    pub title: &'static str,
+    pub points: Vec<StatePoint>,
+    /// The parameter that varies, as `(CSV column suffix, legend text)`, e.g.
+    /// `("n3", "n = 3")`.
+    pub name: fn(&StatePoint) -> (String, String),
+    /// The largest `q` sampled (DPD length units).
+    pub q_max: f64,
+    /// The bin width of the default run and of `--full` (the paper's).
+    pub dq: (f64, f64),
+}
+
+/// What a curve measured.
+struct Curve {
+    point: StatePoint,
+    repulsion: f64,
+    dt: f64,
+    sampled_steps: u64,
+    q: Vec<f64>,
+    g: Vec<f64>,
+    temperature: TimeSeries,
+    small_q: TimeSeries,
+}
+
+/// The number of steps of a curve: (equilibration, sampled, between samples).
+struct Schedule {
+    dt: f64,
+    equilibration: u64,
+    sampled: u64,
+    interval: u64,
+}
+
+impl Schedule {
+    fn new(point: &StatePoint, full: bool) -> Result<Self, Error> {
+        let dt = if full {
+            FULL_TIME_STEP
+        } else {
+            // zeta = kT / (m D) with the kinetic-theory D of the 2D fluid.
+            let gamma = params::gamma_from_sigma(SIGMA, point.kt)?;
+            let diffusivity =
+                params::kinetic_diffusivity::<D2>(point.density, point.rc, point.kt, gamma, S)?;
+            let zeta = point.kt / diffusivity;
+            MAX_TIME_STEP.min(MAX_FRICTION_STEP / zeta)
+        };
+        let interval = ((SAMPLE_INTERVAL_TIME / dt).round() as u64).max(1);
+        let (equilibration, sampled) = if full {
+            (FULL_EQUILIBRATION_STEPS, FULL_SAMPLED_STEPS)
+        } else {
+            // The pair work per particle grows as n rc^2; 9 is the reference solvent's.
+            let particles = point.density * EDGE * EDGE;
+            let cost = (point.density * point.rc * point.rc / 9.0).max(1.0);
+            let sampled = (DEFAULT_BUDGET / (particles * cost)) as u64;
+            let equilibration = (sampled / 4).max((MIN_EQUILIBRATION_TIME / dt) as u64);
+            (equilibration, sampled)
+        };
+        // Whole sampling intervals only.
+        let sampled = sampled.div_ceil(interval) * interval;
+        Ok(Self {
+            dt,
+            equilibration,
+            sampled,
+            interval,
+        })
+    }
+}
+
+/// Builds, equilibrates and samples one state point.
+fn run_curve(
+    point: StatePoint,
+    schedule: &Schedule,
+    sweep: &Sweep,
+    args: &RunArgs,
+    seed: u64,
+    bar: &ProgressBar,
+) -> Result<Curve, Error> {
+    let repulsion = params::repulsion_from_compressibility::<D2>(
+        point.density,
+        point.rc,
+        point.kt,
+        params::WATER_COMPRESSIBILITY,
+    )?;
+    let periodic_box = PeriodicBox::<D2>::cubic(EDGE)?;
+    let builder = Simulation::builder(periodic_box)
+        .particles(ParticleSet::random_fluid(
+            &periodic_box,
+            point.density,
+            point.kt,
+            seed,
+        )?)
+        .pair_force(SoftRepulsion::new(repulsion, point.rc)?)
+        .thermostat(DpdThermostat::from_sigma_and_temperature(
+            SIGMA,
+            point.kt,
+            point.rc,
+            PowerLaw::new(S)?,
+        )?)
+        .integrator(VelocityVerlet::new())
+        .time_step(schedule.dt)
+        .seed(seed);
+    let mut sim = match args.threads {
+        Some(threads) => builder.threads(threads),
+        None => builder,
+    }
+    .build()?;
+    let dq = if args.full { sweep.dq.1 } else { sweep.dq.0 };
+    let mut rdf = RadialDistribution::new(&periodic_box, sweep.q_max, dq)?;
+    // One bin [0, SMALL_Q), cleared every sample: a time series of g at small q, for its error.
+    let mut small = RadialDistribution::new(&periodic_box, SMALL_Q, SMALL_Q)?;
+    let mut remaining = schedule.equilibration;
+    while remaining > 0 {
+        let chunk = remaining.min(schedule.interval.max(100));
+        sim.run(chunk)?;
+        bar.inc(chunk);
+        remaining -= chunk;
+    }
+    let (mut temperature, mut small_q) = (TimeSeries::new(), TimeSeries::new());
+    for _ in 0..schedule.sampled / schedule.interval {
+        sim.run(schedule.interval)?;
+        bar.inc(schedule.interval);
+        rdf.sample(&sim)?;
+        small.sample(&sim)?;
+        small_q.push(small.g()?[0]);
+        small.clear();
+        temperature.push(sim.kinetic_temperature());
+    }
+    Ok(Curve {
+        point,
+        repulsion,
+        dt: schedule.dt,
+        sampled_steps: schedule.sampled,
+        q: rdf.q(),
+        g: rdf.g()?,
+        temperature,
+        small_q,
+    })
+}
+
+impl Curve {
+    /// The exclusion radius, the first `q` where `g` reaches 1/2 (linear between bin
+    /// centres; 0 when the first bin is already there, NaN when no bin is), and the first
+    /// maximum `(q, g)` (the largest `g` below `1.5 rc`, where the first shell of neighbours
+    /// lies).
+    fn landmarks(&self) -> (f64, (f64, f64)) {
+        let half = self
+            .q
+            .windows(2)
+            .zip(self.g.windows(2))
+            .find(|(_, g)| g[1] >= HALF)
+            .map_or(f64::NAN, |(q, g)| {
+                if g[0] >= HALF {
+                    0.0
+                } else {
+                    q[0] + (q[1] - q[0]) * (HALF - g[0]) / (g[1] - g[0])
+                }
+            });
+        let peak = self
+            .q
+            .iter()
+            .zip(&self.g)
+            .filter(|(q, _)| **q <= 1.5 * self.point.rc)
+            .fold(
+                (0.0, 0.0),
+                |best, (&q, &g)| if g > best.1 { (q, g) } else { best },
+            );
+        (half, peak)
+    }
+
+    /// `mean +- standard error` of a series, the error from [`BLOCKS`] contiguous block
+    /// means: blocks as long as the correlation time or longer give an honest error with
+    /// `BLOCKS - 1` degrees of freedom, where a full blocking analysis would refuse a short
+    /// default run.
+    fn estimate(series: &TimeSeries) -> Result<(f64, f64), Error> {
+        let block = (series.len() / BLOCKS).max(1);
+        let means: TimeSeries = series
+            .samples()
+            .chunks_exact(block)
+            .map(|b| b.iter().sum::<f64>() / block as f64)
+            .collect();
+        let error = (means.variance()? / means.len() as f64).sqrt();
+        Ok((means.mean()?, error))
+    }
+
+    fn summary(&self, legend: &str) -> Result<(String, Vec<f64>), Error> {
+        let (kt, kt_error) = Self::estimate(&self.temperature)?;
+        let (g0, g0_error) = Self::estimate(&self.small_q)?;
+        let (half, (q_peak, g_peak)) = self.landmarks();
+        let p = self.point;
+        let line = format!(
+            "{legend}: n={} rc={} kT={} a={:.4} dt={:.5} sampled_steps={} \
+             measured kT={kt:.4}+-{kt_error:.4} g(q<{SMALL_Q})={g0:.3}+-{g0_error:.3} \
+             q(g=1/2)={half:.3} (= {:.3} rc) first peak g={g_peak:.3} at q={q_peak:.3}",
+            p.density,
+            p.rc,
+            p.kt,
+            self.repulsion,
+            self.dt,
+            self.sampled_steps,
+            half / p.rc,
+        );
+        let row = vec![
+            p.density,
+            p.rc,
+            p.kt,
+            self.repulsion,
+            self.dt,
+            self.sampled_steps as f64,
+            kt,
+            kt_error,
+            g0,
+            g0_error,
+            half,
+            q_peak,
+            g_peak,
+        ];
+        Ok((line, row))
+    }
+}
+
+/// The header of the per-curve summary CSV.
+const SUMMARY_HEADER: [&str; 13] = [
+    "n",
+    "rc",
+    "kT",
+    "a",
+    "dt",
+    "sampled_steps",
+    "kT_measured",
+    "kT_error",
+    "g_small_q",
+    "g_small_q_error",
+    "q_g_reaches_half",
+    "q_first_peak",
+    "g_first_peak",
+];
+
+/// Runs every curve of `sweep`, prints one summary line each, and writes `FILE.csv` (header
+/// `q,g_<name>,...`), `FILE_summary.csv` and `FILE.png` into the output folder.
+pub fn run(sweep: &Sweep, args: &RunArgs) -> Result<(), String> {
+    let csv_path = args.output.path(&format!("{}.csv", sweep.file))?;
+    let summary_path = args.output.path(&format!("{}_summary.csv", sweep.file))?;
+    let png_path = args.output.path(&format!("{}.png", sweep.file))?;
+    let schedules = sweep
+        .points
+        .iter()
+        .map(|p| Schedule::new(p, args.full))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| e.to_string())?;
+    let total: u64 = schedules.iter().map(|s| s.equilibration + s.sampled).sum();
+    let bar = ProgressBar::new(total).with_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {percent}% eta {eta}")
+            .map_err(|e| e.to_string())?
+            .progress_chars("=> "),
+    );
+    let mut header = vec!["q".to_string()];
+    let mut columns = Vec::new();
+    let mut series = Vec::new();
+    let mut summary_rows = Vec::new();
+    for (index, (point, schedule)) in sweep.points.iter().zip(&schedules).enumerate() {
+        let (column, legend) = (sweep.name)(point);
+        bar.set_message(legend.clone());
+        let seed = args.seed + index as u64;
+        let curve = run_curve(*point, schedule, sweep, args, seed, &bar)
+            .map_err(|e| format!("{legend}: {e}"))?;
+        let (line, row) = curve.summary(&legend).map_err(|e| e.to_string())?;
+        // The bar prints above itself while it shows, and not at all when it is hidden.
+        if bar.is_hidden() {
+            println!("{line}");
+        } else {
+            bar.println(&line);
+        }
+        summary_rows.push(row);
+        if columns.is_empty() {
+            columns.push(curve.q.clone());
+        }
+        header.push(format!("g_{column}"));
+        series.push(Series {
+            label: legend,
+            points: curve
+                .q
+                .iter()
+                .copied()
+                .zip(curve.g.iter().copied())
+                .collect(),
+            dashed: false,
+            markers: false,
+        });
+        columns.push(curve.g);
+    }
+    bar.finish_and_clear();
+    write_csv(&csv_path, &header, &columns)?;
+    let summary_columns: Vec<Vec<f64>> = (0..SUMMARY_HEADER.len())
+        .map(|k| summary_rows.iter().map(|row| row[k]).collect())
+        .collect();
+    write_csv(
+        &summary_path,
+        &SUMMARY_HEADER.map(String::from),
+        &summary_columns,
+    )?;
+    let g_max = columns[1..].iter().flatten().copied().fold(1.0, f64::max);
+    Figure {
+        title: sweep.title.to_string(),
+        size: (800, 560),
+        panels: vec![Panel {
+            x_label: "pair separation q (DPD length units)".to_string(),
+            y_label: "radial distribution function g(q)".to_string(),
+            x_range: 0.0..sweep.q_max,
+            y_range: 0.0..(g_max * 1.1),
+            log_x: false,
+            legend_position: SeriesLabelPosition::LowerRight,
+            series,
+        }],
+    }
+    .draw(&png_path)?;
+    println!(
+        "wrote {}, {} and {}",
+        csv_path.display(),
+        summary_path.display(),
+        png_path.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,204 @@
+//! The trends of the paper's figures 2-7, asserted on the analytic formulas and on small seeded
+//! runs of its 2D solvent (sigma = 3, s = 1/2, a from water's compressibility, eq 30).
+//!
+//! The simulated tests measure `g` at small separation, the pooled RDF of the pairs closer than
+//! `0.1 rc`, once per sample, and take its mean and the standard error of 16 block means; each
+//! asserts a difference (or its absence) with a margin of several combined standard errors,
+//! derived in the test's comment from runs with three seeds.
+
+use dpd::observe::{RadialDistribution, TimeSeries};
+use dpd::params::{self, WATER_COMPRESSIBILITY};
+use dpd::prelude::*;
+
+/// Box edge of the trend runs (6 x 6: at least 2 rc for the rc = 1.5 run).
+const EDGE: f64 = 6.0;
+const SIGMA: f64 = 3.0;
+const S: f64 = 0.5;
+/// Blocks per run for the error of the mean.
+const BLOCKS: usize = 16;
+
+/// `g(q < 0.1 rc)` of the 2D solvent at `(n, rc, kT)`: (mean, standard error).
+///
+/// The time step is that of the figure examples: `min(0.01, 0.34 / zeta)`, with `zeta` the
+/// kinetic-theory friction rate, so that every state point has the reference solvent's
+/// `zeta dt` (its temperature within 0.3% of kT).
+///
+/// It runs `samples * interval` steps after a fifth of that for equilibration; the sampled
+/// stretch must be long against the correlation time of `g`, which grows as the diffusion
+/// slows (at low kT and at large rc).
+fn small_q_rdf(
+    density: f64,
+    rc: f64,
+    kt: f64,
+    samples: u64,
+    interval: u64,
+    seed: u64,
+) -> (f64, f64) {
+    let gamma = params::gamma_from_sigma(SIGMA, kt).unwrap();
+    let zeta = kt / params::kinetic_diffusivity::<D2>(density, rc, kt, gamma, S).unwrap();
+    let dt = 0.01_f64.min(0.34 / zeta);
+    let a = params::repulsion_from_compressibility::<D2>(density, rc, kt, WATER_COMPRESSIBILITY)
+        .unwrap();
+    let b = PeriodicBox::<D2>::cubic(EDGE).unwrap();
+    let mut sim = Simulation::builder(b)
+        .particles(ParticleSet::random_fluid(&b, density, kt, seed).unwrap())
+        .pair_force(SoftRepulsion::new(a, rc).unwrap())
+        .thermostat(
+            DpdThermostat::from_sigma_and_temperature(SIGMA, kt, rc, PowerLaw::new(S).unwrap())
+                .unwrap(),
+        )
+        .time_step(dt)
+        .seed(seed)
+        .build()
+        .unwrap();
+    sim.run(samples * interval / 5).unwrap();
+    let mut rdf = RadialDistribution::new(&b, 0.1 * rc, 0.1 * rc).unwrap();
+    let mut series = TimeSeries::new();
+    for _ in 0..samples {
+        sim.run(interval).unwrap();
+        rdf.sample(&sim).unwrap();
+        series.push(rdf.g().unwrap()[0]);
+        rdf.clear();
+    }
+    // The error from BLOCKS contiguous block means (BLOCKS - 1 degrees of freedom): each block
+    // spans 600 steps or more, longer than the correlation time of g at small q, which the
+    // blocking analysis of longer runs puts at 100-300 steps for these state points.
+    let block = series.len() / BLOCKS;
+    let means: TimeSeries = series
+        .samples()
+        .chunks_exact(block)
+        .map(|b| b.iter().sum::<f64>() / block as f64)
+        .collect();
+    let mean = means.mean().unwrap();
+    let error = (means.variance().unwrap() / BLOCKS as f64).sqrt();
+    eprintln!("n={density} rc={rc} kT={kt} seed={seed}: g(q<0.1 rc) = {mean:.4} +- {error:.4}");
+    (mean, error)
+}
+
+/// The number of combined standard errors `(b - a) / sqrt(se_a^2 + se_b^2)`.
+fn separation(a: (f64, f64), b: (f64, f64)) -> f64 {
+    (b.0 - a.0) / (a.1 * a.1 + b.1 * b.1).sqrt()
+}
+
+/// Figure 5: the exclusion zone shrinks as n grows at fixed rc, so g(q < 0.1) grows with n.
+#[test]
+fn small_q_rdf_grows_with_density() {
+    // Measured with seeds 1, 2, 3: g = 0.030-0.038 at n = 3, 0.254-0.268 at n = 6 and
+    // 0.444-0.452 at n = 9, each +- 0.004-0.009 (the seed-to-seed spread, 0.004-0.007, agrees),
+    // so successive differences are 20-35 combined standard errors. Asserting 8 leaves room
+    // for another seed or noise stream and still fails if the trend were a third as strong.
+    let g: Vec<_> = [3.0, 6.0, 9.0]
+        .map(|n| small_q_rdf(n, 1.0, 1.0, 480, 5, 1))
+        .into();
+    for pair in g.windows(2) {
+        let z = separation(pair[0], pair[1]);
+        assert!(
+            z > 8.0,
+            "g at small q must grow with n: {pair:?}, {z:.1} SE"
+        );
+    }
+}
+
+/// Figure 6: the exclusion zone shrinks in units of rc as rc grows at fixed n.
+#[test]
+fn small_q_rdf_grows_with_cutoff() {
+    // Measured with seeds 1, 2, 3: g(q < 0.1 rc) = 0.030-0.038 at rc = 1 and 0.320-0.332 at
+    // rc = 1.5 (+- 0.007-0.010), about 25 combined standard errors apart; asserting 8 is safe.
+    // (g(q / rc) depends on n and rc only through n rc^2 at water's compressibility, so rc = 1.5
+    // at n = 3 is n = 6.75 at rc = 1, between the n = 6 and n = 9 values above.)
+    let narrow = small_q_rdf(3.0, 1.0, 1.0, 480, 5, 1);
+    let wide = small_q_rdf(3.0, 1.5, 1.0, 480, 20, 1);
+    let z = separation(narrow, wide);
+    assert!(
+        z > 8.0,
+        "g at small q/rc must grow with rc: {narrow:?} {wide:?}, {z:.1} SE"
+    );
+}
+
+/// Figure 7: at water's compressibility, a is proportional to kT, so the Boltzmann factor
+/// exp(-U/kT) and with it the equilibrium RDF do not depend on kT at all; only the time-step
+/// error could. So kT = 1 and kT = 0.5 must agree within the noise, and the difference must
+/// be small against the effect of n.
+#[test]
+fn small_q_rdf_hardly_depends_on_temperature() {
+    // Measured with seeds 1, 2, 3: kT = 1 gives 0.444-0.452, kT = 0.5 gives 0.440-0.453, each
+    // +- 0.006-0.009; the differences are -1.0, +0.3 and +0.6 combined standard errors. With 15
+    // degrees of freedom per error, |t| > 5 has a probability near 1e-4 without an effect. The
+    // density effect n = 6 -> 9 is about 0.19, and a kT effect above a quarter of the smaller
+    // 0.15 would contradict the paper's "little effect".
+    let warm = small_q_rdf(9.0, 1.0, 1.0, 480, 5, 2);
+    let cold = small_q_rdf(9.0, 1.0, 0.5, 480, 30, 2);
+    let z = separation(warm, cold).abs();
+    assert!(
+        z < 5.0,
+        "kT must not change g at small q: {warm:?} {cold:?}, {z:.1} SE"
+    );
+    assert!((warm.0 - cold.0).abs() < 0.25 * 0.15, "{warm:?} {cold:?}");
+}
+
+/// Figures 2 and 3: a_eff (eq 38) and a_ij (eq 30) both fall as n or rc grows, and a_eff falls
+/// as 1/(n rc^2) once the dissipative viscosity dominates (the paper's section 4.2).
+#[test]
+fn particle_size_falls_with_density_and_cutoff() {
+    let size = |n: f64, rc: f64, kt: f64| params::solvent_particle_size(n, rc, kt, SIGMA, S, 1.0);
+    let repulsion = |n: f64, rc: f64, kt: f64| {
+        params::repulsion_from_compressibility::<D2>(n, rc, kt, WATER_COMPRESSIBILITY)
+    };
+    // a_eff = A n / (B + C n^2) peaks at n = sqrt(B / C) = 1.12 for the paper's parameters
+    // (m = kT = rc = 1, sigma = 3) and falls beyond; figure 2's n >= 2 is past the peak.
+    let peak = (315.0 * 51975.0 / (64.0 * 256.0 * std::f64::consts::PI.powi(2) * 81.0)).sqrt();
+    assert!((peak - 1.1180).abs() < 1e-4, "{peak}");
+    assert!(size(peak - 0.01, 1.0, 1.0).unwrap() < size(peak, 1.0, 1.0).unwrap());
+    for i in 0..90 {
+        let (n, next_n) = (1.2 + 0.1 * i as f64, 1.3 + 0.1 * i as f64);
+        assert!(size(next_n, 1.0, 1.0).unwrap() < size(n, 1.0, 1.0).unwrap());
+        assert!(repulsion(next_n, 1.0, 1.0).unwrap() < repulsion(n, 1.0, 1.0).unwrap());
+        let (rc, next_rc) = (1.0 + i as f64 / 30.0, 1.0 + (i + 1) as f64 / 30.0);
+        assert!(size(4.0, next_rc, 1.0).unwrap() < size(4.0, rc, 1.0).unwrap());
+        assert!(repulsion(4.0, next_rc, 1.0).unwrap() < repulsion(4.0, rc, 1.0).unwrap());
+    }
+    // Large n rc^4: a_eff n rc^2 -> 56320 pi / (64 * 256 pi^2) = 3.4375 / pi.
+    let limit = 3.4375 / std::f64::consts::PI;
+    let scaled = size(9.0, 4.0, 1.0).unwrap() * 9.0 * 16.0;
+    assert!(
+        (scaled / limit - 1.0).abs() < 1e-3,
+        "{scaled} against {limit}"
+    );
+}
+
+/// Figure 4: with kT, a_ij grows (proportionally) while a_eff falls, weakly.
+#[test]
+fn particle_size_against_temperature() {
+    let size = |kt: f64| params::solvent_particle_size(4.0, 1.0, kt, SIGMA, S, 1.0).unwrap();
+    let repulsion = |kt: f64| {
+        params::repulsion_from_compressibility::<D2>(4.0, 1.0, kt, WATER_COMPRESSIBILITY).unwrap()
+    };
+    for i in 0..70 {
+        let (kt, next) = (0.25 + 0.025 * i as f64, 0.275 + 0.025 * i as f64);
+        assert!(size(next) < size(kt));
+        assert!((repulsion(next) / repulsion(kt) - next / kt).abs() < 1e-12);
+    }
+    // docs/physics.md: 0.2732 at kT = 0.25 and 0.2537 at kT = 1, a 7% change for a factor 4.
+    assert!((size(0.25) - 0.2732).abs() < 1e-4 && (size(1.0) - 0.2537).abs() < 1e-4);
+}
+
+/// Eqs 30 and 31 against the paper's printed constants 57.23 and 71.54: exact to their
+/// rounding with Groot and Warren's unrounded kappa^-1 = 15.9835, and within 0.03% with the
+/// paper's stated 15.98 (the crate's default).
+#[test]
+fn repulsion_matches_the_papers_constants() {
+    for (n, rc, kt) in [(3.0, 1.0, 1.0), (9.0, 1.0, 0.25), (3.0, 4.0, 1.0)] {
+        let scale = n * rc * rc * rc / kt;
+        let exact = params::repulsion_from_compressibility::<D2>(n, rc, kt, 15.9835).unwrap();
+        assert!((exact * scale - 57.23).abs() <= 0.005, "{}", exact * scale);
+        let water =
+            params::repulsion_from_compressibility::<D2>(n, rc, kt, WATER_COMPRESSIBILITY).unwrap();
+        assert!(
+            (water * scale / 57.23 - 1.0).abs() < 3e-4,
+            "{}",
+            water * scale
+        );
+        let exact_3d = params::repulsion_from_compressibility::<D3>(n, rc, kt, 15.9835).unwrap();
+        assert!((exact_3d * scale * rc - 71.54).abs() <= 0.005);
+    }
+}
