@@ -14,7 +14,7 @@
 //!
 //! With `--rdf-out FILE` it also samples the radial distribution function of all particles
 //! (eq 39) every 10 timed steps, with `q_max = min(3 rc, L/2)` and `dq = 0.01` (the paper's bin
-//! width), and writes it to `FILE` as CSV with the header `q,g`. The time spent sampling it is
+//! width), and writes it to `FILE` as CSV (a `#` line naming it, then the header `q,g`). The time spent sampling it is
 //! measured separately and left out of the throughput.
 //!
 //! With `--save FILE` it writes a checkpoint of the final state (atomically). With
@@ -104,7 +104,7 @@ struct Args {
     /// Verlet-list skin (tuning only; default: chosen from kT and dt).
     #[arg(long)]
     skin: Option<f64>,
-    /// Write the time-averaged radial distribution function here (CSV, header `q,g`).
+    /// Write the time-averaged radial distribution function here (CSV: a `#` line, then `q,g`).
     #[arg(long)]
     rdf_out: Option<PathBuf>,
     /// Write a checkpoint of the final state here (after --equil and --steps).

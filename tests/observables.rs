@@ -282,10 +282,16 @@ fn handmade_histogram<S: Space>() {
     all.write_csv(&mut csv).unwrap();
     let text = String::from_utf8(csv).unwrap();
     let lines: Vec<&str> = text.lines().collect();
-    assert_eq!(lines.len(), 9);
-    assert_eq!(lines[0], "q,g");
-    assert_eq!(lines[1], "0.125,0");
-    let row: Vec<f64> = lines[7].split(',').map(|x| x.parse().unwrap()).collect();
+    assert_eq!(lines.len(), 10);
+    assert!(lines[0].starts_with("# dpd radial distribution function: dimension="));
+    assert!(
+        lines[0].contains(" pair=all dq=0.25 q_max=2 samples="),
+        "{}",
+        lines[0]
+    );
+    assert_eq!(lines[1], "q,g");
+    assert_eq!(lines[2], "0.125,0");
+    let row: Vec<f64> = lines[8].split(',').map(|x| x.parse().unwrap()).collect();
     assert_eq!(row, vec![1.625, all.g().unwrap()[6]]);
 }
 

@@ -69,7 +69,9 @@ use std::io::Write;
 /// assert!(bins[0].1 > 0.1 && bins[0].1 < 0.7);
 /// let mut csv = Vec::new();
 /// rdf.write_csv(&mut csv).unwrap();
-/// assert!(String::from_utf8(csv).unwrap().starts_with("q,g\n0.025,"));
+/// let csv = String::from_utf8(csv).unwrap();
+/// assert!(csv.starts_with("# dpd radial distribution function: dimension=2 pair=all dq=0.05"));
+/// assert!(csv.lines().nth(1) == Some("q,g"));
 /// # Ok::<(), dpd::Error>(())
 /// ```
 #[derive(Debug, Clone)]
@@ -315,13 +317,31 @@ impl<S: Space> RadialDistribution<S> {
         Ok(self.q().into_iter().zip(self.g()?).collect())
     }
 
-    /// Writes the RDF as CSV: the header `q,g`, then one row per bin (`q` at the bin centre).
+    /// Writes the RDF as CSV: a comment line naming what it is of, as
+    /// `# dpd radial distribution function: dimension=2 pair=all dq=0.01 q_max=3 samples=500`
+    /// (`pair=0-1` for [`between`](Self::between)`(0, 1)`), the header `q,g`, then one row per
+    /// bin (`q` at the bin centre, DPD length units). Read it with
+    /// `pandas.read_csv(path, comment="#")` or `numpy.loadtxt(path, delimiter=",", skiprows=2)`,
+    /// as the [`ThermoLog`](crate::io::ThermoLog).
     ///
     /// # Errors
     /// The writer's I/O errors; an RDF without samples gives an [`std::io::Error`] of kind
     /// `Other` wrapping the [`Error::Observable`] of [`g`](Self::g).
     pub fn write_csv<W: Write>(&self, mut writer: W) -> std::io::Result<()> {
         let bins = self.bins().map_err(std::io::Error::other)?;
+        let pair = match self.pair {
+            Some((a, b)) => format!("{a}-{b}"),
+            None => "all".to_string(),
+        };
+        writeln!(
+            writer,
+            "# dpd radial distribution function: dimension={} pair={pair} dq={} q_max={} \
+             samples={}",
+            S::DIM,
+            self.dq,
+            self.q_range(),
+            self.samples
+        )?;
         writeln!(writer, "q,g")?;
         for (q, g) in bins {
             writeln!(writer, "{q},{g}")?;
