@@ -3,7 +3,7 @@
 //! ```text
 //! cargo run --release --example fluid -- [--dim 2|3] [--density N] [--box L] [--rc RC] [--kt KT]
 //!     [--sigma S] [--s S] [--a A] [--dt DT] [--steps N] [--equil N] [--seed N] [--rdf-out FILE]
-//!     [--save FILE] [--resume FILE]
+//!     [--save FILE] [--save-every K] [--resume FILE]
 //!     [--xyz-out FILE] [--dump-out FILE] [--every K] [--thermo-out FILE]
 //! ```
 //!
@@ -17,7 +17,9 @@
 //! width), and writes it to `FILE` as CSV (a `#` line naming it, then the header `q,g`). The time spent sampling it is
 //! measured separately and left out of the throughput.
 //!
-//! With `--save FILE` it writes a checkpoint of the final state (atomically). With
+//! With `--save FILE` it writes a checkpoint of the final state (atomically), and with
+//! `--save-every K` also every K steps of the timed run, so that a run that dies loses at most
+//! K steps. With
 //! `--resume FILE` it continues from one instead of random positions: `--equil` is ignored
 //! (the checkpoint's step counter already counts the steps of the run that wrote it) and it
 //! runs `--steps` more. The system flags describe the system as always and must be those of
@@ -110,6 +112,10 @@ struct Args {
     /// Write a checkpoint of the final state here (after --equil and --steps).
     #[arg(long)]
     save: Option<PathBuf>,
+    /// Also write the --save checkpoint every K steps of the timed run (atomically: the file
+    /// always holds a complete checkpoint).
+    #[arg(long, requires = "save")]
+    save_every: Option<u64>,
     /// Continue from this checkpoint instead of random positions, for --steps more steps (no
     /// --equil). The system flags must be those of the run that wrote it; a difference is an
     /// error. `--steps N --save F` then `--resume F --steps M` ends in the state of one run of
@@ -314,10 +320,22 @@ fn run<S: Space>(args: &Args) -> Result<String, String> {
         .map(|path| LammpsDumpWriter::create(path).and_then(|w| every(args.every, w)))
         .transpose()
         .map_err(text)?;
+    let periodic_save = match (args.save_every, &args.save) {
+        (Some(interval), Some(path)) => Some(
+            every(
+                interval,
+                observe_fn(move |sim: &Simulation<S, _, _, _>, _| sim.save_checkpoint(path)),
+            )
+            .map_err(text)?,
+        ),
+        _ => None,
+    };
     let bar = progress_bar(equil + args.steps);
+    // A resumed run starts at the checkpoint's step; the bar counts this run's steps.
+    let first_step = sim.current_step();
     let progress = || {
         observe_fn(|sim: &Simulation<S, _, _, _>, _| {
-            bar.set_position(sim.current_step());
+            bar.set_position(sim.current_step() - first_step);
             Ok(())
         })
     };
@@ -342,7 +360,7 @@ fn run<S: Space>(args: &Args) -> Result<String, String> {
     .with_pressure();
     let mut observers = (
         every(SAMPLE_INTERVAL, sampler).map_err(text)?,
-        Timed::new((thermo, xyz, dump)),
+        Timed::new((thermo, xyz, dump, periodic_save)),
         progress(),
     );
     let start = Instant::now();

@@ -128,6 +128,44 @@ macro_rules! restart_tests {
 restart_tests!(d2, D2);
 restart_tests!(d3, D3);
 
+/// Periodic checkpoints through the observer hook: a run that fails at step 170 (an observer
+/// error standing in for a crash) has left the checkpoint of step 150, and a run resumed from
+/// it reaches step 200 in exactly the state of a run that never failed.
+#[test]
+fn periodic_checkpoints_lose_nothing_when_a_run_fails() {
+    use dpd::simulation::{every, observe_fn};
+    let dir = tempfile::tempdir().expect("temporary directory");
+    let path = path_in(&dir, "periodic.chk");
+    let mut crashed = fluid::<D2, _>(VelocityVerlet::new(), 1);
+    let save = every(
+        50,
+        observe_fn(|sim: &Fluid<D2, VelocityVerlet>, _| sim.save_checkpoint(&path)),
+    )
+    .expect("interval");
+    let crash = observe_fn(|sim: &Fluid<D2, VelocityVerlet>, _| {
+        if sim.current_step() == 170 {
+            Err(Error::Observable("simulated crash"))
+        } else {
+            Ok(())
+        }
+    });
+    let error = crashed.run_observed(200, &mut (save, crash)).unwrap_err();
+    assert_eq!(error, Error::Observable("simulated crash"));
+    assert_eq!(crashed.current_step(), 170);
+
+    type Saved = Checkpoint<D2, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet>;
+    let checkpoint = Saved::load(&path).expect("the last periodic checkpoint");
+    assert_eq!(checkpoint.step, 150);
+    let mut resumed = SimulationBuilder::from_checkpoint(checkpoint)
+        .build()
+        .expect("resumed");
+    resumed.run(50).expect("resumed run");
+    let mut whole = fluid::<D2, _>(VelocityVerlet::new(), 1);
+    whole.run(200).expect("whole run");
+    assert_eq!(resumed.current_step(), 200);
+    assert_eq!(bits(&resumed), bits(&whole));
+}
+
 // ---------------------------------------------------------------------------------------------
 // bad files
 // ---------------------------------------------------------------------------------------------

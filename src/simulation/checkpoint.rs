@@ -51,6 +51,12 @@
 //! # Ok::<(), dpd::Error>(())
 //! ```
 //!
+//! For periodic checkpoints, save from an observer: with
+//! `every(K, observe_fn(|sim, _| sim.save_checkpoint(path)))` in
+//! [`run_observed`](Simulation::run_observed), a run that dies loses at most `K` steps, and the
+//! file always holds a complete checkpoint (tests/checkpoint.rs,
+//! `periodic_checkpoints_lose_nothing_when_a_run_fails`).
+//!
 //! Bodies (colloids) and a shear offset will join the state in a later format version; a
 //! loader reads exactly the versions it knows and names the one it found otherwise.
 
