@@ -19,8 +19,11 @@
 //! 1e3, 3e3, 1e4, 3e4, 1e5, 3e5 and 1e6 particles, those below `--max-particles` and then
 //! `--max-particles` itself (default 1e6). Each point builds a simulation, runs between 10 and
 //! 50 untimed equilibration steps (which also settle the neighbour list and the thread pool),
-//! then times `Simulation::run(steps)` with `steps = max(20, budget / N)`, so that every point
-//! costs about `--steps-budget` particle-steps (default 2e7). A particle-step is one particle
+//! then times `Simulation::run` for `max(20, budget / N)` steps (rounded up to a multiple of 5),
+//! so that every point costs about `--steps-budget` particle-steps (default 2e7). The systems of
+//! one size, one per thread count, are timed in turn in 5 blocks each, so that a slow spell of
+//! a shared machine falls on all thread counts alike; each line printed ends with the speed-up
+//! over the first thread count. A particle-step is one particle
 //! advanced by one time step: pair forces, thermostat, integration and neighbour-list upkeep.
 //!
 //! Each point is printed as it is measured; the results go to `DIR/scaling.csv` (default
@@ -50,6 +53,8 @@ use std::time::Instant;
 const TARGET_COUNTS: [usize; 7] = [1_000, 3_000, 10_000, 30_000, 100_000, 300_000, 1_000_000];
 /// The fewest timed steps of a point, however large the system.
 const MIN_TIMED_STEPS: u64 = 20;
+/// The timed blocks of each point, interleaved with those of the other thread counts.
+const ROUNDS: u64 = 5;
 /// The range of untimed equilibration steps (half the budget's steps, clamped to it).
 const EQUILIBRATION_STEPS: (u64, u64) = (10, 50);
 /// Cutoff radius (DPD length unit) and temperature of both systems.
@@ -225,58 +230,80 @@ impl Point {
     }
 }
 
-/// Builds, equilibrates and times one system of about `target` particles.
+/// Builds one system of about `target` particles per thread count, equilibrates each, then
+/// times them in turn, [`ROUNDS`] blocks each, so that a slow spell of a shared machine falls on
+/// every thread count alike and their ratio stays fair.
 fn measure<S: Space>(
     system: &System,
     target: usize,
-    threads: usize,
+    threads: &[usize],
     budget: f64,
-) -> Result<Point, Error> {
+) -> Result<Vec<Point>, Error> {
     let edge = (target as f64 / system.density).powf(1.0 / S::DIM as f64);
     let periodic_box = PeriodicBox::<S>::cubic(edge)?;
     let particles = ParticleSet::random_fluid(&periodic_box, system.density, KT, SEED)?;
     let n = particles.len();
     // Float to integer casts saturate, so a huge budget cannot overflow.
-    let steps = ((budget / n as f64) as u64).max(MIN_TIMED_STEPS);
+    let block = ((budget / n as f64) as u64)
+        .max(MIN_TIMED_STEPS)
+        .div_ceil(ROUNDS);
     let equilibration =
         ((budget / (2.0 * n as f64)) as u64).clamp(EQUILIBRATION_STEPS.0, EQUILIBRATION_STEPS.1);
-    let mut sim = Simulation::builder(periodic_box)
-        .particles(particles)
-        .pair_force(SoftRepulsion::new(system.repulsion, RC)?)
-        .thermostat(system.thermostat)
-        .integrator(VelocityVerlet::new())
-        .time_step(system.dt)
-        .seed(SEED)
-        .threads(threads)
-        .build()?;
-    sim.run(equilibration)?;
-    let start = Instant::now();
-    sim.run(steps)?;
-    let seconds = start.elapsed().as_secs_f64();
-    Ok(Point {
-        dim: S::DIM,
-        threads,
-        particles: n,
-        steps,
-        seconds,
-        kinetic_temperature: sim.kinetic_temperature(),
-    })
+    let mut sims = threads
+        .iter()
+        .map(|&t| {
+            let mut sim = Simulation::builder(periodic_box)
+                .particles(particles.clone())
+                .pair_force(SoftRepulsion::new(system.repulsion, RC)?)
+                .thermostat(system.thermostat)
+                .integrator(VelocityVerlet::new())
+                .time_step(system.dt)
+                .seed(SEED)
+                .threads(t)
+                .build()?;
+            sim.run(equilibration)?;
+            Ok(sim)
+        })
+        .collect::<Result<Vec<_>, Error>>()?;
+    let mut seconds = vec![0.0; sims.len()];
+    for _ in 0..ROUNDS {
+        for (sim, total) in sims.iter_mut().zip(&mut seconds) {
+            let start = Instant::now();
+            sim.run(block)?;
+            *total += start.elapsed().as_secs_f64();
+        }
+    }
+    Ok(threads
+        .iter()
+        .zip(&sims)
+        .zip(seconds)
+        .map(|((&threads, sim), seconds)| Point {
+            dim: S::DIM,
+            threads,
+            particles: n,
+            steps: block * ROUNDS,
+            seconds,
+            kinetic_temperature: sim.kinetic_temperature(),
+        })
+        .collect())
 }
 
-/// Measures every (threads, count) point of one dimension, printing and recording each.
+/// Measures every (count, threads) point of one dimension, printing and recording each, and the
+/// speed-up of each thread count over the first.
 fn sweep<S: Space>(
     settings: &Settings,
     csv: &mut Csv,
     points: &mut Vec<Point>,
 ) -> Result<(), String> {
     let system = System::for_dim(S::DIM).map_err(|e| e.to_string())?;
-    for &threads in &settings.threads {
-        for &target in &settings.counts {
-            let point = measure::<S>(&system, target, threads, settings.budget)
-                .map_err(|e| format!("dim={} threads={threads} particles~{target}: {e}", S::DIM))?;
+    for &target in &settings.counts {
+        let measured = measure::<S>(&system, target, &settings.threads, settings.budget)
+            .map_err(|e| format!("dim={} particles~{target}: {e}", S::DIM))?;
+        for point in &measured {
             println!(
                 "dim={} threads={} particles={} steps={} seconds={:.3} \
-                 particle_steps_per_s={:.4e} ns_per_particle_step={:.2} kT={:.3}",
+                 particle_steps_per_s={:.4e} ns_per_particle_step={:.2} kT={:.3} \
+                 speedup={:.2}",
                 point.dim,
                 point.threads,
                 point.particles,
@@ -284,11 +311,12 @@ fn sweep<S: Space>(
                 point.seconds,
                 point.particle_steps_per_s(),
                 point.ns_per_particle_step(),
-                point.kinetic_temperature
+                point.kinetic_temperature,
+                point.particle_steps_per_s() / measured[0].particle_steps_per_s()
             );
-            csv.row(&point)?;
-            points.push(point);
+            csv.row(point)?;
         }
+        points.extend(measured);
     }
     Ok(())
 }
