@@ -22,7 +22,7 @@
 //! `z` bounds `-0.5 0.5` and zero `z` and `vz` columns. A sheared box will use the tilted form
 //! `ITEM: BOX BOUNDS xy xz yz pp pp pp` with a tilt factor after each pair of bounds.
 
-use super::{IdOrderedRows, Lines, Rows, vector};
+use super::{FrameOutput, FrameText, IdOrderedRows, Lines, Rows, vector};
 use crate::boundary::PeriodicBox;
 use crate::error::Error;
 use crate::io::Frame;
@@ -30,7 +30,7 @@ use crate::observe::PressureTensor;
 use crate::simulation::{Observer, Simulation};
 use crate::space::Space;
 use std::fs::File;
-use std::io::{BufRead, BufReader, BufWriter, Write};
+use std::io::{BufRead, BufReader, Write};
 use std::marker::PhantomData;
 use std::path::{Path, PathBuf};
 
@@ -44,9 +44,7 @@ const SLAB_2D: (f64, f64) = (-0.5, 0.5);
 /// is complete.
 #[derive(Debug)]
 pub struct LammpsDumpWriter<W: Write = File> {
-    out: BufWriter<W>,
-    path: PathBuf,
-    slot_of_id: Vec<usize>,
+    output: FrameOutput<W>,
 }
 
 impl LammpsDumpWriter<File> {
@@ -64,9 +62,7 @@ impl<W: Write> LammpsDumpWriter<W> {
     /// Writes to `out` (buffered); `path` names it in error messages.
     pub fn new(out: W, path: impl Into<PathBuf>) -> Self {
         Self {
-            out: BufWriter::new(out),
-            path: path.into(),
-            slot_of_id: Vec::new(),
+            output: FrameOutput::new(out, path.into()),
         }
     }
 
@@ -75,10 +71,7 @@ impl<W: Write> LammpsDumpWriter<W> {
     /// # Errors
     /// [`Error::Io`] if writing fails.
     pub fn write<S: Space>(&mut self, frame: &Frame<S>) -> Result<(), Error> {
-        let mut slot_of_id = std::mem::take(&mut self.slot_of_id);
-        let result = self.write_rows(&Rows::of_frame(frame, &mut slot_of_id));
-        self.slot_of_id = slot_of_id;
-        result
+        self.output.frame(frame, &DumpText)
     }
 
     /// Appends the current state of `sim`.
@@ -89,10 +82,7 @@ impl<W: Write> LammpsDumpWriter<W> {
         &mut self,
         sim: &Simulation<S, F, T, I>,
     ) -> Result<(), Error> {
-        let mut slot_of_id = std::mem::take(&mut self.slot_of_id);
-        let result = self.write_rows(&Rows::of_simulation(sim, &mut slot_of_id));
-        self.slot_of_id = slot_of_id;
-        result
+        self.output.simulation(sim, &DumpText)
     }
 
     /// Flushes and returns the destination.
@@ -100,15 +90,19 @@ impl<W: Write> LammpsDumpWriter<W> {
     /// # Errors
     /// [`Error::Io`] if the last bytes cannot be written.
     pub fn into_inner(self) -> Result<W, Error> {
-        let path = self.path;
-        self.out
-            .into_inner()
-            .map_err(|e| Error::io(&path, e.error()))
+        self.output.into_inner()
     }
+}
 
-    fn write_rows<S: Space>(&mut self, rows: &Rows<'_, S>) -> Result<(), Error> {
-        let io = |e: std::io::Error| Error::io(&self.path, &e);
-        let out = &mut self.out;
+/// The LAMMPS dump text of a frame.
+struct DumpText;
+
+impl FrameText for DumpText {
+    fn write_frame<S: Space>(
+        &self,
+        out: &mut impl Write,
+        rows: &Rows<'_, S>,
+    ) -> std::io::Result<()> {
         let edges = rows.periodic_box.edges();
         writeln!(
             out,
@@ -119,14 +113,13 @@ impl<W: Write> LammpsDumpWriter<W> {
             rows.len(),
             edges[0],
             edges[1]
-        )
-        .map_err(io)?;
+        )?;
         if S::DIM == 3 {
-            writeln!(out, "0.0 {:?}", edges[2]).map_err(io)?;
+            writeln!(out, "0.0 {:?}", edges[2])?;
         } else {
-            writeln!(out, "{:?} {:?}", SLAB_2D.0, SLAB_2D.1).map_err(io)?;
+            writeln!(out, "{:?} {:?}", SLAB_2D.0, SLAB_2D.1)?;
         }
-        writeln!(out, "ITEM: ATOMS id type x y z vx vy vz").map_err(io)?;
+        writeln!(out, "ITEM: ATOMS id type x y z vx vy vz")?;
         for (id, species, r, v) in rows.iter() {
             let z = |u: S::Vector| if S::DIM == 3 { u[2] } else { 0.0 };
             writeln!(
@@ -140,10 +133,9 @@ impl<W: Write> LammpsDumpWriter<W> {
                 v[0],
                 v[1],
                 z(v)
-            )
-            .map_err(io)?;
+            )?;
         }
-        out.flush().map_err(io)
+        Ok(())
     }
 }
 
@@ -157,7 +149,7 @@ impl<S: Space, F, T, I, W: Write> Observer<S, F, T, I> for LammpsDumpWriter<W> {
     }
 
     fn flush(&mut self) -> Result<(), Error> {
-        self.out.flush().map_err(|e| Error::io(&self.path, &e))
+        self.output.flush()
     }
 }
 

@@ -57,7 +57,7 @@ use crate::particles::ParticleSet;
 use crate::simulation::Simulation;
 use crate::space::Space;
 use std::fmt::Display;
-use std::io::BufRead;
+use std::io::{BufRead, BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
@@ -98,6 +98,79 @@ impl<S: Space> Frame<S> {
             periodic_box: *sim.periodic_box(),
             particles,
         }
+    }
+}
+
+/// The text of one trajectory frame in a file format.
+pub(crate) trait FrameText {
+    /// Writes the frame of `rows` to `out`. A failure that is not the writer's (a species
+    /// without a name) is an [`Error`] wrapped in the `std::io::Error`.
+    fn write_frame<S: Space>(
+        &self,
+        out: &mut impl Write,
+        rows: &Rows<'_, S>,
+    ) -> std::io::Result<()>;
+}
+
+/// What the trajectory writers share: the buffered destination, its path for error messages,
+/// and the id-to-slot table reused from frame to frame.
+#[derive(Debug)]
+pub(crate) struct FrameOutput<W: Write> {
+    out: BufWriter<W>,
+    path: PathBuf,
+    slot_of_id: Vec<usize>,
+}
+
+impl<W: Write> FrameOutput<W> {
+    pub(crate) fn new(out: W, path: PathBuf) -> Self {
+        Self {
+            out: BufWriter::new(out),
+            path,
+            slot_of_id: Vec::new(),
+        }
+    }
+
+    /// Writes `frame` as `text` and hands it to the operating system.
+    pub(crate) fn frame<S: Space>(
+        &mut self,
+        frame: &Frame<S>,
+        text: &impl FrameText,
+    ) -> Result<(), Error> {
+        let rows = Rows::of_frame(frame, &mut self.slot_of_id);
+        let written = text.write_frame(&mut self.out, &rows);
+        self.finish(written)
+    }
+
+    /// Writes the current state of `sim` as `text` and hands it to the operating system.
+    pub(crate) fn simulation<S: Space, F, T, I>(
+        &mut self,
+        sim: &Simulation<S, F, T, I>,
+        text: &impl FrameText,
+    ) -> Result<(), Error> {
+        let rows = Rows::of_simulation(sim, &mut self.slot_of_id);
+        let written = text.write_frame(&mut self.out, &rows);
+        self.finish(written)
+    }
+
+    pub(crate) fn flush(&mut self) -> Result<(), Error> {
+        let flushed = self.out.flush();
+        self.finish(flushed)
+    }
+
+    pub(crate) fn into_inner(self) -> Result<W, Error> {
+        let path = self.path;
+        self.out
+            .into_inner()
+            .map_err(|e| Error::io(&path, e.error()))
+    }
+
+    fn finish(&mut self, written: std::io::Result<()>) -> Result<(), Error> {
+        written.and_then(|()| self.out.flush()).map_err(|e| {
+            match e.get_ref().and_then(|inner| inner.downcast_ref::<Error>()) {
+                Some(inner) => inner.clone(),
+                None => Error::io(&self.path, &e),
+            }
+        })
     }
 }
 

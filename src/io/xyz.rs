@@ -18,7 +18,7 @@
 //! the crate's particle id (from 0). `species` is the species' name from [`SpeciesNames`], `Z`
 //! (with the default names only) species + 1 for ASE.
 
-use super::{IdOrderedRows, Lines, Rows, cell_vectors, vector};
+use super::{FrameOutput, FrameText, IdOrderedRows, Lines, Rows, cell_vectors, vector};
 use crate::boundary::PeriodicBox;
 use crate::error::Error;
 use crate::io::Frame;
@@ -26,7 +26,7 @@ use crate::observe::PressureTensor;
 use crate::simulation::{Observer, Simulation};
 use crate::space::Space;
 use std::fs::File;
-use std::io::{BufRead, BufReader, BufWriter, Write};
+use std::io::{BufRead, BufReader, Write};
 use std::marker::PhantomData;
 use std::path::{Path, PathBuf};
 
@@ -113,10 +113,8 @@ impl SpeciesNames {
 /// is complete.
 #[derive(Debug)]
 pub struct XyzWriter<W: Write = File> {
-    out: BufWriter<W>,
-    path: PathBuf,
+    output: FrameOutput<W>,
     names: SpeciesNames,
-    slot_of_id: Vec<usize>,
 }
 
 impl XyzWriter<File> {
@@ -134,10 +132,8 @@ impl<W: Write> XyzWriter<W> {
     /// Writes to `out` (buffered); `path` names it in error messages.
     pub fn new(out: W, path: impl Into<PathBuf>) -> Self {
         Self {
-            out: BufWriter::new(out),
-            path: path.into(),
+            output: FrameOutput::new(out, path.into()),
             names: SpeciesNames::default(),
-            slot_of_id: Vec::new(),
         }
     }
 
@@ -153,10 +149,7 @@ impl<W: Write> XyzWriter<W> {
     /// # Errors
     /// [`Error::Io`] if writing fails; [`Error::SpeciesNames`] for a species without a name.
     pub fn write<S: Space>(&mut self, frame: &Frame<S>) -> Result<(), Error> {
-        let mut slot_of_id = std::mem::take(&mut self.slot_of_id);
-        let result = self.write_rows(&Rows::of_frame(frame, &mut slot_of_id));
-        self.slot_of_id = slot_of_id;
-        result
+        self.output.frame(frame, &self.names)
     }
 
     /// Appends the current state of `sim`.
@@ -167,10 +160,7 @@ impl<W: Write> XyzWriter<W> {
         &mut self,
         sim: &Simulation<S, F, T, I>,
     ) -> Result<(), Error> {
-        let mut slot_of_id = std::mem::take(&mut self.slot_of_id);
-        let result = self.write_rows(&Rows::of_simulation(sim, &mut slot_of_id));
-        self.slot_of_id = slot_of_id;
-        result
+        self.output.simulation(sim, &self.names)
     }
 
     /// Flushes and returns the destination.
@@ -178,35 +168,32 @@ impl<W: Write> XyzWriter<W> {
     /// # Errors
     /// [`Error::Io`] if the last bytes cannot be written.
     pub fn into_inner(self) -> Result<W, Error> {
-        let path = self.path;
-        self.out
-            .into_inner()
-            .map_err(|e| Error::io(&path, e.error()))
+        self.output.into_inner()
     }
+}
 
-    fn write_rows<S: Space>(&mut self, rows: &Rows<'_, S>) -> Result<(), Error> {
-        let io = |e: std::io::Error| Error::io(&self.path, &e);
-        let out = &mut self.out;
-        writeln!(out, "{}", rows.len()).map_err(io)?;
-        write!(out, "Lattice=\"").map_err(io)?;
+/// The extended XYZ text of a frame, with these names for the species.
+impl FrameText for SpeciesNames {
+    fn write_frame<S: Space>(
+        &self,
+        out: &mut impl Write,
+        rows: &Rows<'_, S>,
+    ) -> std::io::Result<()> {
+        writeln!(out, "{}", rows.len())?;
+        write!(out, "Lattice=\"")?;
         for (k, component) in cell_vectors(rows.periodic_box).iter().flatten().enumerate() {
             let separator = if k == 0 { "" } else { " " };
-            write!(out, "{separator}{component:?}").map_err(io)?;
+            write!(out, "{separator}{component:?}")?;
         }
         let pbc = if S::DIM == 2 { "T T F" } else { "T T T" };
-        let atomic_numbers = if self.names.atomic_numbers {
-            ":Z:I:1"
-        } else {
-            ""
-        };
+        let atomic_numbers = if self.atomic_numbers { ":Z:I:1" } else { "" };
         writeln!(
             out,
             "\" Properties={PROPERTIES}{atomic_numbers} Time={:?} Step={} pbc=\"{pbc}\"",
             rows.time, rows.step
-        )
-        .map_err(io)?;
+        )?;
         for (id, species, r, v) in rows.iter() {
-            let name = self.names.name(species)?;
+            let name = self.name(species).map_err(std::io::Error::other)?;
             let z = |u: S::Vector| if S::DIM == 3 { u[2] } else { 0.0 };
             write!(
                 out,
@@ -217,14 +204,13 @@ impl<W: Write> XyzWriter<W> {
                 v[0],
                 v[1],
                 z(v)
-            )
-            .map_err(io)?;
-            if self.names.atomic_numbers {
-                write!(out, " {}", u64::from(species) + 1).map_err(io)?;
+            )?;
+            if self.atomic_numbers {
+                write!(out, " {}", u64::from(species) + 1)?;
             }
-            writeln!(out).map_err(io)?;
+            writeln!(out)?;
         }
-        out.flush().map_err(io)
+        Ok(())
     }
 }
 
@@ -238,7 +224,7 @@ impl<S: Space, F, T, I, W: Write> Observer<S, F, T, I> for XyzWriter<W> {
     }
 
     fn flush(&mut self) -> Result<(), Error> {
-        self.out.flush().map_err(|e| Error::io(&self.path, &e))
+        self.output.flush()
     }
 }
 
