@@ -6,9 +6,11 @@
 
 use crate::error::Error;
 
-/// The fewest particles a thread is given in a per-particle pass: a few microseconds of work,
-/// about what waking a thread costs.
-const MIN_SHARE: usize = 2048;
+/// The fewest particles a thread is given in a per-particle pass: 30-100 microseconds of work,
+/// about what a fork-join costs on a virtual machine (10-80 us measured on the 2-core
+/// development VM). Below twice this, the light passes run on one thread: that was 8-12% faster
+/// on two threads at 14,400 and 24,000 particles than shares of 2048 (docs/performance.md).
+const MIN_SHARE: usize = 32768;
 
 /// The threads a simulation runs on.
 #[derive(Debug, Clone)]
@@ -134,7 +136,7 @@ impl Threads {
     /// The length of the runs that a pass over `len` particles is cut into: one run per
     /// thread, so that each thread goes over the same particles in every pass of a step (the
     /// pair loop's segments are cut at the same shares) and finds them in its own cache, but
-    /// never so short that waking a thread costs more than the work.
+    /// never so short that waking a thread costs more than the work ([`MIN_SHARE`]).
     pub(crate) fn share(&self, len: usize) -> usize {
         len.div_ceil(self.count).max(MIN_SHARE)
     }
