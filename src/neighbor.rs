@@ -529,6 +529,12 @@ impl<S: Space> VerletList<S> {
         }
         let cells = &self.cells;
         let list_pairs = self.lists_pairs();
+        // Without a list there is nothing to build: not worth a fork-join.
+        let threads = if list_pairs {
+            threads
+        } else {
+            &Threads::serial()
+        };
         threads.for_each(&mut self.segments, |segment| {
             segment.build(cells, periodic_box, positions, list_pairs)
         });
