@@ -111,6 +111,16 @@ pub enum Error {
     /// An observable was asked for something it has no data for.
     #[error("observable: {0}")]
     Observable(&'static str),
+    /// A quantity derived from valid inputs cannot be represented: it overflows to infinity,
+    /// or a quantity that must be positive underflows to zero (the inputs are too extreme
+    /// together, e.g. `gamma_from_sigma(1e200, 1)`).
+    #[error("{name} comes out as {value}: the inputs, each valid, are too extreme together")]
+    NotRepresentable {
+        /// The derived quantity.
+        name: &'static str,
+        /// What it came out as.
+        value: f64,
+    },
     /// Reading or writing a file failed at the operating-system level.
     #[error("{}: {message}", path.display())]
     Io {
@@ -162,6 +172,24 @@ pub(crate) fn positive(name: &'static str, value: f64) -> Result<f64, Error> {
         Ok(value)
     } else {
         Err(Error::NotPositive { name, value })
+    }
+}
+
+/// Checks that a derived `value` is finite.
+pub(crate) fn derived_finite(name: &'static str, value: f64) -> Result<f64, Error> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(Error::NotRepresentable { name, value })
+    }
+}
+
+/// Checks that a derived `value` is positive and finite.
+pub(crate) fn derived_positive(name: &'static str, value: f64) -> Result<f64, Error> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(Error::NotRepresentable { name, value })
     }
 }
 

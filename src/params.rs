@@ -44,8 +44,12 @@
 //! assert!((size - 0.3203).abs() < 1e-4);
 //! # Ok::<(), dpd::Error>(())
 //! ```
+//!
+//! Besides the input checks each function names, every result is checked too: valid inputs
+//! that are too extreme together (a result that overflows, or a positive quantity that
+//! underflows to zero) give [`Error::NotRepresentable`], never an infinite or zero answer.
 
-use crate::error::{Error, finite, positive};
+use crate::error::{Error, derived_finite, derived_positive, finite, positive};
 use crate::space::Space;
 use std::f64::consts::PI;
 
@@ -67,7 +71,7 @@ use std::f64::consts::PI;
 pub fn gamma_from_sigma(sigma: f64, kt: f64) -> Result<f64, Error> {
     let sigma = positive("noise amplitude sigma", sigma)?;
     let kt = positive("temperature kT", kt)?;
-    Ok(sigma * sigma / (2.0 * kt))
+    derived_positive("friction gamma", sigma * sigma / (2.0 * kt))
 }
 
 /// The noise amplitude `sigma = sqrt(2 gamma kT)` from the friction `gamma` and the temperature
@@ -87,7 +91,7 @@ pub fn gamma_from_sigma(sigma: f64, kt: f64) -> Result<f64, Error> {
 pub fn sigma_from_gamma(gamma: f64, kt: f64) -> Result<f64, Error> {
     let gamma = positive("friction gamma", gamma)?;
     let kt = positive("temperature kT", kt)?;
-    Ok((2.0 * gamma * kt).sqrt())
+    derived_positive("noise amplitude sigma", (2.0 * gamma * kt).sqrt())
 }
 
 /// The dimensionless inverse isothermal compressibility `kappa^-1 = (1/kT) dp/dn` of water at
@@ -178,8 +182,11 @@ pub fn repulsion_from_compressibility<S: Space>(
         });
     }
     let d = S::DIM;
-    Ok((kappa_inv - 1.0) * kt
-        / (excess_compressibility_coefficient(d) * density * rc.powi(d as i32 + 1)))
+    derived_positive(
+        "repulsion a",
+        (kappa_inv - 1.0) * kt
+            / (excess_compressibility_coefficient(d) * density * rc.powi(d as i32 + 1)),
+    )
 }
 
 /// The dimensionless compressibility `kappa^-1 = (1/kT) dp/dn` (eq 29) of a fluid with linear
@@ -214,7 +221,10 @@ pub fn compressibility_from_repulsion<S: Space>(
     let rc = positive("cutoff rc", rc)?;
     let kt = positive("temperature kT", kt)?;
     let d = S::DIM;
-    Ok(1.0 + excess_compressibility_coefficient(d) * a * density * rc.powi(d as i32 + 1) / kt)
+    derived_finite(
+        "compressibility kappa^-1",
+        1.0 + excess_compressibility_coefficient(d) * a * density * rc.powi(d as i32 + 1) / kt,
+    )
 }
 
 /// The virial pressure of a fluid with linear soft repulsion `a` in the mean-field
@@ -244,13 +254,9 @@ pub fn mean_field_pressure<S: Space>(a: f64, density: f64, rc: f64, kt: f64) -> 
     let kt = positive("temperature kT", kt)?;
     let d = S::DIM;
     // p - n kT = (1/2) n dp/dn excess: the excess pressure is quadratic in n.
-    Ok(density * kt
-        + 0.5
-            * excess_compressibility_coefficient(d)
-            * a
-            * density
-            * density
-            * rc.powi(d as i32 + 1))
+    let excess =
+        0.5 * excess_compressibility_coefficient(d) * a * density * density * rc.powi(d as i32 + 1);
+    derived_finite("pressure p", density * kt + excess)
 }
 
 /// `[w_D]_R` without checks.
@@ -288,7 +294,7 @@ fn weight_second_moment_unchecked(d: usize, rc: f64, s: f64) -> f64 {
 pub fn weight_integral<S: Space>(rc: f64, s: f64) -> Result<f64, Error> {
     let rc = positive("cutoff rc", rc)?;
     let s = positive("weight exponent s", s)?;
-    Ok(weight_integral_unchecked(S::DIM, rc, s))
+    derived_positive("weight integral", weight_integral_unchecked(S::DIM, rc, s))
 }
 
 /// The second moment `[R^2 w_D]_R = ∫ d^dR R^2 w_D(R)` of the dissipative weight
@@ -314,7 +320,10 @@ pub fn weight_integral<S: Space>(rc: f64, s: f64) -> Result<f64, Error> {
 pub fn weight_second_moment<S: Space>(rc: f64, s: f64) -> Result<f64, Error> {
     let rc = positive("cutoff rc", rc)?;
     let s = positive("weight exponent s", s)?;
-    Ok(weight_second_moment_unchecked(S::DIM, rc, s))
+    derived_positive(
+        "weight second moment",
+        weight_second_moment_unchecked(S::DIM, rc, s),
+    )
 }
 
 /// The self-diffusion coefficient of kinetic theory (Marsh; no conservative force, `g = 1`),
@@ -352,7 +361,7 @@ pub fn kinetic_diffusivity<S: Space>(
     let kt = positive("temperature kT", kt)?;
     let gamma = positive("friction gamma", gamma)?;
     let w = weight_integral::<S>(rc, s)?;
-    Ok(S::DIM as f64 * kt / (density * gamma * w))
+    derived_positive("diffusivity D", S::DIM as f64 * kt / (density * gamma * w))
 }
 
 /// The shear viscosity of kinetic theory (Marsh; no conservative force, `g = 1`) for
@@ -398,7 +407,10 @@ pub fn kinetic_viscosity<S: Space>(
     let w0 = weight_integral::<S>(rc, s)?;
     let w2 = weight_second_moment::<S>(rc, s)?;
     let d = S::DIM as f64;
-    Ok(d * mass * kt / (2.0 * gamma * w0) + gamma * density * density * w2 / (2.0 * d * (d + 2.0)))
+    derived_positive(
+        "viscosity eta",
+        d * mass * kt / (2.0 * gamma * w0) + gamma * density * density * w2 / (2.0 * d * (d + 2.0)),
+    )
 }
 
 /// The Stokes-Einstein radius `a = kT / (6 pi D eta)` (eq 32) of a sphere with diffusion
@@ -421,7 +433,10 @@ pub fn stokes_einstein_radius(kt: f64, diffusivity: f64, viscosity: f64) -> Resu
     let kt = positive("temperature kT", kt)?;
     let diffusivity = positive("diffusion coefficient D", diffusivity)?;
     let viscosity = positive("viscosity eta", viscosity)?;
-    Ok(kt / (6.0 * PI * diffusivity * viscosity))
+    derived_positive(
+        "Stokes-Einstein radius",
+        kt / (6.0 * PI * diffusivity * viscosity),
+    )
 }
 
 /// The size `a_eff` the dissipative and random forces give a solvent particle: the
@@ -487,6 +502,7 @@ pub fn solvent_particle_size(
 /// [`Error::NotPositive`] unless `density` is positive and finite.
 pub fn mean_spacing<S: Space>(density: f64) -> Result<f64, Error> {
     let density = positive("number density n", density)?;
+    // Finite for every positive density, subnormals included (n^(-1/d) < 1e162).
     Ok(match S::DIM {
         2 => 1.0 / density.sqrt(),
         3 => 1.0 / density.cbrt(),

@@ -172,6 +172,45 @@ fn derived_thermostat_parameters_must_be_finite() {
     assert!(is_not_positive(t, "temperature kT", f64::INFINITY));
 }
 
+/// Regression (found by tests/fuzz.rs): the design formulas answered valid but extreme inputs
+/// with an infinity or a zero; they now refuse them.
+#[test]
+fn design_formulas_refuse_results_they_cannot_represent() {
+    use dpd::params;
+    let refused = |result: Result<f64, Error>, quantity: &str| matches!(result, Err(Error::NotRepresentable { name, .. }) if name == quantity);
+    assert!(refused(
+        params::gamma_from_sigma(1e200, 1.0),
+        "friction gamma"
+    ));
+    assert!(refused(
+        params::gamma_from_sigma(1e-200, 1.0),
+        "friction gamma"
+    ));
+    assert!(refused(
+        params::sigma_from_gamma(1e300, 1e300),
+        "noise amplitude sigma"
+    ));
+    assert!(refused(
+        params::repulsion_from_compressibility::<D3>(1e-300, 1e-10, 1.0, 16.0),
+        "repulsion a"
+    ));
+    assert!(refused(
+        params::mean_field_pressure::<D2>(1e300, 1e300, 1.0, 1.0),
+        "pressure p"
+    ));
+    assert!(refused(
+        params::kinetic_diffusivity::<D3>(1e-300, 1.0, 1e300, 1e-300, 0.5),
+        "diffusivity D"
+    ));
+    let message = params::gamma_from_sigma(1e200, 1.0)
+        .unwrap_err()
+        .to_string();
+    assert_eq!(
+        message,
+        "friction gamma comes out as inf: the inputs, each valid, are too extreme together"
+    );
+}
+
 // ---------------------------------------------------------------------------------------------
 // boxes and neighbour lists
 // ---------------------------------------------------------------------------------------------

@@ -130,23 +130,31 @@ proptest! {
     }
 
     #[test]
-    fn design_formulas_never_panic(
+    fn design_formulas_never_panic_nor_overflow(
         x in proptest::array::uniform6(any_f64()), counts in (any::<usize>(), any::<usize>()),
     ) {
         let [n, rc, kt, g, s, m] = x;
-        let _ = params::gamma_from_sigma(g, kt);
-        let _ = params::sigma_from_gamma(g, kt);
-        let _ = params::repulsion_from_compressibility::<D2>(n, rc, kt, s);
-        let _ = params::repulsion_from_compressibility::<D3>(n, rc, kt, s);
-        let _ = params::compressibility_from_repulsion::<D3>(g, n, rc, kt);
-        let _ = params::mean_field_pressure::<D2>(g, n, rc, kt);
-        let _ = params::weight_integral::<D3>(rc, s);
-        let _ = params::weight_second_moment::<D2>(rc, s);
-        let _ = params::kinetic_diffusivity::<D3>(n, rc, kt, g, s);
-        let _ = params::kinetic_viscosity::<D2>(n, rc, kt, g, s, m);
-        let _ = params::stokes_einstein_radius(kt, g, m);
-        let _ = params::solvent_particle_size(n, rc, kt, g, s, m);
-        let _ = params::mean_spacing::<D3>(n);
+        // Whatever is accepted is a finite number: extreme inputs are refused, not answered
+        // with an infinity.
+        for result in [
+            params::gamma_from_sigma(g, kt),
+            params::sigma_from_gamma(g, kt),
+            params::repulsion_from_compressibility::<D2>(n, rc, kt, s),
+            params::repulsion_from_compressibility::<D3>(n, rc, kt, s),
+            params::compressibility_from_repulsion::<D3>(g, n, rc, kt),
+            params::mean_field_pressure::<D2>(g, n, rc, kt),
+            params::weight_integral::<D3>(rc, s),
+            params::weight_second_moment::<D2>(rc, s),
+            params::kinetic_diffusivity::<D3>(n, rc, kt, g, s),
+            params::kinetic_viscosity::<D2>(n, rc, kt, g, s, m),
+            params::stokes_einstein_radius(kt, g, m),
+            params::solvent_particle_size(n, rc, kt, g, s, m),
+            params::mean_spacing::<D3>(n),
+        ] {
+            if let Ok(value) = result {
+                prop_assert!(value.is_finite(), "accepted {value}");
+            }
+        }
         if let Ok(phi) = params::volume_fraction(counts.0, counts.1) {
             prop_assert!((0.0..=1.0).contains(&phi));
         }
