@@ -150,10 +150,11 @@ proptest! {
             params::stokes_einstein_radius(kt, g, m),
             params::solvent_particle_size(n, rc, kt, g, s, m),
             params::mean_spacing::<D3>(n),
-        ] {
-            if let Ok(value) = result {
-                prop_assert!(value.is_finite(), "accepted {value}");
-            }
+        ]
+        .into_iter()
+        .flatten()
+        {
+            prop_assert!(result.is_finite(), "accepted {result}");
         }
         if let Ok(phi) = params::volume_fraction(counts.0, counts.1) {
             prop_assert!((0.0..=1.0).contains(&phi));
