@@ -3,7 +3,7 @@
 //! ```text
 //! cargo run --release --example fluid -- [--dim 2|3] [--density N] [--box L] [--rc RC] [--kt KT]
 //!     [--sigma S] [--s S] [--a A] [--dt DT] [--steps N] [--equil N] [--seed N] [--rdf-out FILE]
-//!     [--save FILE] [--save-every K] [--resume FILE]
+//!     [--save FILE] [--save-every K] [--resume FILE] [--config FILE] [--write-config FILE]
 //!     [--xyz-out FILE] [--dump-out FILE] [--every K] [--thermo-out FILE]
 //! ```
 //!
@@ -16,6 +16,11 @@
 //! (eq 39) every 10 timed steps, with `q_max = min(3 rc, L/2)` and `dq = 0.01` (the paper's bin
 //! width), and writes it to `FILE` as CSV (a `#` line naming it, then the header `q,g`). The time spent sampling it is
 //! measured separately and left out of the throughput.
+//!
+//! A run is also a file: `--write-config FILE` writes the system flags (dimension, density, box,
+//! rc, kT, sigma, s, a, dt, steps, equil, seed) as TOML, and `--config FILE` reads them from one
+//! instead of the flags (which may then not be given); a run from the file and one from the
+//! same flags end with the same `state_hash`.
 //!
 //! With `--save FILE` it writes a checkpoint of the final state (atomically), and with
 //! `--save-every K` also every K steps of the timed run, so that a run that dies loses at most
@@ -57,12 +62,11 @@ const RDF_BIN_WIDTH: f64 = 0.01;
 /// Temperature, pressure, the RDF and the thermo log are sampled every this many steps.
 const SAMPLE_INTERVAL: u64 = 10;
 
-#[derive(Parser, Debug)]
-#[command(
-    about = "DPD solvent in a periodic box: equilibrate, time, summarise",
-    allow_negative_numbers = true
-)]
-struct Args {
+/// The run: what `--config` reads and `--write-config` writes (every key is required in the
+/// file except `a`).
+#[derive(clap::Args, Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct System {
     /// Dimension, 2 or 3.
     #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(2..=3))]
     dim: u8,
@@ -71,6 +75,7 @@ struct Args {
     density: f64,
     /// Box edge L (the box is L x L or L x L x L).
     #[arg(long = "box", default_value_t = 20.0)]
+    #[serde(rename = "box")]
     edge: f64,
     /// Cutoff radius rc.
     #[arg(long, default_value_t = 1.0)]
@@ -86,6 +91,7 @@ struct Args {
     s: f64,
     /// Repulsion a; default: from water's compressibility (eq 30 in 2D, eq 31 in 3D).
     #[arg(long)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     a: Option<f64>,
     /// Time step.
     #[arg(long, default_value_t = 0.01)]
@@ -100,6 +106,24 @@ struct Args {
     /// Seed of the initial state and of the noise.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+}
+
+#[derive(Parser, Debug)]
+#[command(
+    about = "DPD solvent in a periodic box: equilibrate, time, summarise",
+    allow_negative_numbers = true
+)]
+struct Args {
+    #[command(flatten)]
+    system: System,
+    /// Read the run (the system flags above: dimension, density, box, rc, kT, sigma, s, a, dt,
+    /// steps, equil, seed) from this TOML file instead of the flags, which may then not be
+    /// given; `--write-config` writes one.
+    #[arg(long, conflicts_with = "System")]
+    config: Option<PathBuf>,
+    /// Write the run's system flags to this TOML file (for `--config`) and continue.
+    #[arg(long)]
+    write_config: Option<PathBuf>,
     /// Threads (default: all cores, or RAYON_NUM_THREADS).
     #[arg(long)]
     threads: Option<usize>,
@@ -142,35 +166,44 @@ type Fluid<S> = SimulationBuilder<S, SoftRepulsion, DpdThermostat<PowerLaw>, Vel
 /// `--resume` after checking that it is of the same system; and the equilibration steps.
 fn starting_point<S: Space>(args: &Args, a: f64) -> Result<(Fluid<S>, u64), String> {
     let text = |e: Error| e.to_string();
-    let periodic_box = PeriodicBox::<S>::cubic(args.edge).map_err(text)?;
-    let weight = PowerLaw::new(args.s).map_err(text)?;
-    let force = SoftRepulsion::new(a, args.rc).map_err(text)?;
-    let thermostat =
-        DpdThermostat::from_sigma_and_temperature(args.sigma, args.kt, args.rc, weight)
-            .map_err(text)?;
+    let periodic_box = PeriodicBox::<S>::cubic(args.system.edge).map_err(text)?;
+    let weight = PowerLaw::new(args.system.s).map_err(text)?;
+    let force = SoftRepulsion::new(a, args.system.rc).map_err(text)?;
+    let thermostat = DpdThermostat::from_sigma_and_temperature(
+        args.system.sigma,
+        args.system.kt,
+        args.system.rc,
+        weight,
+    )
+    .map_err(text)?;
     let integrator = VelocityVerlet::new();
     let Some(path) = &args.resume else {
-        let particles = ParticleSet::random_fluid(&periodic_box, args.density, args.kt, args.seed)
-            .map_err(text)?;
+        let particles = ParticleSet::random_fluid(
+            &periodic_box,
+            args.system.density,
+            args.system.kt,
+            args.system.seed,
+        )
+        .map_err(text)?;
         let builder = Simulation::builder(periodic_box)
             .particles(particles)
             .pair_force(force)
             .thermostat(thermostat)
             .integrator(integrator)
-            .time_step(args.dt)
-            .seed(args.seed);
-        return Ok((builder, args.equil));
+            .time_step(args.system.dt)
+            .seed(args.system.seed);
+        return Ok((builder, args.system.equil));
     };
     let checkpoint = Checkpoint::<S, _, _, _>::load(path).map_err(text)?;
-    let count = (args.density * periodic_box.volume()).round() as usize;
+    let count = (args.system.density * periodic_box.volume()).round() as usize;
     let differences = [
         ("box", checkpoint.periodic_box != periodic_box),
         ("particle count", checkpoint.particles.len() != count),
         ("force", checkpoint.force != force),
         ("thermostat", checkpoint.thermostat != thermostat),
         ("integrator", checkpoint.integrator != integrator),
-        ("time step", checkpoint.time_step != args.dt),
-        ("seed", checkpoint.seed != args.seed),
+        ("time step", checkpoint.time_step != args.system.dt),
+        ("seed", checkpoint.seed != args.system.seed),
     ];
     if let Some((what, _)) = differences.iter().find(|(_, differs)| *differs) {
         return Err(format!(
@@ -243,12 +276,32 @@ fn progress_bar(steps: u64) -> ProgressBar {
     bar
 }
 
+/// The arguments with the system of `--config` in place of the flags', after writing
+/// `--write-config`.
+fn configured(mut args: Args) -> Result<Args, String> {
+    if let Some(path) = &args.config {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        args.system = toml::from_str(&text).map_err(|e| {
+            let line = e
+                .span()
+                .map_or(0, |span| text[..span.start].matches('\n').count() + 1);
+            format!("{} line {line}: {}", path.display(), e.message())
+        })?;
+    }
+    if let Some(path) = &args.write_config {
+        let text = toml::to_string(&args.system).map_err(|e| e.to_string())?;
+        std::fs::write(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    }
+    Ok(args)
+}
+
 fn main() -> ExitCode {
-    let args = Args::parse();
-    let result = match args.dim {
+    let result = configured(Args::parse()).and_then(|args| match args.system.dim {
         2 => run::<D2>(&args),
-        _ => run::<D3>(&args),
-    };
+        3 => run::<D3>(&args),
+        dim => Err(format!("dim must be 2 or 3, got {dim}")),
+    });
     match result {
         Ok(summary) => {
             println!("{summary}");
@@ -263,12 +316,12 @@ fn main() -> ExitCode {
 
 fn run<S: Space>(args: &Args) -> Result<String, String> {
     let text = |e: Error| e.to_string();
-    let a = match args.a {
+    let a = match args.system.a {
         Some(a) => a,
         None => params::repulsion_from_compressibility::<S>(
-            args.density,
-            args.rc,
-            args.kt,
+            args.system.density,
+            args.system.rc,
+            args.system.kt,
             params::WATER_COMPRESSIBILITY,
         )
         .map_err(text)?,
@@ -289,7 +342,7 @@ fn run<S: Space>(args: &Args) -> Result<String, String> {
         Some(path) => {
             let file = std::fs::File::create(path)
                 .map_err(|e| format!("cannot create RDF file {}: {e}", path.display()))?;
-            let q_max = (3.0 * args.rc).min(0.5 * args.edge);
+            let q_max = (3.0 * args.system.rc).min(0.5 * args.system.edge);
             let rdf =
                 RadialDistribution::new(sim.periodic_box(), q_max, RDF_BIN_WIDTH).map_err(text)?;
             Some((rdf, BufWriter::new(file), path))
@@ -298,7 +351,7 @@ fn run<S: Space>(args: &Args) -> Result<String, String> {
     };
     let note = format!(
         "a={a} rc={} sigma={} s={} density={}",
-        args.rc, args.sigma, args.s, args.density
+        args.system.rc, args.system.sigma, args.system.s, args.system.density
     );
     let thermo = args
         .thermo_out
@@ -330,7 +383,7 @@ fn run<S: Space>(args: &Args) -> Result<String, String> {
         ),
         _ => None,
     };
-    let bar = progress_bar(equil + args.steps);
+    let bar = progress_bar(equil + args.system.steps);
     // A resumed run starts at the checkpoint's step; the bar counts this run's steps.
     let first_step = sim.current_step();
     let progress = || {
@@ -364,7 +417,8 @@ fn run<S: Space>(args: &Args) -> Result<String, String> {
         progress(),
     );
     let start = Instant::now();
-    sim.run_observed(args.steps, &mut observers).map_err(text)?;
+    sim.run_observed(args.system.steps, &mut observers)
+        .map_err(text)?;
     let elapsed = start.elapsed();
     let files_time = observers.1.elapsed;
     drop(observers);
@@ -407,10 +461,10 @@ fn run<S: Space>(args: &Args) -> Result<String, String> {
          state_hash={:016x}",
         S::DIM,
         n,
-        args.steps,
+        args.system.steps,
         temperature / samples,
         pressure / samples,
-        n as f64 * args.steps as f64 / seconds / 1e3,
+        n as f64 * args.system.steps as f64 / seconds / 1e3,
         sim.state_hash(),
     ))
 }
