@@ -4,6 +4,8 @@
 //! on an observer's error after flushing, and the thermo log's rows hold what the simulation
 //! reports. Everything is deterministic (fixed seeds), so comparisons are exact.
 
+mod common;
+
 use dpd::Error;
 use dpd::io::{ThermoLog, XyzReader, XyzWriter};
 use dpd::observe::PressureTensor;
@@ -13,23 +15,7 @@ use dpd::simulation::{Needs, Observer, every, observe_fn};
 type Fluid<S> = Simulation<S, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet>;
 
 fn fluid<S: Space>(edge: f64) -> Fluid<S> {
-    let b = PeriodicBox::<S>::cubic(edge).expect("box");
-    Simulation::builder(b)
-        .particles(ParticleSet::random_fluid(&b, 3.0, 1.0, 21).expect("particles"))
-        .pair_force(SoftRepulsion::new(25.0, 1.0).expect("force"))
-        .thermostat(
-            DpdThermostat::from_gamma_and_temperature(
-                4.5,
-                1.0,
-                1.0,
-                PowerLaw::new(0.5).expect("w"),
-            )
-            .expect("thermostat"),
-        )
-        .time_step(0.03)
-        .seed(9)
-        .build()
-        .expect("simulation")
+    common::two_species_fluid(edge, 21)
 }
 
 /// An observer that records the steps it saw, whether it got a pressure, and its flushes.
@@ -190,7 +176,7 @@ fn the_thermo_log_rows_hold_what_the_simulation_reports() {
     let mut twin = fluid::<D3>(4.0);
     let mut log = every(
         10,
-        ThermoLog::new(Vec::new(), "memory", &sim, "a=25 gamma=4.5").expect("log"),
+        ThermoLog::new(Vec::new(), "memory", &sim, "a=25,30 gamma=4.5").expect("log"),
     )
     .expect("every");
     sim.run_observed(20, &mut log).expect("run");
@@ -199,8 +185,8 @@ fn the_thermo_log_rows_hold_what_the_simulation_reports() {
     assert_eq!(lines.len(), 4);
     assert_eq!(
         lines[0],
-        "# dpd thermo log: dimension=3 particles=192 box=4x4x4 dt=0.03 seed=9 cutoff=1 \
-         masses=1 thermostat_kT=1 a=25 gamma=4.5"
+        "# dpd thermo log: dimension=3 particles=192 box=4x4x4 dt=0.03 seed=21 cutoff=1 \
+         masses=1/1 thermostat_kT=1 a=25,30 gamma=4.5"
     );
     assert_eq!(
         lines[1],

@@ -5,6 +5,8 @@
 //! decimals), so there is no tolerance. Also: a truncated or corrupt file is an
 //! `Error::FileFormat` naming the line, and a configuration read back starts a simulation.
 
+mod common;
+
 use dpd::Error;
 use dpd::io::{Frame, LammpsDumpReader, LammpsDumpWriter, SpeciesNames, XyzReader, XyzWriter};
 use dpd::prelude::*;
@@ -16,33 +18,12 @@ fn temp_path(name: &str) -> PathBuf {
     std::env::temp_dir().join(format!("dpd-trajectory-{}-{name}", std::process::id()))
 }
 
-/// A small fluid with two species (every third particle species 1) after some steps, so that
-/// the particles are cell-sorted and no longer in id order.
+/// The shared two-species fluid (`common::two_species_fluid`), whose particles are cell-sorted
+/// and so not in id order.
 fn fluid<S: Space>(
     edge: f64,
 ) -> Simulation<S, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet> {
-    let b = PeriodicBox::<S>::cubic(edge).expect("box");
-    let mut set = ParticleSet::random_fluid(&b, 3.0, 1.0, 11).expect("particles");
-    for (k, species) in set.species.iter_mut().enumerate() {
-        *species = u32::from(k % 3 == 0);
-    }
-    let table = SpeciesPairTable::from_rows(vec![vec![25.0, 30.0], vec![30.0, 25.0]]).expect("a");
-    Simulation::builder(b)
-        .particles(set)
-        .pair_force(SoftRepulsion::per_species(table, 1.0).expect("force"))
-        .thermostat(
-            DpdThermostat::from_gamma_and_temperature(
-                4.5,
-                1.0,
-                1.0,
-                PowerLaw::new(0.5).expect("w"),
-            )
-            .expect("thermostat"),
-        )
-        .time_step(0.03)
-        .seed(5)
-        .build()
-        .expect("simulation")
+    common::two_species_fluid(edge, 11)
 }
 
 /// Writes frames every 7 steps over 21 steps with both writers, observing the expected frames

@@ -1,10 +1,12 @@
 //! Helpers shared by the integration tests.
 
+use dpd::prelude::*;
 use proptest::prelude::ProptestConfig;
 use proptest::test_runner::RngSeed;
 
 /// A proptest configuration with `cases` cases, a fixed seed (reproducible runs) and no
 /// regression files.
+#[allow(dead_code, reason = "each test crate uses the helpers it needs")]
 pub fn config(cases: u32, seed: u64) -> ProptestConfig {
     ProptestConfig {
         cases,
@@ -12,4 +14,28 @@ pub fn config(cases: u32, seed: u64) -> ProptestConfig {
         rng_seed: RngSeed::Fixed(seed),
         ..ProptestConfig::default()
     }
+}
+
+/// A small fluid of two species (every third particle is species 1; a = 25 within a species, 30
+/// between), gamma = 4.5, kT = 1, s = 1/2, dt = 0.03, its positions and noise from `seed`.
+#[allow(dead_code, reason = "each test crate uses the helpers it needs")]
+pub fn two_species_fluid<S: Space>(
+    edge: f64,
+    seed: u64,
+) -> Simulation<S, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet> {
+    let b = PeriodicBox::<S>::cubic(edge).expect("box");
+    let mut set = ParticleSet::random_fluid(&b, 3.0, 1.0, seed).expect("particles");
+    for (k, species) in set.species.iter_mut().enumerate() {
+        *species = u32::from(k % 3 == 0);
+    }
+    let table = SpeciesPairTable::from_rows(vec![vec![25.0, 30.0], vec![30.0, 25.0]]).expect("a");
+    let weight = PowerLaw::new(0.5).expect("w");
+    Simulation::builder(b)
+        .particles(set)
+        .pair_force(SoftRepulsion::per_species(table, 1.0).expect("force"))
+        .thermostat(DpdThermostat::from_gamma_and_temperature(4.5, 1.0, 1.0, weight).expect("kT"))
+        .time_step(0.03)
+        .seed(seed)
+        .build()
+        .expect("simulation")
 }
