@@ -485,30 +485,14 @@ fn species_must_be_defined<S: Space>() {
         .pair_force(per_species.clone())
         .time_step(0.01)
         .build();
-    assert!(
-        matches!(
-            result,
-            Err(Error::UnknownSpecies {
-                species: 2,
-                count: 2
-            })
-        ),
-        "{:?}",
-        result.map(|_| ())
-    );
+    let unknown = Error::UnknownSpecies {
+        species: 2,
+        count: 2,
+    };
+    assert_eq!(result.map(|_| ()), Err(unknown.clone()));
     // Species 0..=2 with masses for two species only.
     let result = builder(set.clone()).species_masses(vec![1.0, 2.0]).build();
-    assert!(
-        matches!(
-            result,
-            Err(Error::UnknownSpecies {
-                species: 2,
-                count: 2
-            })
-        ),
-        "{:?}",
-        result.map(|_| ())
-    );
+    assert_eq!(result.map(|_| ()), Err(unknown));
     assert!(
         builder(set.clone())
             .species_masses(vec![1.0, 2.0, 3.0])
