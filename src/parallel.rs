@@ -6,11 +6,12 @@
 
 use crate::error::Error;
 
-/// The fewest particles a thread is given in a per-particle pass: 30-100 microseconds of work,
-/// about what a fork-join costs on a virtual machine (10-80 us measured on the 2-core
-/// development VM). Below twice this, the light passes run on one thread: that was 8-12% faster
-/// on two threads at 14,400 and 24,000 particles than shares of 2048 (docs/performance.md).
-const MIN_SHARE: usize = 32768;
+/// The fewest particles a thread is given in a per-particle pass (a few microseconds of work).
+/// A fork-join costs about as much while the other threads are kept awake ([`KeepAwake`]);
+/// measured on the 2-core development VM at 14,400 (2D) and 24,000 (3D) particles, shares of
+/// 2048 and 8192 were equally fast and 5-10% faster on two threads than 32768, which leaves
+/// the light passes on one thread (docs/performance.md).
+const MIN_SHARE: usize = 2048;
 
 /// The threads a simulation runs on.
 #[derive(Debug, Clone)]
@@ -70,11 +71,19 @@ impl Threads {
     }
 
     /// Runs `work` on the threads, so that the parallel sections inside it start without
-    /// waking a pool from outside each time.
+    /// waking a pool from outside each time: the other threads wait for work by spinning
+    /// ([`KeepAwake`]) until `work` returns.
     pub(crate) fn install<R: Send>(&self, work: impl FnOnce() -> R + Send) -> R {
         #[cfg(feature = "parallel")]
-        if let Some(pool) = &self.pool {
-            return pool.install(work);
+        if self.count > 1 {
+            let hot = move || {
+                let _awake = KeepAwake::start();
+                work()
+            };
+            return match &self.pool {
+                Some(pool) => pool.install(hot),
+                None => rayon::scope(move |_| hot()),
+            };
         }
         work()
     }
@@ -136,7 +145,7 @@ impl Threads {
     /// The length of the runs that a pass over `len` particles is cut into: one run per
     /// thread, so that each thread goes over the same particles in every pass of a step (the
     /// pair loop's segments are cut at the same shares) and finds them in its own cache, but
-    /// never so short that waking a thread costs more than the work ([`MIN_SHARE`]).
+    /// never so short that handing the work over costs more than the work ([`MIN_SHARE`]).
     pub(crate) fn share(&self, len: usize) -> usize {
         len.div_ceil(self.count).max(MIN_SHARE)
     }
@@ -217,5 +226,51 @@ impl Threads {
             };
         }
         (0..chunks).map(|c| map(range(c))).fold(identity(), reduce)
+    }
+}
+
+/// Keeps the other threads of the current pool looking for work while it lives, instead of
+/// falling asleep between the parallel sections of a step.
+///
+/// Rayon puts an idle thread to sleep after a few microseconds, and waking it costs 10-80 us
+/// on a virtual machine, where a sleeping virtual CPU is also handed back to the host and
+/// returns with a cold cache. Between the passes of a step a thread idles for longer than
+/// that, so without this every pass paid a wake-up. The price is the spinning: a thread that
+/// finds no work yields to the operating system, so other programs still get the core, but it
+/// shows as busy for the length of a run (as OpenMP's active wait policy does).
+#[cfg(feature = "parallel")]
+struct KeepAwake {
+    done: std::sync::Arc<std::sync::atomic::AtomicBool>,
+}
+
+#[cfg(feature = "parallel")]
+impl KeepAwake {
+    fn start() -> Self {
+        use std::sync::atomic::{AtomicBool, Ordering};
+        let done = std::sync::Arc::new(AtomicBool::new(false));
+        let caller = rayon::current_thread_index();
+        let flag = done.clone();
+        rayon::spawn_broadcast(move |context| {
+            // The caller runs `work`; a copy it picks up while waiting inside `work` must not
+            // spin there.
+            if Some(context.index()) == caller {
+                return;
+            }
+            // Each `yield_now` runs one pending job of the pool (a part of a parallel section)
+            // if there is one.
+            while !flag.load(Ordering::Acquire) {
+                if rayon::yield_now() != Some(rayon::Yield::Executed) {
+                    std::thread::yield_now();
+                }
+            }
+        });
+        Self { done }
+    }
+}
+
+#[cfg(feature = "parallel")]
+impl Drop for KeepAwake {
+    fn drop(&mut self) {
+        self.done.store(true, std::sync::atomic::Ordering::Release);
     }
 }

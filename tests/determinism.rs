@@ -8,8 +8,9 @@
 
 use dpd::prelude::*;
 
-/// The hash after `steps` steps of a small fluid run on `threads` threads.
-fn hash_after<S: Space>(threads: usize, skin: Option<f64>, edge: f64, density: f64) -> u64 {
+/// The hash after 300 steps of a small fluid run on `threads` threads (by default as many as
+/// rayon's global pool has).
+fn hash_after<S: Space>(threads: Option<usize>, skin: Option<f64>, edge: f64, density: f64) -> u64 {
     let b = PeriodicBox::<S>::cubic(edge).expect("box");
     let mut set = ParticleSet::random_fluid(&b, density, 1.0, 31).expect("particles");
     for (k, species) in set.species.iter_mut().enumerate() {
@@ -32,10 +33,13 @@ fn hash_after<S: Space>(threads: usize, skin: Option<f64>, edge: f64, density: f
         .integrator(VelocityVerlet::groot_warren(0.65).expect("lambda"))
         .species_masses(vec![1.0, 2.0])
         .time_step(0.02)
-        .seed(77)
-        .threads(threads);
-    let mut sim = match skin {
+        .seed(77);
+    let builder = match skin {
         Some(skin) => builder.neighbor_skin(skin),
+        None => builder,
+    };
+    let mut sim = match threads {
+        Some(threads) => builder.threads(threads),
         None => builder,
     }
     .build()
@@ -47,17 +51,19 @@ fn hash_after<S: Space>(threads: usize, skin: Option<f64>, edge: f64, density: f
             sim.step().expect("step");
         }
     }
-    assert_eq!(sim.thread_count(), threads);
+    if let Some(threads) = threads {
+        assert_eq!(sim.thread_count(), threads);
+    }
     sim.state_hash()
 }
 
 fn same_at_every_thread_count<S: Space>(edge: f64, density: f64) {
     // No skin (the pair loop reads the cells directly), the automatic one, and a thick one.
-    let reference = hash_after::<S>(1, Some(0.0), edge, density);
+    let reference = hash_after::<S>(Some(1), Some(0.0), edge, density);
     for skin in [Some(0.0), None, Some(0.4)] {
         for threads in [1, 2, 3, 4] {
             assert_eq!(
-                hash_after::<S>(threads, skin, edge, density),
+                hash_after::<S>(Some(threads), skin, edge, density),
                 reference,
                 "{threads} threads, skin {skin:?}"
             );
@@ -76,9 +82,34 @@ fn three_dimensions_bit_identical_at_any_thread_count() {
 }
 
 #[test]
+fn light_passes_split_across_threads_bit_identical() {
+    // 4624 particles: enough for the per-particle passes (integrator halves, checks, binning)
+    // to be cut into one run per thread, which the small systems above are not.
+    let reference = hash_after::<D2>(Some(1), None, 34.0, 4.0);
+    for threads in [2, 3] {
+        assert_eq!(hash_after::<D2>(Some(threads), None, 34.0, 4.0), reference);
+    }
+}
+
+/// Simulations run side by side from a rayon parallel loop (a sweep over state points) nest
+/// their threads in the caller's pool or their own; they neither deadlock nor change a bit.
+#[cfg(feature = "parallel")]
+#[test]
+fn simulations_run_side_by_side_in_a_parallel_loop_are_unchanged() {
+    use rayon::prelude::*;
+    let reference = hash_after::<D2>(Some(1), None, 14.0, 4.0);
+    let threads = [None, Some(1), Some(2), None, Some(3), None];
+    let hashes: Vec<u64> = threads
+        .par_iter()
+        .map(|&t| hash_after::<D2>(t, None, 14.0, 4.0))
+        .collect();
+    assert!(hashes.iter().all(|&h| h == reference), "{hashes:x?}");
+}
+
+#[test]
 fn the_hash_sees_a_different_trajectory() {
     // Otherwise the tests above could pass with a hash that ignores the state.
-    let a = hash_after::<D2>(1, None, 14.0, 4.0);
+    let a = hash_after::<D2>(Some(1), None, 14.0, 4.0);
     let b = PeriodicBox::<D2>::cubic(14.0).expect("box");
     let sim = Simulation::builder(b)
         .particles(ParticleSet::random_fluid(&b, 4.0, 1.0, 31).expect("particles"))
