@@ -21,14 +21,15 @@
 //! 50 untimed equilibration steps (which also settle the neighbour list and the thread pool),
 //! then times `Simulation::run` for `max(20, budget / N)` steps (rounded up to a multiple of 5),
 //! so that every point costs about `--steps-budget` particle-steps (default 2e7). The systems of
-//! one size, one per thread count, are timed in turn in 5 blocks each, so that a slow spell of
+//! one size, one per thread count, are timed in turn in 10 blocks each, so that a slow spell of
 //! a shared machine falls on all thread counts alike; each line printed ends with the speed-up
-//! over the first thread count. A particle-step is one particle
+//! over the first thread count, from the total times and from the fastest blocks (what the
+//! machine gives when no other tenant gets in the way). A particle-step is one particle
 //! advanced by one time step: pair forces, thermostat, integration and neighbour-list upkeep.
 //!
 //! Each point is printed as it is measured; the results go to `DIR/scaling.csv` (default
 //! `docs/figures`), header `dim,threads,particles,steps,seconds,particle_steps_per_s,
-//! ns_per_particle_step`, one row per point, and `DIR/scaling.svg`, the throughput in millions
+//! ns_per_particle_step,best_block_ns_per_particle_step`, one row per point, and `DIR/scaling.svg`, the throughput in millions
 //! of particle-steps per second against N on a log axis, one line per (dimension, threads).
 //! The thread counts default to 1 and the machine's available parallelism. `--quick` (a smoke
 //! test) lowers the defaults to 30 000 particles and a budget of 2e6; explicit options win.
@@ -54,7 +55,7 @@ const TARGET_COUNTS: [usize; 7] = [1_000, 3_000, 10_000, 30_000, 100_000, 300_00
 /// The fewest timed steps of a point, however large the system.
 const MIN_TIMED_STEPS: u64 = 20;
 /// The timed blocks of each point, interleaved with those of the other thread counts.
-const ROUNDS: u64 = 5;
+const ROUNDS: u64 = 10;
 /// The range of untimed equilibration steps (half the budget's steps, clamped to it).
 const EQUILIBRATION_STEPS: (u64, u64) = (10, 50);
 /// Cutoff radius (DPD length unit) and temperature of both systems.
@@ -63,8 +64,8 @@ const KT: f64 = 1.0;
 /// The seed of the initial state and of the pair noise.
 const SEED: u64 = 1;
 /// The CSV header, fixed: docs/performance.md reads these columns.
-const CSV_HEADER: &str =
-    "dim,threads,particles,steps,seconds,particle_steps_per_s,ns_per_particle_step";
+const CSV_HEADER: &str = "dim,threads,particles,steps,seconds,particle_steps_per_s,\
+    ns_per_particle_step,best_block_ns_per_particle_step";
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 enum Dims {
@@ -203,6 +204,9 @@ struct Point {
     particles: usize,
     steps: u64,
     seconds: f64,
+    /// The time of the fastest block, per step: what the machine gives when no other tenant
+    /// gets in the way.
+    best_step_seconds: f64,
     /// The kinetic temperature at the end, a sanity check (should be near 1).
     kinetic_temperature: f64,
 }
@@ -216,16 +220,21 @@ impl Point {
         1e9 / self.particle_steps_per_s()
     }
 
+    fn best_ns_per_particle_step(&self) -> f64 {
+        1e9 * self.best_step_seconds / self.particles as f64
+    }
+
     fn csv_row(&self) -> String {
         format!(
-            "{},{},{},{},{:.6},{:.1},{:.4}",
+            "{},{},{},{},{:.6},{:.1},{:.4},{:.4}",
             self.dim,
             self.threads,
             self.particles,
             self.steps,
             self.seconds,
             self.particle_steps_per_s(),
-            self.ns_per_particle_step()
+            self.ns_per_particle_step(),
+            self.best_ns_per_particle_step()
         )
     }
 }
@@ -265,24 +274,27 @@ fn measure<S: Space>(
             Ok(sim)
         })
         .collect::<Result<Vec<_>, Error>>()?;
-    let mut seconds = vec![0.0; sims.len()];
+    let mut seconds = vec![(0.0, f64::INFINITY); sims.len()];
     for _ in 0..ROUNDS {
-        for (sim, total) in sims.iter_mut().zip(&mut seconds) {
+        for (sim, (total, best)) in sims.iter_mut().zip(&mut seconds) {
             let start = Instant::now();
             sim.run(block)?;
-            *total += start.elapsed().as_secs_f64();
+            let elapsed = start.elapsed().as_secs_f64();
+            *total += elapsed;
+            *best = best.min(elapsed);
         }
     }
     Ok(threads
         .iter()
         .zip(&sims)
         .zip(seconds)
-        .map(|((&threads, sim), seconds)| Point {
+        .map(|((&threads, sim), (seconds, best))| Point {
             dim: S::DIM,
             threads,
             particles: n,
             steps: block * ROUNDS,
             seconds,
+            best_step_seconds: best / block as f64,
             kinetic_temperature: sim.kinetic_temperature(),
         })
         .collect())
@@ -303,7 +315,7 @@ fn sweep<S: Space>(
             println!(
                 "dim={} threads={} particles={} steps={} seconds={:.3} \
                  particle_steps_per_s={:.4e} ns_per_particle_step={:.2} kT={:.3} \
-                 speedup={:.2}",
+                 speedup={:.2} best_block_speedup={:.2}",
                 point.dim,
                 point.threads,
                 point.particles,
@@ -312,7 +324,8 @@ fn sweep<S: Space>(
                 point.particle_steps_per_s(),
                 point.ns_per_particle_step(),
                 point.kinetic_temperature,
-                point.particle_steps_per_s() / measured[0].particle_steps_per_s()
+                point.particle_steps_per_s() / measured[0].particle_steps_per_s(),
+                measured[0].best_step_seconds / point.best_step_seconds
             );
             csv.row(point)?;
         }

@@ -30,7 +30,7 @@
 
 use crate::boundary::PeriodicBox;
 use crate::error::{Error, positive};
-use crate::parallel::Threads;
+use crate::parallel::{Balance, Threads};
 use crate::particles::Particles;
 use crate::space::Space;
 
@@ -498,12 +498,14 @@ impl<S: Space> VerletList<S> {
     }
 
     /// Sorts `particles` by cell (all their arrays, so that a particle's neighbours lie near it
-    /// in memory) and rebuilds the list from their positions, in one segment per thread.
+    /// in memory) and rebuilds the list from their positions, in one segment per thread, of
+    /// the sizes `balance` gives.
     pub(crate) fn rebuild(
         &mut self,
         periodic_box: &PeriodicBox<S>,
         particles: &mut Particles<S>,
         threads: &Threads,
+        balance: &Balance,
     ) {
         self.cells.bin_on(&particles.positions, threads);
         particles.permute(self.cells.order(), threads);
@@ -511,10 +513,10 @@ impl<S: Space> VerletList<S> {
         let positions = &particles.positions;
         let count = threads.count().max(1);
         self.segments.resize_with(count, Segment::default);
-        // Split at the cell boundaries nearest to equal shares of the particles.
+        // Split at the cell boundaries nearest to the balance's shares of the particles.
         let cell_count = self.cells.cell_count();
         let first_cell = |share: usize| -> usize {
-            let target = (share * positions.len() / count) as u32;
+            let target = balance.start(share, count, positions.len()) as u32;
             self.cells.cell_start[..cell_count].partition_point(|&s| s < target)
         };
         for (share, segment) in self.segments.iter_mut().enumerate() {
@@ -795,7 +797,12 @@ mod tests {
             species: (0..n).map(|k| (k % 3) as u32).collect(),
         };
         let mut particles = Particles::from_set(set);
-        list.rebuild(&periodic_box, &mut particles, &Threads::new(None).unwrap());
+        list.rebuild(
+            &periodic_box,
+            &mut particles,
+            &Threads::new(None).unwrap(),
+            &Balance::default(),
+        );
 
         // The rebuild permutes every array consistently: slot k holds particle ids[k].
         let mut ids = particles.ids.clone();
@@ -813,7 +820,12 @@ mod tests {
         for p in particles.positions.iter_mut() {
             *p = periodic_box.wrap(*p + S::splat(shift * cutoff));
         }
-        list.rebuild(&periodic_box, &mut particles, &Threads::new(None).unwrap());
+        list.rebuild(
+            &periodic_box,
+            &mut particles,
+            &Threads::new(None).unwrap(),
+            &Balance::default(),
+        );
         check_list(&periodic_box, &list, &particles.positions)?;
         Ok(())
     }

@@ -72,12 +72,24 @@ pub(crate) struct SegmentWork<S: Space> {
     virial: FixedVirial,
     /// The first slot whose pair force was out of range.
     bad: Option<usize>,
+    /// Seconds spent on the segment since the last [`ForceWork::take_busy_seconds`].
+    busy: f64,
 }
 
 /// The buffers of a force evaluation, one per segment.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct ForceWork<S: Space> {
     segments: Vec<SegmentWork<S>>,
+}
+
+impl<S: Space> ForceWork<S> {
+    /// The seconds each segment took since the last call, which starts the count again: how
+    /// fast each thread is, for [`Balance`](crate::parallel::Balance).
+    pub(crate) fn take_busy_seconds(&mut self) -> impl Iterator<Item = f64> + '_ {
+        self.segments
+            .iter_mut()
+            .map(|w| std::mem::take(&mut w.busy))
+    }
 }
 
 /// Overwrites `forces` with the total pair force on each particle and returns the virial
@@ -104,6 +116,7 @@ where
         list.segments(),
         &mut work.segments,
         |segment, segment_work| {
+            let start = std::time::Instant::now();
             evaluate_segment::<S, F, T, VIRIAL>(
                 periodic_box,
                 list,
@@ -111,7 +124,8 @@ where
                 &inputs,
                 &interactions,
                 segment_work,
-            )
+            );
+            segment_work.busy += start.elapsed().as_secs_f64();
         },
     );
     if let Some(slot) = work.segments.iter().find_map(|w| w.bad) {

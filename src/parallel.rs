@@ -274,3 +274,117 @@ impl Drop for KeepAwake {
         self.done.store(true, std::sync::atomic::Ordering::Release);
     }
 }
+
+/// How the particles are shared among the threads in the pair loop and the list build: in
+/// proportion to how fast each thread went through its share since the last rebuild.
+///
+/// Virtual CPUs are not equally fast. On the 2-core development VM, with both busy, one ran the
+/// `fluid` example 20-25% slower than the other, so with an equal split the faster one waited
+/// for the slower at every step and two threads gave at most about 1.6 times one. The forces
+/// do not depend on where the shares are cut (fixed-point sums), so neither does the trajectory.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Balance {
+    /// The fraction of the particles in each share; empty for equal shares.
+    fractions: Vec<f64>,
+    /// The particles per second of each share in the last measurement (kept to reuse).
+    rates: Vec<f64>,
+}
+
+impl Balance {
+    /// How far one update moves the fractions towards those the last measurement asks for:
+    /// half way, so that one slow spell does not throw the split off.
+    const RELAXATION: f64 = 0.5;
+    /// The smallest share, as a fraction of an equal one; the largest is as much above.
+    const LEAST: f64 = 0.5;
+
+    /// The particle index where share `k` of `count` starts, out of `total`.
+    pub(crate) fn start(&self, k: usize, count: usize, total: usize) -> usize {
+        if self.fractions.len() != count {
+            return k * total / count;
+        }
+        let before: f64 = self.fractions[..k].iter().sum();
+        ((before * total as f64).round() as usize).min(total)
+    }
+
+    /// Moves the fractions towards those under which every share would have taken the same
+    /// time, from each share's particle count and the seconds its thread spent on it. A
+    /// measurement with an empty or untimed share is ignored.
+    pub(crate) fn update(&mut self, measured: impl Iterator<Item = (usize, f64)>) {
+        self.rates.clear();
+        for (particles, seconds) in measured {
+            if particles == 0 || seconds.is_nan() || seconds <= 0.0 {
+                return;
+            }
+            self.rates.push(particles as f64 / seconds);
+        }
+        let count = self.rates.len();
+        if count == 0 {
+            return;
+        }
+        let equal = 1.0 / count as f64;
+        if self.fractions.len() != count {
+            self.fractions.clear();
+            self.fractions.resize(count, equal);
+        }
+        let total_rate: f64 = self.rates.iter().sum();
+        let (least, most) = (Self::LEAST * equal, (2.0 - Self::LEAST) * equal);
+        for (fraction, rate) in self.fractions.iter_mut().zip(&self.rates) {
+            let wanted = rate / total_rate;
+            *fraction = (*fraction + Self::RELAXATION * (wanted - *fraction)).clamp(least, most);
+        }
+        let sum: f64 = self.fractions.iter().sum();
+        for fraction in &mut self.fractions {
+            *fraction /= sum;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Balance;
+
+    #[test]
+    fn equal_shares_until_measured() {
+        let balance = Balance::default();
+        assert_eq!(
+            (0..=3).map(|k| balance.start(k, 3, 10)).collect::<Vec<_>>(),
+            [0, 3, 6, 10]
+        );
+    }
+
+    #[test]
+    fn shares_converge_to_equal_times() {
+        // Thread 0 is 1.25 times slower than thread 1 per particle: equal times need
+        // fractions 1/2.25 and 1.25/2.25.
+        let mut balance = Balance::default();
+        let total = 100_000;
+        for _ in 0..40 {
+            let cut = balance.start(1, 2, total);
+            balance.update(
+                [
+                    (cut, 1.25 * cut as f64),
+                    (total - cut, (total - cut) as f64),
+                ]
+                .into_iter(),
+            );
+        }
+        let expected = (total as f64 / 2.25).round() as usize;
+        assert!(balance.start(1, 2, total).abs_diff(expected) <= 1);
+        assert_eq!(balance.start(2, 2, total), total);
+    }
+
+    #[test]
+    fn shares_stay_within_limits_and_ignore_bad_measurements() {
+        let mut balance = Balance::default();
+        for _ in 0..40 {
+            balance.update([(50, 1.0), (50, 1e-9)].into_iter());
+        }
+        // At most 1.5 times an equal share, after renormalising.
+        assert_eq!(balance.start(1, 2, 1000), 250);
+        let before = balance.start(1, 2, 1000);
+        balance.update([(0, 1.0), (50, 1.0)].into_iter());
+        balance.update([(50, 0.0), (50, 1.0)].into_iter());
+        balance.update([(50, f64::NAN), (50, 1.0)].into_iter());
+        assert_eq!(balance.start(1, 2, 1000), before);
+    }
+}

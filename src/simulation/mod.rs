@@ -25,7 +25,7 @@ use crate::integrate::{Integrator, StepState, VelocityVerlet};
 use crate::neighbor::VerletList;
 use crate::observe::PressureTensor;
 use crate::pair_loop::{self, ForceWork, Interactions, PairInputs, PairVirial};
-use crate::parallel::Threads;
+use crate::parallel::{Balance, Threads};
 use crate::particles::{ParticleSet, Particles};
 use crate::rng::NoiseStream;
 use crate::space::Space;
@@ -296,6 +296,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator> SimulationBuilder
             cutoff,
             neighbor_builds: 0,
             threads: Threads::new(self.threads)?,
+            balance: Balance::default(),
             force_work: ForceWork::default(),
         };
         sim.rebuild_neighbors();
@@ -325,6 +326,8 @@ pub struct Simulation<S: Space, F, T, I> {
     cutoff: f64,
     neighbor_builds: u64,
     threads: Threads,
+    /// How the particles are shared among the threads, from their measured speed.
+    balance: Balance,
     /// Buffers of the pair loop.
     force_work: ForceWork<S>,
 }
@@ -600,8 +603,15 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator> Simulation<S, F, 
     }
 
     fn rebuild_neighbors(&mut self) {
-        self.neighbors
-            .rebuild(&self.periodic_box, &mut self.particles, &self.threads);
+        let shares = self.neighbors.segments().iter().map(|s| s.particles.len());
+        self.balance
+            .update(shares.zip(self.force_work.take_busy_seconds()));
+        self.neighbors.rebuild(
+            &self.periodic_box,
+            &mut self.particles,
+            &self.threads,
+            &self.balance,
+        );
         self.neighbor_builds += 1;
     }
 
