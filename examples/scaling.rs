@@ -19,18 +19,23 @@
 //! 1e3, 3e3, 1e4, 3e4, 1e5, 3e5 and 1e6 particles, those below `--max-particles` and then
 //! `--max-particles` itself (default 1e6). Each point builds a simulation, runs between 10 and
 //! 50 untimed equilibration steps (which also settle the neighbour list and the thread pool),
-//! then times `Simulation::run` for `max(20, budget / N)` steps (rounded up to a multiple of 5),
-//! so that every point costs about `--steps-budget` particle-steps (default 2e7). The systems of
-//! one size, one per thread count, are timed in turn in 10 blocks each, so that a slow spell of
-//! a shared machine falls on all thread counts alike; each line printed ends with the speed-up
-//! over the first thread count, from the total times and from the fastest blocks (what the
-//! machine gives when no other tenant gets in the way). A particle-step is one particle
-//! advanced by one time step: pair forces, thermostat, integration and neighbour-list upkeep.
+//! then times `Simulation::run` for `max(20, budget / N)` steps (rounded up to a multiple of
+//! 10), so that every point costs about `--steps-budget` particle-steps (default 2e7). For the
+//! largest thread count `T > 1` the same system is also run as `T` one-thread copies side by
+//! side (layout `copies`): what the machine gives `T` independent runs, the ceiling of `T`
+//! threads on it, which on a shared virtual machine is well below `T` times one. The layouts of
+//! one size are timed in turn in 10 blocks each, so that a slow spell of a shared machine falls
+//! on all alike; each line printed ends with the speed-up over the first thread count, from the
+//! total times and from the fastest blocks (what the machine gives when no other tenant gets in
+//! the way). A particle-step is one particle advanced by one time step: pair forces,
+//! thermostat, integration and neighbour-list upkeep.
 //!
 //! Each point is printed as it is measured; the results go to `DIR/scaling.csv` (default
 //! `docs/figures`), header `dim,threads,particles,steps,seconds,particle_steps_per_s,
-//! ns_per_particle_step,best_block_ns_per_particle_step`, one row per point, and `DIR/scaling.svg`, the throughput in millions
-//! of particle-steps per second against N on a log axis, one line per (dimension, threads).
+//! ns_per_particle_step,best_block_ns_per_particle_step,layout`, one row per point (`layout`
+//! is `threads` or `copies`; the throughput of copies is that of all together), and
+//! `DIR/scaling.svg`, the throughput in millions of particle-steps per second against N on a
+//! log axis, one line per (dimension, layout, threads).
 //! The thread counts default to 1 and the machine's available parallelism. `--quick` (a smoke
 //! test) lowers the defaults to 30 000 particles and a budget of 2e6; explicit options win.
 //!
@@ -65,7 +70,7 @@ const KT: f64 = 1.0;
 const SEED: u64 = 1;
 /// The CSV header, fixed: docs/performance.md reads these columns.
 const CSV_HEADER: &str = "dim,threads,particles,steps,seconds,particle_steps_per_s,\
-    ns_per_particle_step,best_block_ns_per_particle_step";
+    ns_per_particle_step,best_block_ns_per_particle_step,layout";
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 enum Dims {
@@ -201,6 +206,9 @@ impl System {
 struct Point {
     dim: usize,
     threads: usize,
+    /// 1 for one simulation on `threads` threads; `threads` for as many one-thread copies run
+    /// side by side (the machine's ceiling for that many threads).
+    copies: usize,
     particles: usize,
     steps: u64,
     seconds: f64,
@@ -213,7 +221,7 @@ struct Point {
 
 impl Point {
     fn particle_steps_per_s(&self) -> f64 {
-        self.particles as f64 * self.steps as f64 / self.seconds
+        (self.copies * self.particles) as f64 * self.steps as f64 / self.seconds
     }
 
     fn ns_per_particle_step(&self) -> f64 {
@@ -221,12 +229,16 @@ impl Point {
     }
 
     fn best_ns_per_particle_step(&self) -> f64 {
-        1e9 * self.best_step_seconds / self.particles as f64
+        1e9 * self.best_step_seconds / (self.copies * self.particles) as f64
+    }
+
+    fn layout(&self) -> &'static str {
+        if self.copies > 1 { "copies" } else { "threads" }
     }
 
     fn csv_row(&self) -> String {
         format!(
-            "{},{},{},{},{:.6},{:.1},{:.4},{:.4}",
+            "{},{},{},{},{:.6},{:.1},{:.4},{:.4},{}",
             self.dim,
             self.threads,
             self.particles,
@@ -234,14 +246,17 @@ impl Point {
             self.seconds,
             self.particle_steps_per_s(),
             self.ns_per_particle_step(),
-            self.best_ns_per_particle_step()
+            self.best_ns_per_particle_step(),
+            self.layout()
         )
     }
 }
 
-/// Builds one system of about `target` particles per thread count, equilibrates each, then
-/// times them in turn, [`ROUNDS`] blocks each, so that a slow spell of a shared machine falls on
-/// every thread count alike and their ratio stays fair.
+/// Builds one system of about `target` particles per thread count, and for the largest count
+/// `T > 1` also `T` one-thread copies to run side by side (what the machine gives `T` independent
+/// runs: the ceiling of `T` threads on it), equilibrates each, then times them in turn,
+/// [`ROUNDS`] blocks each, so that a slow spell of a shared machine falls on every layout alike
+/// and their ratio stays fair.
 fn measure<S: Space>(
     system: &System,
     target: usize,
@@ -258,44 +273,65 @@ fn measure<S: Space>(
         .div_ceil(ROUNDS);
     let equilibration =
         ((budget / (2.0 * n as f64)) as u64).clamp(EQUILIBRATION_STEPS.0, EQUILIBRATION_STEPS.1);
-    let mut sims = threads
-        .iter()
-        .map(|&t| {
-            let mut sim = Simulation::builder(periodic_box)
-                .particles(particles.clone())
-                .pair_force(SoftRepulsion::new(system.repulsion, RC)?)
-                .thermostat(system.thermostat)
-                .integrator(VelocityVerlet::new())
-                .time_step(system.dt)
-                .seed(SEED)
-                .threads(t)
-                .build()?;
-            sim.run(equilibration)?;
-            Ok(sim)
-        })
-        .collect::<Result<Vec<_>, Error>>()?;
-    let mut seconds = vec![(0.0, f64::INFINITY); sims.len()];
+    let build = |threads: usize| {
+        let mut sim = Simulation::builder(periodic_box)
+            .particles(particles.clone())
+            .pair_force(SoftRepulsion::new(system.repulsion, RC)?)
+            .thermostat(system.thermostat)
+            .integrator(VelocityVerlet::new())
+            .time_step(system.dt)
+            .seed(SEED)
+            .threads(threads)
+            .build()?;
+        sim.run(equilibration)?;
+        Ok::<_, Error>(sim)
+    };
+    // (threads, copies, the simulations: one on `threads` threads, or `copies` on one each).
+    let mut layouts = Vec::new();
+    for &t in threads {
+        layouts.push((t, 1, vec![build(t)?]));
+    }
+    let most = threads.iter().copied().max().unwrap_or(1);
+    if most > 1 {
+        layouts.push((
+            most,
+            most,
+            (0..most).map(|_| build(1)).collect::<Result<_, _>>()?,
+        ));
+    }
+    let mut seconds = vec![(0.0, f64::INFINITY); layouts.len()];
     for _ in 0..ROUNDS {
-        for (sim, (total, best)) in sims.iter_mut().zip(&mut seconds) {
+        for ((_, _, sims), (total, best)) in layouts.iter_mut().zip(&mut seconds) {
             let start = Instant::now();
-            sim.run(block)?;
+            if let [sim] = sims.as_mut_slice() {
+                sim.run(block)?;
+            } else {
+                std::thread::scope(|scope| {
+                    let runs: Vec<_> = sims
+                        .iter_mut()
+                        .map(|sim| scope.spawn(move || sim.run(block)))
+                        .collect();
+                    runs.into_iter()
+                        .try_for_each(|run| run.join().expect("a copy panicked"))
+                })?;
+            }
             let elapsed = start.elapsed().as_secs_f64();
             *total += elapsed;
             *best = best.min(elapsed);
         }
     }
-    Ok(threads
+    Ok(layouts
         .iter()
-        .zip(&sims)
         .zip(seconds)
-        .map(|((&threads, sim), (seconds, best))| Point {
+        .map(|((threads, copies, sims), (seconds, best))| Point {
             dim: S::DIM,
-            threads,
+            threads: *threads,
+            copies: *copies,
             particles: n,
             steps: block * ROUNDS,
             seconds,
             best_step_seconds: best / block as f64,
-            kinetic_temperature: sim.kinetic_temperature(),
+            kinetic_temperature: sims[0].kinetic_temperature(),
         })
         .collect())
 }
@@ -313,11 +349,12 @@ fn sweep<S: Space>(
             .map_err(|e| format!("dim={} particles~{target}: {e}", S::DIM))?;
         for point in &measured {
             println!(
-                "dim={} threads={} particles={} steps={} seconds={:.3} \
+                "dim={} threads={} layout={} particles={} steps={} seconds={:.3} \
                  particle_steps_per_s={:.4e} ns_per_particle_step={:.2} kT={:.3} \
                  speedup={:.2} best_block_speedup={:.2}",
                 point.dim,
                 point.threads,
+                point.layout(),
                 point.particles,
                 point.steps,
                 point.seconds,
@@ -325,7 +362,7 @@ fn sweep<S: Space>(
                 point.ns_per_particle_step(),
                 point.kinetic_temperature,
                 point.particle_steps_per_s() / measured[0].particle_steps_per_s(),
-                measured[0].best_step_seconds / point.best_step_seconds
+                point.copies as f64 * measured[0].best_step_seconds / point.best_step_seconds
             );
             csv.row(point)?;
         }
@@ -365,11 +402,14 @@ impl Csv {
 
 /// The throughput plot: one line per (dimension, threads), log x axis.
 fn plot(points: &[Point], path: &Path) -> Result<(), String> {
-    // (N, millions of particle-steps per second) for each (dimension, threads).
-    let mut lines: BTreeMap<(usize, usize), Vec<(f64, f64)>> = BTreeMap::new();
+    // (N, millions of particle-steps per second) for each (dimension, threads, copies).
+    let mut lines: BTreeMap<(usize, usize, usize), Vec<(f64, f64)>> = BTreeMap::new();
     for p in points {
         let xy = (p.particles as f64, p.particle_steps_per_s() / 1e6);
-        lines.entry((p.dim, p.threads)).or_default().push(xy);
+        lines
+            .entry((p.dim, p.threads, p.copies))
+            .or_default()
+            .push(xy);
     }
     let (n_min, n_max) = points.iter().fold((f64::INFINITY, 0.0_f64), |(lo, hi), p| {
         let n = p.particles as f64;
@@ -381,18 +421,23 @@ fn plot(points: &[Point], path: &Path) -> Result<(), String> {
         .fold(0.0_f64, f64::max);
     let series = lines
         .into_iter()
-        .map(|((dim, threads), points)| {
+        .map(|((dim, threads, copies), points)| {
             let fluid = if dim == 2 {
                 "2D solvent (n = 9)"
             } else {
                 "3D Groot-Warren (n = 3)"
             };
             let plural = if threads == 1 { "" } else { "s" };
+            let label = if copies > 1 {
+                format!("{fluid}, {copies} one-thread copies side by side")
+            } else {
+                format!("{fluid}, {threads} thread{plural}")
+            };
             Series {
-                label: format!("{fluid}, {threads} thread{plural}"),
+                label,
                 points,
-                dashed: false,
-                markers: true,
+                dashed: copies > 1,
+                markers: copies == 1,
             }
         })
         .collect();
