@@ -610,26 +610,39 @@ fn box_crossing_is_unstable<S: Space>() {
 // fuzz
 // ---------------------------------------------------------------------------------------------
 
-/// Any f64: the special values that matter, anything proptest generates (NaN, infinities,
-/// subnormals, huge and tiny), and, most of the time, plausible values, so that a good share
-/// of the cases gets past `build()` and runs.
-fn any_value(plausible: std::ops::Range<f64>) -> impl Strategy<Value = f64> {
+/// The values that break arithmetic: signed zeros, a negative, NaN, the infinities, the
+/// smallest normal and subnormal, and the huge.
+const SPECIAL: [f64; 10] = [
+    0.0,
+    -0.0,
+    -1.0,
+    f64::NAN,
+    f64::INFINITY,
+    f64::NEG_INFINITY,
+    f64::MIN_POSITIVE,
+    f64::from_bits(1),
+    f64::MAX,
+    1e300,
+];
+
+/// One of `special`, anything proptest generates from `other` (once as often), or, most of the
+/// time, a `plausible` value, so that a good share of the cases gets past `build()` and runs.
+fn mostly_plausible(
+    special: Vec<f64>,
+    other: impl Strategy<Value = f64> + 'static,
+    plausible: std::ops::Range<f64>,
+) -> impl Strategy<Value = f64> {
     prop_oneof![
-        1 => prop_oneof![
-            Just(0.0),
-            Just(-0.0),
-            Just(-1.0),
-            Just(f64::NAN),
-            Just(f64::INFINITY),
-            Just(f64::NEG_INFINITY),
-            Just(f64::MIN_POSITIVE),
-            Just(f64::from_bits(1)),
-            Just(f64::MAX),
-            Just(1e300),
-        ],
-        1 => proptest::num::f64::ANY,
+        1 => proptest::sample::select(special),
+        1 => other,
         14 => plausible,
     ]
+}
+
+/// Any f64: the special values, anything proptest generates (NaN, infinities, subnormals, huge
+/// and tiny), and mostly plausible values.
+fn any_value(plausible: std::ops::Range<f64>) -> impl Strategy<Value = f64> {
+    mostly_plausible(SPECIAL.to_vec(), proptest::num::f64::ANY, plausible)
 }
 
 /// Box edges: as `any_value`, but a finite positive edge is at most 8, and cutoffs (below)
@@ -638,38 +651,17 @@ fn any_value(plausible: std::ops::Range<f64>) -> impl Strategy<Value = f64> {
 /// cutoff panics or aborts the whole process (out of memory); see
 /// `cell_count_explosion_returns_an_error_instead_of_panicking`. So those cannot be fuzzed.
 fn box_edge() -> impl Strategy<Value = f64> {
-    prop_oneof![
-        1 => prop_oneof![
-            Just(0.0),
-            Just(-0.0),
-            Just(-3.0),
-            Just(f64::NAN),
-            Just(f64::INFINITY),
-            Just(f64::NEG_INFINITY),
-            Just(f64::from_bits(1)),
-            Just(f64::MIN_POSITIVE),
-        ],
-        1 => proptest::num::f64::NEGATIVE,
-        14 => 1e-3f64..8.0,
-    ]
+    mostly_plausible(
+        SPECIAL[..8].to_vec(),
+        proptest::num::f64::NEGATIVE,
+        1e-3..8.0,
+    )
 }
 
 /// Cutoffs: invalid values, huge ones (the box is then too small), or plausible ones.
 fn cutoff() -> impl Strategy<Value = f64> {
-    prop_oneof![
-        1 => prop_oneof![
-            Just(0.0),
-            Just(-0.0),
-            Just(-1.0),
-            Just(f64::NAN),
-            Just(f64::INFINITY),
-            Just(f64::NEG_INFINITY),
-            Just(f64::MAX),
-            Just(1e300),
-        ],
-        1 => proptest::num::f64::NEGATIVE,
-        14 => 0.2f64..3.0,
-    ]
+    let invalid_or_huge = [&SPECIAL[..6], &SPECIAL[8..]].concat();
+    mostly_plausible(invalid_or_huge, proptest::num::f64::NEGATIVE, 0.2..3.0)
 }
 
 #[derive(Debug, Clone)]
