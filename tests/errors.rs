@@ -610,20 +610,13 @@ fn box_crossing_is_unstable<S: Space>() {
 // fuzz
 // ---------------------------------------------------------------------------------------------
 
-/// The values that break arithmetic: signed zeros, a negative, NaN, the infinities, the
-/// smallest normal and subnormal, and the huge.
-const SPECIAL: [f64; 10] = [
-    0.0,
-    -0.0,
-    -1.0,
-    f64::NAN,
-    f64::INFINITY,
-    f64::NEG_INFINITY,
-    f64::MIN_POSITIVE,
-    f64::from_bits(1),
-    f64::MAX,
-    1e300,
-];
+/// The values that break arithmetic: the non-positive ones but the tiny negative (signed zeros,
+/// a negative, NaN, the infinities), then the smallest normal and subnormal, and the huge.
+fn special() -> Vec<f64> {
+    let mut values = NOT_POSITIVE[..6].to_vec();
+    values.extend([f64::MIN_POSITIVE, f64::from_bits(1), f64::MAX, 1e300]);
+    values
+}
 
 /// One of `special`, anything proptest generates from `other` (once as often), or, most of the
 /// time, a `plausible` value, so that a good share of the cases gets past `build()` and runs.
@@ -642,7 +635,7 @@ fn mostly_plausible(
 /// Any f64: the special values, anything proptest generates (NaN, infinities, subnormals, huge
 /// and tiny), and mostly plausible values.
 fn any_value(plausible: std::ops::Range<f64>) -> impl Strategy<Value = f64> {
-    mostly_plausible(SPECIAL.to_vec(), proptest::num::f64::ANY, plausible)
+    mostly_plausible(special(), proptest::num::f64::ANY, plausible)
 }
 
 /// Box edges: as `any_value`, but a finite positive edge is at most 8, and cutoffs (below)
@@ -652,7 +645,7 @@ fn any_value(plausible: std::ops::Range<f64>) -> impl Strategy<Value = f64> {
 /// `cell_count_explosion_returns_an_error_instead_of_panicking`. So those cannot be fuzzed.
 fn box_edge() -> impl Strategy<Value = f64> {
     mostly_plausible(
-        SPECIAL[..8].to_vec(),
+        special()[..8].to_vec(),
         proptest::num::f64::NEGATIVE,
         1e-3..8.0,
     )
@@ -660,7 +653,8 @@ fn box_edge() -> impl Strategy<Value = f64> {
 
 /// Cutoffs: invalid values, huge ones (the box is then too small), or plausible ones.
 fn cutoff() -> impl Strategy<Value = f64> {
-    let invalid_or_huge = [&SPECIAL[..6], &SPECIAL[8..]].concat();
+    let special = special();
+    let invalid_or_huge = [&special[..6], &special[8..]].concat();
     mostly_plausible(invalid_or_huge, proptest::num::f64::NEGATIVE, 0.2..3.0)
 }
 
