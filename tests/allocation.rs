@@ -1,7 +1,6 @@
 //! No allocation per step: after a warm-up (buffers grow to their working size during the first
 //! rebuilds), stepping a simulation must not touch the heap. Counted with a global allocator
-//! that tallies every allocation of this test binary; each test runs its simulation on the
-//! calling thread (one thread), where the count is exact.
+//! that tallies every allocation of this test binary, on every thread.
 #![expect(
     unsafe_code,
     reason = "a counting global allocator must implement the unsafe GlobalAlloc trait"
@@ -36,8 +35,13 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-/// Allocations made by 200 steps (every tenth with the pressure) after 300 warm-up steps.
-fn allocations_per_run<S: Space>(edge: f64, density: f64, skin: f64) -> usize {
+/// A small fluid on `threads` threads, after 300 warm-up steps.
+fn warmed_up<S: Space>(
+    edge: f64,
+    density: f64,
+    skin: f64,
+    threads: usize,
+) -> Simulation<S, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet> {
     let b = PeriodicBox::<S>::cubic(edge).expect("box");
     let mut sim = Simulation::builder(b)
         .particles(ParticleSet::random_fluid(&b, density, 1.0, 5).expect("particles"))
@@ -54,19 +58,32 @@ fn allocations_per_run<S: Space>(edge: f64, density: f64, skin: f64) -> usize {
         .integrator(VelocityVerlet::groot_warren(0.65).expect("lambda"))
         .time_step(0.02)
         .neighbor_skin(skin)
-        .threads(1)
+        .threads(threads)
         .build()
         .expect("simulation");
     sim.run(300).expect("warm-up");
+    sim
+}
+
+/// The allocations `work` makes, on any thread.
+fn allocations(work: impl FnOnce()) -> usize {
     let before = ALLOCATIONS.load(Ordering::Relaxed);
-    for step in 0..200 {
-        if step % 10 == 0 {
-            sim.step_with_pressure().expect("step");
-        } else {
-            sim.step().expect("step");
-        }
-    }
+    work();
     ALLOCATIONS.load(Ordering::Relaxed) - before
+}
+
+/// Allocations made by 200 steps (every tenth with the pressure) on one thread.
+fn allocations_per_run<S: Space>(edge: f64, density: f64, skin: f64) -> usize {
+    let mut sim = warmed_up::<S>(edge, density, skin, 1);
+    allocations(|| {
+        for step in 0..200 {
+            if step % 10 == 0 {
+                sim.step_with_pressure().expect("step");
+            } else {
+                sim.step().expect("step");
+            }
+        }
+    })
 }
 
 // One test function, so that no other test allocates while the counter is read.
@@ -82,6 +99,21 @@ fn stepping_does_not_allocate() {
             allocations_per_run::<D3>(6.0, 3.0, skin),
             0,
             "3D, skin {skin}"
+        );
+    }
+    // On several threads a run starts the pool's threads spinning for work, which allocates
+    // their jobs once per call of `run`. Beyond that, a segment's buffers (force sums, spills,
+    // candidates, neighbour list and its offsets: 5) may grow when the balance moves the cut
+    // between the threads; a segment is never more than 1.5 times an equal share, so each
+    // buffer doubles at most once: 10 allocations in all for two segments, however long the
+    // run. One allocation per step would be 1000.
+    for skin in [0.0, 0.3] {
+        let mut sim = warmed_up::<D2>(40.0, 4.0, skin, 2);
+        let short = allocations(|| sim.run(10).expect("run"));
+        let long = allocations(|| sim.run(1000).expect("run"));
+        assert!(
+            short > 0 && long <= short + 10,
+            "skin {skin}: {short} allocations in 10 steps, {long} in 1000"
         );
     }
 }
