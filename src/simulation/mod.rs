@@ -179,6 +179,13 @@ impl<S: Space, F, T, I> SimulationBuilder<S, F, T, I> {
 
     /// The number of threads (default: all of rayon's global pool, which honours
     /// `RAYON_NUM_THREADS`). The trajectory is bit-identical at any thread count.
+    ///
+    /// With more than one, the other threads spin for work for as long as a call of
+    /// [`run`](Simulation::run) lasts instead of sleeping between the parallel passes of a step
+    /// (waking a thread costs tens of microseconds on a virtual machine). A spinning thread
+    /// yields to the operating system when there is nothing to do, so other programs still get
+    /// the cores, but it shows as busy. To run many small simulations side by side, give each
+    /// one thread and run them in parallel instead.
     pub fn threads(mut self, threads: usize) -> Self {
         self.threads = Some(threads);
         self
