@@ -2,14 +2,16 @@
 //!
 //! Work is split into segments whose results do not depend on how many there are or in which
 //! order they run (forces are summed in fixed point, see `pair_loop`), so a run is bit-identical
-//! at any thread count, and without the `parallel` feature.
+//! at any thread count, and without the `parallel` feature. During a run the pool's other
+//! threads spin for work instead of sleeping ([`KeepAwake`]), and the pair loop's shares follow
+//! each thread's measured speed ([`Balance`]).
 
 use crate::error::Error;
 
 /// The fewest particles a thread is given in a per-particle pass (a few microseconds of work).
 /// A fork-join costs about as much while the other threads are kept awake ([`KeepAwake`]);
 /// measured on the 2-core development VM at 14,400 (2D) and 24,000 (3D) particles, shares of
-/// 2048 and 8192 were equally fast and 5-10% faster on two threads than 32768, which leaves
+/// 2048 and 8192 were equally fast and 5-8% faster on two threads than 32768, which leaves
 /// the light passes on one thread (docs/performance.md).
 const MIN_SHARE: usize = 2048;
 
@@ -280,7 +282,7 @@ impl Drop for KeepAwake {
 ///
 /// Virtual CPUs are not equally fast. On the 2-core development VM, with both busy, one ran the
 /// `fluid` example 20-25% slower than the other, so with an equal split the faster one waited
-/// for the slower at every step and two threads gave at most about 1.6 times one. The forces
+/// for the slower at every step and two threads could give at most about 1.6 times one. The forces
 /// do not depend on where the shares are cut (fixed-point sums), so neither does the trajectory.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Balance {
