@@ -187,15 +187,26 @@ impl<S: Space> CellList<S> {
     }
 
     /// Records that the caller has reordered its particles by [`order`](Self::order): slots
-    /// are then sorted by cell, and the order becomes the identity.
-    pub(crate) fn mark_sorted(&mut self) {
-        for cell in 0..self.cell_count() {
-            let range = self.cell_range(cell as u32);
-            self.cell_of[range.clone()].fill(cell as u32);
-            for (order, slot) in self.order[range.clone()].iter_mut().zip(range) {
+    /// are then sorted by cell, and the order becomes the identity. Each thread marks the slots
+    /// it owns in the other passes, so that it finds them in its own cache.
+    pub(crate) fn mark_sorted(&mut self, threads: &Threads) {
+        let cell_start = &self.cell_start;
+        threads.chunks_for_each(&mut self.cell_of, |first, cells| {
+            // The last cell starting at or before `first` holds it (empty cells start where
+            // the next one does).
+            let mut cell = cell_start.partition_point(|&s| s as usize <= first) - 1;
+            for (slot, cell_of) in (first..).zip(cells) {
+                while cell_start[cell + 1] as usize <= slot {
+                    cell += 1;
+                }
+                *cell_of = cell as u32;
+            }
+        });
+        threads.chunks_for_each(&mut self.order, |first, order| {
+            for (slot, order) in (first..).zip(order) {
                 *order = slot as u32;
             }
-        }
+        });
     }
 
     /// The particle indices sorted by cell (the permutation the last [`bin`](Self::bin) found).
@@ -509,7 +520,7 @@ impl<S: Space> VerletList<S> {
     ) {
         self.cells.bin_on(&particles.positions, threads);
         particles.permute(self.cells.order(), threads);
-        self.cells.mark_sorted();
+        self.cells.mark_sorted(threads);
         let positions = &particles.positions;
         let count = threads.count().max(1);
         self.segments.resize_with(count, Segment::default);
@@ -532,16 +543,18 @@ impl<S: Space> VerletList<S> {
         let cells = &self.cells;
         let list_pairs = self.lists_pairs();
         // Without a list there is nothing to build: not worth a fork-join.
-        let threads = if list_pairs {
+        let builders = if list_pairs {
             threads
         } else {
             &Threads::serial()
         };
-        threads.for_each(&mut self.segments, |segment| {
+        builders.for_each(&mut self.segments, |segment| {
             segment.build(cells, periodic_box, positions, list_pairs)
         });
-        self.reference.clear();
-        self.reference.extend_from_slice(positions);
+        self.reference.resize(positions.len(), S::zero());
+        threads.chunks_for_each(&mut self.reference, |first, reference| {
+            reference.copy_from_slice(&positions[first..first + reference.len()]);
+        });
     }
 
     /// Whether pairs are listed. Without a skin the list would be rebuilt every step, so the
