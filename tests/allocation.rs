@@ -6,6 +6,8 @@
     reason = "a counting global allocator must implement the unsafe GlobalAlloc trait"
 )]
 
+mod common;
+
 use dpd::prelude::*;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -46,15 +48,7 @@ fn warmed_up<S: Space>(
     let mut sim = Simulation::builder(b)
         .particles(ParticleSet::random_fluid(&b, density, 1.0, 5).expect("particles"))
         .pair_force(SoftRepulsion::new(25.0, 1.0).expect("force"))
-        .thermostat(
-            DpdThermostat::from_gamma_and_temperature(
-                4.5,
-                1.0,
-                1.0,
-                PowerLaw::new(0.5).expect("w"),
-            )
-            .expect("thermostat"),
-        )
+        .thermostat(common::groot_warren_thermostat(0.5))
         .integrator(VelocityVerlet::groot_warren(0.65).expect("lambda"))
         .time_step(0.02)
         .neighbor_skin(skin)

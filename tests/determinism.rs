@@ -6,6 +6,8 @@
 //! 2D and 3D, with and without a Verlet skin, with the pressure sampled (the virial path) and
 //! with two species of different mass.
 
+mod common;
+
 use dpd::prelude::*;
 
 /// The hash after 300 steps of a small fluid run on `threads` threads (by default as many as
@@ -21,15 +23,7 @@ fn hash_after<S: Space>(threads: Option<usize>, skin: Option<f64>, edge: f64, de
     let builder = Simulation::builder(b)
         .particles(set)
         .pair_force(SoftRepulsion::per_species(table, 1.0).expect("force"))
-        .thermostat(
-            DpdThermostat::from_gamma_and_temperature(
-                4.5,
-                1.0,
-                1.0,
-                PowerLaw::new(0.5).expect("w"),
-            )
-            .expect("thermostat"),
-        )
+        .thermostat(common::groot_warren_thermostat(0.5))
         .integrator(VelocityVerlet::groot_warren(0.65).expect("lambda"))
         .species_masses(vec![1.0, 2.0])
         .time_step(0.02)

@@ -16,6 +16,13 @@ pub fn config(cases: u32, seed: u64) -> ProptestConfig {
     }
 }
 
+/// Groot and Warren's thermostat: gamma = 4.5, kT = 1, rc = 1, with `w_D = (1 - r)^s`.
+#[allow(dead_code, reason = "each test crate uses the helpers it needs")]
+pub fn groot_warren_thermostat(s: f64) -> DpdThermostat<PowerLaw> {
+    DpdThermostat::from_gamma_and_temperature(4.5, 1.0, 1.0, PowerLaw::new(s).expect("w"))
+        .expect("thermostat")
+}
+
 /// A small fluid of two species (every third particle is species 1; a = 25 within a species, 30
 /// between), gamma = 4.5, kT = 1, s = 1/2, dt = 0.03, its positions and noise from `seed`.
 #[allow(dead_code, reason = "each test crate uses the helpers it needs")]
@@ -29,11 +36,10 @@ pub fn two_species_fluid<S: Space>(
         *species = u32::from(k % 3 == 0);
     }
     let table = SpeciesPairTable::from_rows(vec![vec![25.0, 30.0], vec![30.0, 25.0]]).expect("a");
-    let weight = PowerLaw::new(0.5).expect("w");
     Simulation::builder(b)
         .particles(set)
         .pair_force(SoftRepulsion::per_species(table, 1.0).expect("force"))
-        .thermostat(DpdThermostat::from_gamma_and_temperature(4.5, 1.0, 1.0, weight).expect("kT"))
+        .thermostat(groot_warren_thermostat(0.5))
         .time_step(0.03)
         .seed(seed)
         .build()
