@@ -80,6 +80,8 @@ pub(crate) struct SegmentWork<S: Space> {
 #[derive(Debug, Clone, Default)]
 pub(crate) struct ForceWork<S: Space> {
     segments: Vec<SegmentWork<S>>,
+    /// The segments' spill lists while their owners add them up (moved here, not copied).
+    spills: Vec<Vec<(u32, S::Fixed)>>,
 }
 
 impl<S: Space> ForceWork<S> {
@@ -132,19 +134,26 @@ where
         return Err(slot);
     }
     // Contributions across segment boundaries go to their owners (integer sums, so the order
-    // does not matter).
-    let owned = list.segments();
-    for t in 0..work.segments.len() {
-        let spill = std::mem::take(&mut work.segments[t].spill);
-        for &(j, f) in &spill {
-            let j = j as usize;
-            let s = owned.partition_point(|s| s.particles.end <= j);
-            let own = &mut work.segments[s].own[j - owned[s].particles.start];
-            *own = S::fixed_add(*own, f);
-        }
-        work.segments[t].spill = spill;
+    // does not matter): each segment picks its own out of every spill list, in parallel.
+    let ForceWork { segments, spills } = work;
+    spills.resize_with(segments.len(), Vec::new);
+    for (w, spill) in segments.iter_mut().zip(spills.iter_mut()) {
+        std::mem::swap(&mut w.spill, spill);
     }
-    let segments = &work.segments;
+    let owned = list.segments();
+    threads.zip_for_each(owned, segments, |segment, w| {
+        let (first, end) = (segment.particles.start, segment.particles.end);
+        for &(j, f) in spills.iter().flatten() {
+            let j = j as usize;
+            if (first..end).contains(&j) {
+                w.own[j - first] = S::fixed_add(w.own[j - first], f);
+            }
+        }
+    });
+    for (w, spill) in segments.iter_mut().zip(spills.iter_mut()) {
+        std::mem::swap(&mut w.spill, spill);
+    }
+    let segments = &*segments;
     threads.chunks_for_each(forces, |first, chunk| {
         let mut s = owned.partition_point(|s| s.particles.end <= first);
         for (k, force) in (first..).zip(chunk.iter_mut()) {
