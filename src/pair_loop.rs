@@ -4,16 +4,16 @@
 //! accumulated only when the const parameter `VIRIAL` asks for it, so ordinary steps pay
 //! nothing for it. Each pair is visited once and Newton's third law applied.
 //!
-//! Forces are summed in fixed point. Each pair force is rounded to the nearest multiple of
-//! `2^-34` DPD force units (5.8e-11) and added to 64-bit integers. Integer addition is exact
-//! and associative, so a particle's total force is the same bit for bit whatever order its
-//! pairs are visited in and however the loop is split across threads. Each segment of the list
-//! sums into a buffer for its own particles and sets aside its contributions to other segments'
-//! particles (a few percent, across segment boundaries), which are added to their owners
-//! afterwards. The pair forces of `i` and
-//! `j` are exact opposites, so the total force is exactly zero and momentum is conserved to the
-//! round-off of the velocity update alone. A pair force beyond [`PAIR_FORCE_LIMIT`] (or NaN) is
-//! reported instead of summed; below it, 2^13 pairs on one particle cannot overflow.
+//! Forces are summed in fixed point. Each pair force is rounded to the nearest multiple of `2^-34`
+//! DPD force units (5.8e-11) and added to 64-bit integers. Integer addition is exact and
+//! associative, so a particle's total force is the same bit for bit whatever order its pairs are
+//! visited in and however the loop is split across threads. Each segment of the list sums into a
+//! buffer for its own particles and sets aside its contributions to other segments' particles (a
+//! few percent, across segment boundaries), which their owners then pick out, all segments in
+//! parallel. The pair forces of `i` and `j` are exact opposites, so the total force is exactly zero
+//! and momentum is conserved to the round-off of the velocity update alone. A pair force beyond
+//! [`PAIR_FORCE_LIMIT`] (or NaN) is reported instead of summed; below it, 2^13 pairs on one
+//! particle cannot overflow.
 //!
 //! The virial is summed in floating point over the pairs of one cell (a fixed grouping, whatever
 //! the threads), and the cell sums in fixed point (`2^-20`).
