@@ -400,7 +400,7 @@ impl Csv {
     }
 }
 
-/// The throughput plot: one line per (dimension, threads), log x axis.
+/// The throughput plot: one line per (dimension, threads, layout), log x axis.
 fn plot(points: &[Point], path: &Path) -> Result<(), String> {
     // (N, millions of particle-steps per second) for each (dimension, threads, copies).
     let mut lines: BTreeMap<(usize, usize, usize), Vec<(f64, f64)>> = BTreeMap::new();

@@ -142,10 +142,10 @@ where
     }
     let owned = list.segments();
     threads.zip_for_each(owned, segments, |segment, w| {
-        let (first, end) = (segment.particles.start, segment.particles.end);
+        let first = segment.particles.start;
         for &(j, f) in spills.iter().flatten() {
             let j = j as usize;
-            if (first..end).contains(&j) {
+            if segment.particles.contains(&j) {
                 w.own[j - first] = S::fixed_add(w.own[j - first], f);
             }
         }
