@@ -140,6 +140,63 @@ pub enum Error {
         /// What is wrong with it, in words.
         reason: String,
     },
+    /// A body shape cannot be used: no sites, a non-finite site, or sites that leave the body
+    /// without a moment of inertia.
+    #[error("body shape: {0}")]
+    BodyShape(&'static str),
+    /// The bodies do not fit the particles: a constituent id out of range or shared by two
+    /// bodies, a site count that differs from the shape's, an unknown shape, a non-finite
+    /// body state.
+    #[error("bodies: {0}")]
+    Bodies(String),
+    /// Two colloids are closer than the minimum centre distance that keeps them apart.
+    #[error(
+        "colloids {first} and {second} overlap: their centres are {distance} apart, less than the minimum {minimum}"
+    )]
+    Overlap {
+        /// The index of the first colloid.
+        first: usize,
+        /// The index of the second colloid.
+        second: usize,
+        /// Their centre distance (DPD length units).
+        distance: f64,
+        /// The smallest allowed centre distance.
+        minimum: f64,
+    },
+    /// A suspension cannot be built as asked: the volume fraction or colloid count cannot be
+    /// reached in this box, or random insertion found no room.
+    #[error("suspension: {0}")]
+    Suspension(String),
+    /// A colloid is too large for the box: its diameter plus the interaction cutoff exceeds
+    /// half the shortest edge, so it would meet its own periodic image.
+    #[error(
+        "a colloid of diameter {diameter} with cutoff {cutoff} needs a box edge of at least {needed}, got {edge}"
+    )]
+    ColloidTooLarge {
+        /// The colloid's diameter (twice its site radius).
+        diameter: f64,
+        /// The interaction cutoff.
+        cutoff: f64,
+        /// The shortest box edge.
+        edge: f64,
+        /// The shortest edge that would do.
+        needed: f64,
+    },
+    /// The time step is too large for the stiffest oscillation: velocity Verlet is unstable
+    /// for `omega dt >= 2`.
+    #[error(
+        "time step {dt} is too large for {what}: omega dt = {omega_dt} (omega = {omega}), velocity Verlet needs omega dt < 2"
+    )]
+    TimeStepTooLarge {
+        /// The time step.
+        dt: f64,
+        /// What oscillates, in words.
+        what: &'static str,
+        /// Its angular frequency.
+        omega: f64,
+        /// `omega dt`.
+        omega_dt: f64,
+    },
     /// The species names of a trajectory file cannot be used: a name that would not survive as
     /// one column, a name given twice, or a species without a name.
     #[error("species names: {0}")]

@@ -37,6 +37,7 @@
 //! # Ok::<(), dpd::Error>(())
 //! ```
 
+pub mod body;
 pub mod boundary;
 mod data;
 pub mod error;

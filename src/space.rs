@@ -13,7 +13,7 @@
 //! assert!((D3::shell_volume(1.0, 2.0) - 28.0 / 3.0 * std::f64::consts::PI).abs() < 1e-12);
 //! ```
 
-use glam::{DMat2, DMat3, DVec2, DVec3, I64Vec2, I64Vec3};
+use glam::{DMat2, DMat3, DQuat, DVec2, DVec3, I64Vec2, I64Vec3};
 use std::fmt::Debug;
 use std::ops::{Add, AddAssign, Index, IndexMut, Mul, Neg, Sub, SubAssign};
 
@@ -110,6 +110,87 @@ pub trait Space:
     fn tensor_from_fn(element: impl Fn(usize, usize) -> f64) -> Self::Tensor;
     /// The volume (area in 2D) between spheres of radius `inner` and `outer` about a point.
     fn shell_volume(inner: f64, outer: f64) -> f64;
+
+    /// The number of rotational degrees of freedom of a rigid body: 1 in 2D, 3 in 3D.
+    const ROTATIONAL_DIM: usize;
+    /// An angular quantity (angular velocity, angular momentum, torque): a scalar (the
+    /// out-of-plane component) in 2D, a vector in 3D.
+    type Angular: Copy
+        + Debug
+        + serde::Serialize
+        + serde::de::DeserializeOwned
+        + Default
+        + PartialEq
+        + Send
+        + Sync
+        + Add<Output = Self::Angular>
+        + Sub<Output = Self::Angular>
+        + Mul<f64, Output = Self::Angular>
+        + Neg<Output = Self::Angular>
+        + AddAssign
+        + SubAssign;
+    /// The orientation of a rigid body, the rotation from its body frame to the box frame: an
+    /// angle (radians, counter-clockwise) in 2D, a unit quaternion in 3D.
+    type Rotation: Copy
+        + Debug
+        + serde::Serialize
+        + serde::de::DeserializeOwned
+        + PartialEq
+        + Send
+        + Sync;
+    /// The principal moments of inertia of a rigid body (mass x length^2): one in 2D, three
+    /// (about the body-frame axes) in 3D.
+    type Inertia: Copy
+        + Debug
+        + serde::Serialize
+        + serde::de::DeserializeOwned
+        + PartialEq
+        + Send
+        + Sync;
+
+    /// The rotation that leaves everything where it is.
+    fn identity_rotation() -> Self::Rotation;
+    /// The body-frame vector `v` seen in the box frame of a body with orientation `q`.
+    fn rotate(q: Self::Rotation, v: Self::Vector) -> Self::Vector;
+    /// `a x b`: the torque of force `b` at lever `a`, or the angular momentum of momentum `b` at
+    /// `a` (the out-of-plane component in 2D).
+    fn cross(a: Self::Vector, b: Self::Vector) -> Self::Angular;
+    /// `w x r`: the velocity of a point at `r` from the axis of a body turning at `w`.
+    fn angular_cross(w: Self::Angular, r: Self::Vector) -> Self::Vector;
+    /// The scalar product of two angular quantities.
+    fn angular_dot(a: Self::Angular, b: Self::Angular) -> f64;
+    /// The box-frame angular quantity `a` in the body frame of orientation `q`.
+    fn to_body_frame(q: Self::Rotation, a: Self::Angular) -> Self::Angular;
+    /// The body-frame angular quantity `a` in the box frame.
+    fn to_box_frame(q: Self::Rotation, a: Self::Angular) -> Self::Angular;
+    /// The body-frame angular velocity of body-frame angular momentum `l`: `l_k / I_k`.
+    fn angular_velocity_of(l: Self::Angular, inertia: Self::Inertia) -> Self::Angular;
+    /// Whether every principal moment is positive and finite.
+    fn inertia_is_valid(inertia: Self::Inertia) -> bool;
+    /// The principal moments scaled by `factor`.
+    fn scale_inertia(inertia: Self::Inertia, factor: f64) -> Self::Inertia;
+    /// The free rotation of a rigid body over `dt` (no torque): its orientation and body-frame
+    /// angular momentum afterwards. In 2D exact (`theta += l dt / I`); in 3D the symmetric
+    /// splitting of Dullweber, Leimkuhler and McLachlan (J. Chem. Phys. 107, 5840 (1997)) in the
+    /// axis order of NO_SQUISH (Miller et al., J. Chem. Phys. 116, 8649 (2002)): exact
+    /// rotations about the body axes z, y, x, y, z for `dt/2, dt/2, dt, dt/2, dt/2`, each a
+    /// product of unit quaternions, so the orientation stays a unit quaternion (renormalised to
+    /// round-off); the scheme is symplectic and time-reversible.
+    fn free_rotation(
+        q: Self::Rotation,
+        l: Self::Angular,
+        inertia: Self::Inertia,
+        dt: f64,
+    ) -> (Self::Rotation, Self::Angular);
+    /// The principal moments of inertia of unit masses at `points` (about the origin) and the
+    /// rotation from the principal frame to the frame of `points`; `None` in 3D when the points
+    /// are collinear, where a moment vanishes.
+    fn principal_axes(points: &[Self::Vector]) -> Option<(Self::Inertia, Self::Rotation)>;
+    /// The inverse rotation.
+    fn inverse_rotation(q: Self::Rotation) -> Self::Rotation;
+    /// A rotation drawn uniformly (Haar measure) from two or four standard normal variates
+    /// `g` (2D: the angle of `(g[0], g[1])`; 3D: the normalised quaternion `g`).
+    fn rotation_from_normals(g: [f64; 4]) -> Self::Rotation;
 }
 
 /// Two dimensions.
@@ -200,6 +281,57 @@ impl Space for D2 {
     fn shell_volume(inner: f64, outer: f64) -> f64 {
         std::f64::consts::PI * (outer * outer - inner * inner)
     }
+
+    const ROTATIONAL_DIM: usize = 1;
+    type Angular = f64;
+    type Rotation = f64;
+    type Inertia = f64;
+
+    fn identity_rotation() -> f64 {
+        0.0
+    }
+    #[inline]
+    fn rotate(q: f64, v: DVec2) -> DVec2 {
+        DVec2::from_angle(q).rotate(v)
+    }
+    #[inline]
+    fn cross(a: DVec2, b: DVec2) -> f64 {
+        a.perp_dot(b)
+    }
+    #[inline]
+    fn angular_cross(w: f64, r: DVec2) -> DVec2 {
+        r.perp() * w
+    }
+    fn angular_dot(a: f64, b: f64) -> f64 {
+        a * b
+    }
+    fn to_body_frame(_: f64, a: f64) -> f64 {
+        a
+    }
+    fn to_box_frame(_: f64, a: f64) -> f64 {
+        a
+    }
+    fn angular_velocity_of(l: f64, inertia: f64) -> f64 {
+        l / inertia
+    }
+    fn inertia_is_valid(inertia: f64) -> bool {
+        inertia.is_finite() && inertia > 0.0
+    }
+    fn scale_inertia(inertia: f64, factor: f64) -> f64 {
+        inertia * factor
+    }
+    fn free_rotation(q: f64, l: f64, inertia: f64, dt: f64) -> (f64, f64) {
+        (q + l / inertia * dt, l)
+    }
+    fn principal_axes(points: &[DVec2]) -> Option<(f64, f64)> {
+        Some((points.iter().map(|p| p.length_squared()).sum(), 0.0))
+    }
+    fn inverse_rotation(q: f64) -> f64 {
+        -q
+    }
+    fn rotation_from_normals(g: [f64; 4]) -> f64 {
+        g[1].atan2(g[0])
+    }
 }
 
 impl Space for D3 {
@@ -280,6 +412,129 @@ impl Space for D3 {
     fn shell_volume(inner: f64, outer: f64) -> f64 {
         4.0 / 3.0 * std::f64::consts::PI * (outer.powi(3) - inner.powi(3))
     }
+
+    const ROTATIONAL_DIM: usize = 3;
+    type Angular = DVec3;
+    type Rotation = DQuat;
+    type Inertia = DVec3;
+
+    fn identity_rotation() -> DQuat {
+        DQuat::IDENTITY
+    }
+    #[inline]
+    fn rotate(q: DQuat, v: DVec3) -> DVec3 {
+        q * v
+    }
+    #[inline]
+    fn cross(a: DVec3, b: DVec3) -> DVec3 {
+        a.cross(b)
+    }
+    #[inline]
+    fn angular_cross(w: DVec3, r: DVec3) -> DVec3 {
+        w.cross(r)
+    }
+    fn angular_dot(a: DVec3, b: DVec3) -> f64 {
+        a.dot(b)
+    }
+    fn to_body_frame(q: DQuat, a: DVec3) -> DVec3 {
+        q.conjugate() * a
+    }
+    fn to_box_frame(q: DQuat, a: DVec3) -> DVec3 {
+        q * a
+    }
+    fn angular_velocity_of(l: DVec3, inertia: DVec3) -> DVec3 {
+        l / inertia
+    }
+    fn inertia_is_valid(inertia: DVec3) -> bool {
+        inertia.is_finite() && inertia.min_element() > 0.0
+    }
+    fn scale_inertia(inertia: DVec3, factor: f64) -> DVec3 {
+        inertia * factor
+    }
+    fn free_rotation(q: DQuat, l: DVec3, inertia: DVec3, dt: f64) -> (DQuat, DVec3) {
+        let half = 0.5 * dt;
+        let (mut q, mut l) = (q, l);
+        for (axis, tau) in [(2, half), (1, half), (0, dt), (1, half), (2, half)] {
+            // Turning the body by theta about its own axis turns its view of the fixed
+            // angular momentum by -theta.
+            let theta = l[axis] / inertia[axis] * tau;
+            let turn = match axis {
+                0 => DQuat::from_rotation_x(theta),
+                1 => DQuat::from_rotation_y(theta),
+                _ => DQuat::from_rotation_z(theta),
+            };
+            q = q * turn;
+            l = turn.conjugate() * l;
+        }
+        (q.normalize(), l)
+    }
+    fn principal_axes(points: &[DVec3]) -> Option<(DVec3, DQuat)> {
+        let mut tensor = [[0.0; 3]; 3];
+        for p in points {
+            let r2 = p.length_squared();
+            for (i, row) in tensor.iter_mut().enumerate() {
+                for (j, t) in row.iter_mut().enumerate() {
+                    *t += if i == j { r2 } else { 0.0 } - p[i] * p[j];
+                }
+            }
+        }
+        let (moments, axes) = symmetric_eigen(tensor);
+        let scale = moments.max_element();
+        if !(scale > 0.0) || moments.min_element() <= 1e-12 * scale {
+            return None;
+        }
+        Some((moments, DQuat::from_mat3(&axes)))
+    }
+    fn inverse_rotation(q: DQuat) -> DQuat {
+        q.conjugate()
+    }
+    fn rotation_from_normals(g: [f64; 4]) -> DQuat {
+        DQuat::from_xyzw(g[0], g[1], g[2], g[3]).normalize()
+    }
+}
+
+/// The eigenvalues of a symmetric 3x3 matrix and a proper rotation whose columns are the
+/// eigenvectors (cyclic Jacobi rotations, converged to round-off).
+fn symmetric_eigen(mut a: [[f64; 3]; 3]) -> (DVec3, DMat3) {
+    let mut v = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    for _ in 0..50 {
+        let off = a[0][1].powi(2) + a[0][2].powi(2) + a[1][2].powi(2);
+        let diag = a[0][0].powi(2) + a[1][1].powi(2) + a[2][2].powi(2);
+        if off <= 1e-30 * diag || off == 0.0 {
+            break;
+        }
+        for (p, q) in [(0, 1), (0, 2), (1, 2)] {
+            if a[p][q] == 0.0 {
+                continue;
+            }
+            let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
+            let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+            let t = if theta == 0.0 { 1.0 } else { t };
+            let c = 1.0 / (t * t + 1.0).sqrt();
+            let s = t * c;
+            for k in 0..3 {
+                let (akp, akq) = (a[k][p], a[k][q]);
+                a[k][p] = c * akp - s * akq;
+                a[k][q] = s * akp + c * akq;
+            }
+            for k in 0..3 {
+                let (apk, aqk) = (a[p][k], a[q][k]);
+                a[p][k] = c * apk - s * aqk;
+                a[q][k] = s * apk + c * aqk;
+            }
+            for row in &mut v {
+                let (vp, vq) = (row[p], row[q]);
+                row[p] = c * vp - s * vq;
+                row[q] = s * vp + c * vq;
+            }
+        }
+    }
+    let column = |c: usize| DVec3::new(v[0][c], v[1][c], v[2][c]);
+    let mut axes = DMat3::from_cols(column(0), column(1), column(2));
+    if axes.determinant() < 0.0 {
+        axes.z_axis = -axes.z_axis;
+    }
+    (DVec3::new(a[0][0], a[1][1], a[2][2]), axes)
 }
 
 /// `x` rounded to the nearest integer, ties to even, for `|x| < 2^51`: adding `1.5 * 2^52`

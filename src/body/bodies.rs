@@ -1,0 +1,500 @@
+//! The rigid bodies of a running simulation and their input form.
+
+use crate::body::{BodyShape, Tether};
+use crate::boundary::PeriodicBox;
+use crate::error::Error;
+use crate::space::Space;
+use serde::{Deserialize, Serialize};
+
+/// What drives a body (see the [module docs](crate::body) for what each conserves).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Coupling {
+    /// The paper's eqs 18-21: the force and torque on a body are the DPD forces (conservative,
+    /// dissipative and random, not the springs) on its constituents at the previous
+    /// evaluation.
+    #[default]
+    Paper,
+    /// The springs' reactions: a body feels `-F_S` at each of its sites, so that particles and
+    /// bodies exchange momentum only through equal and opposite forces.
+    Reaction,
+}
+
+/// The marker of a particle that belongs to no body, in [`Bodies::body_of`].
+pub(crate) const NO_BODY: u32 = u32::MAX;
+
+/// One body's state, the input form (DPD units).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, bound = "S: Space")]
+pub struct BodyState<S: Space> {
+    /// The index of the body's shape in [`BodySet::shapes`].
+    pub shape: u32,
+    /// The centre of mass, inside the box.
+    pub position: S::Vector,
+    /// The rotation from the shape's frame to the box frame.
+    pub orientation: S::Rotation,
+    /// The centre-of-mass velocity.
+    pub velocity: S::Vector,
+    /// The angular momentum in the body frame (mass x length^2 / time), the quantity the
+    /// integrator carries: `I_k w_k` about principal axis `k`.
+    pub angular_momentum: S::Angular,
+    /// The particle ids of the constituents, one per site of the shape, in the shape's order.
+    pub constituents: Vec<u32>,
+}
+
+/// Rigid bodies to start from: their shapes and states.
+///
+/// ```
+/// use dpd::body::{BodySet, BodyShape, BodyState};
+/// use dpd::space::{D2, Space};
+/// use glam::DVec2;
+/// let shape = BodyShape::<D2>::paper_disc(4, 9.0)?;
+/// let body = BodyState::<D2> {
+///     shape: 0,
+///     position: DVec2::new(5.0, 5.0),
+///     orientation: D2::identity_rotation(),
+///     velocity: DVec2::ZERO,
+///     angular_momentum: 0.0,
+///     constituents: vec![0, 1, 2, 3],
+/// };
+/// let set = BodySet { shapes: vec![shape], bodies: vec![body] };
+/// assert_eq!(set.constituent_count(), 4);
+/// # Ok::<(), dpd::Error>(())
+/// ```
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, bound = "S: Space")]
+pub struct BodySet<S: Space> {
+    /// The shapes the bodies refer to.
+    pub shapes: Vec<BodyShape<S>>,
+    /// The bodies.
+    pub bodies: Vec<BodyState<S>>,
+}
+
+impl<S: Space> BodySet<S> {
+    /// The number of constituent particles of all bodies.
+    pub fn constituent_count(&self) -> usize {
+        self.bodies.iter().map(|b| b.constituents.len()).sum()
+    }
+
+    /// Each constituent's site in the box frame, `position + rotate(orientation, site)`,
+    /// wrapped into the box: where a constituent at rest on its spring sits.
+    pub fn site_positions<'a>(
+        &'a self,
+        periodic_box: &'a PeriodicBox<S>,
+    ) -> impl Iterator<Item = (u32, S::Vector)> + 'a {
+        self.bodies.iter().flat_map(move |b| {
+            let shape = &self.shapes[b.shape as usize];
+            shape
+                .sites()
+                .iter()
+                .zip(&b.constituents)
+                .map(move |(&s, &id)| {
+                    (
+                        id,
+                        periodic_box.wrap(b.position + S::rotate(b.orientation, s)),
+                    )
+                })
+        })
+    }
+}
+
+/// The rigid bodies of a running simulation (the spring model's reference frames), one array
+/// per field, in body order (bodies are never reordered).
+#[derive(Debug, Clone)]
+pub struct Bodies<S: Space> {
+    shapes: Vec<BodyShape<S>>,
+    shape: Vec<u32>,
+    pub(crate) positions: Vec<S::Vector>,
+    pub(crate) velocities: Vec<S::Vector>,
+    pub(crate) orientations: Vec<S::Rotation>,
+    pub(crate) angular_momenta: Vec<S::Angular>,
+    pub(crate) forces: Vec<S::Vector>,
+    pub(crate) torques: Vec<S::Angular>,
+    masses: Vec<f64>,
+    inertia: Vec<S::Inertia>,
+    /// `constituents[first[b]..first[b + 1]]` are the ids of body `b`'s constituents.
+    first: Vec<u32>,
+    constituents: Vec<u32>,
+    /// The body of each particle id, or [`NO_BODY`].
+    body_of: Vec<u32>,
+    coupling: Coupling,
+}
+
+impl<S: Space> Bodies<S> {
+    /// Checks `set` against `particle_count` particles and builds the bodies. The mass of a
+    /// body is `mass_scale` times the sum of its constituents' masses (`mass_of_id`), its
+    /// inertia `mass_scale` times that of its constituents at their sites.
+    pub(crate) fn from_set(
+        set: BodySet<S>,
+        periodic_box: &PeriodicBox<S>,
+        particle_count: usize,
+        mass_of_id: impl Fn(u32) -> f64,
+        mass_scale: f64,
+        coupling: Coupling,
+    ) -> Result<Self, Error> {
+        let n = set.bodies.len();
+        let mut bodies = Self {
+            shape: Vec::with_capacity(n),
+            positions: Vec::with_capacity(n),
+            velocities: Vec::with_capacity(n),
+            orientations: Vec::with_capacity(n),
+            angular_momenta: Vec::with_capacity(n),
+            forces: vec![S::zero(); n],
+            torques: vec![S::Angular::default(); n],
+            masses: Vec::with_capacity(n),
+            inertia: Vec::with_capacity(n),
+            first: vec![0],
+            constituents: Vec::with_capacity(set.constituent_count()),
+            body_of: vec![NO_BODY; if n == 0 { 0 } else { particle_count }],
+            coupling,
+            shapes: Vec::new(),
+        };
+        for (k, b) in set.bodies.into_iter().enumerate() {
+            let shape = set.shapes.get(b.shape as usize).ok_or_else(|| {
+                Error::Bodies(format!(
+                    "body {k} has shape {}, but there are {} shapes",
+                    b.shape,
+                    set.shapes.len()
+                ))
+            })?;
+            if b.constituents.len() != shape.len() {
+                return Err(Error::Bodies(format!(
+                    "body {k} has {} constituents for the {} sites of its shape",
+                    b.constituents.len(),
+                    shape.len()
+                )));
+            }
+            if !periodic_box.contains(b.position)
+                || !S::is_finite(b.velocity)
+                || !S::angular_dot(b.angular_momentum, b.angular_momentum).is_finite()
+            {
+                return Err(Error::Bodies(format!(
+                    "body {k} has a position outside the box or a non-finite velocity or angular momentum"
+                )));
+            }
+            let mut mass = None;
+            for &id in &b.constituents {
+                let owner = bodies.body_of.get_mut(id as usize).ok_or_else(|| {
+                    Error::Bodies(format!(
+                        "body {k} names particle {id}, but there are {particle_count} particles"
+                    ))
+                })?;
+                if *owner != NO_BODY {
+                    return Err(Error::Bodies(format!(
+                        "particle {id} is a constituent of bodies {} and {k}",
+                        *owner
+                    )));
+                }
+                *owner = k as u32;
+                let m = mass_of_id(id);
+                if mass.is_some_and(|first| first != m) {
+                    return Err(Error::Bodies(format!(
+                        "the constituents of body {k} differ in mass; a body's sites are its centre of mass only for equal masses"
+                    )));
+                }
+                mass = Some(m);
+            }
+            let m = mass.unwrap_or(1.0) * mass_scale;
+            bodies.shape.push(b.shape);
+            bodies.positions.push(b.position);
+            bodies.velocities.push(b.velocity);
+            bodies.orientations.push(b.orientation);
+            bodies.angular_momenta.push(b.angular_momentum);
+            bodies.masses.push(m * shape.len() as f64);
+            bodies.inertia.push(shape.inertia(m));
+            bodies.constituents.extend(&b.constituents);
+            bodies.first.push(bodies.constituents.len() as u32);
+        }
+        bodies.shapes = set.shapes;
+        Ok(bodies)
+    }
+
+    /// The bodies as input again (in body order), for a checkpoint.
+    pub(crate) fn to_set(&self) -> BodySet<S> {
+        BodySet {
+            shapes: self.shapes.clone(),
+            bodies: (0..self.len())
+                .map(|k| BodyState {
+                    shape: self.shape[k],
+                    position: self.positions[k],
+                    orientation: self.orientations[k],
+                    velocity: self.velocities[k],
+                    angular_momentum: self.angular_momenta[k],
+                    constituents: self.constituents(k).to_vec(),
+                })
+                .collect(),
+        }
+    }
+
+    /// The number of bodies.
+    pub fn len(&self) -> usize {
+        self.positions.len()
+    }
+
+    /// Whether there are no bodies.
+    pub fn is_empty(&self) -> bool {
+        self.positions.is_empty()
+    }
+
+    /// How the bodies are driven.
+    pub fn coupling(&self) -> Coupling {
+        self.coupling
+    }
+
+    /// The shape of body `k`.
+    pub fn shape(&self, k: usize) -> &BodyShape<S> {
+        &self.shapes[self.shape[k] as usize]
+    }
+
+    /// The ids of body `k`'s constituents, in the order of its shape's sites.
+    pub fn constituents(&self, k: usize) -> &[u32] {
+        &self.constituents[self.first[k] as usize..self.first[k + 1] as usize]
+    }
+
+    /// The body that particle `id` belongs to, if any.
+    pub fn body_of(&self, id: u32) -> Option<usize> {
+        match self.body_of.get(id as usize) {
+            Some(&b) if b != NO_BODY => Some(b as usize),
+            _ => None,
+        }
+    }
+
+    /// Centres of mass, in the box.
+    pub fn positions(&self) -> &[S::Vector] {
+        &self.positions
+    }
+
+    /// Centre-of-mass velocities.
+    pub fn velocities(&self) -> &[S::Vector] {
+        &self.velocities
+    }
+
+    /// Orientations (shape frame to box frame).
+    pub fn orientations(&self) -> &[S::Rotation] {
+        &self.orientations
+    }
+
+    /// Angular momenta in the body frames.
+    pub fn angular_momenta(&self) -> &[S::Angular] {
+        &self.angular_momenta
+    }
+
+    /// The angular velocity of body `k` in the box frame.
+    pub fn angular_velocity(&self, k: usize) -> S::Angular {
+        let q = self.orientations[k];
+        S::to_box_frame(
+            q,
+            S::angular_velocity_of(self.angular_momenta[k], self.inertia[k]),
+        )
+    }
+
+    /// The force on each body from the last evaluation (eq 20 for [`Coupling::Paper`]).
+    pub fn forces(&self) -> &[S::Vector] {
+        &self.forces
+    }
+
+    /// The torque on each body about its centre, box frame (eq 21 for [`Coupling::Paper`]).
+    pub fn torques(&self) -> &[S::Angular] {
+        &self.torques
+    }
+
+    /// Body masses.
+    pub fn masses(&self) -> &[f64] {
+        &self.masses
+    }
+
+    /// Principal moments of inertia.
+    pub fn inertia(&self) -> &[S::Inertia] {
+        &self.inertia
+    }
+
+    /// The reference site of each constituent of body `k` in the box frame (not wrapped).
+    pub fn sites(&self, k: usize) -> impl Iterator<Item = S::Vector> + '_ {
+        let (r, q) = (self.positions[k], self.orientations[k]);
+        self.shape(k)
+            .sites()
+            .iter()
+            .map(move |&s| r + S::rotate(q, s))
+    }
+
+    /// The total momentum of the bodies, `sum M V`.
+    pub fn momentum(&self) -> S::Vector {
+        self.velocities
+            .iter()
+            .zip(&self.masses)
+            .fold(S::zero(), |acc, (&v, &m)| acc + v * m)
+    }
+
+    /// The translational kinetic energy `sum M V^2 / 2`.
+    pub fn translational_energy(&self) -> f64 {
+        0.5 * self
+            .velocities
+            .iter()
+            .zip(&self.masses)
+            .map(|(&v, &m)| m * S::dot(v, v))
+            .sum::<f64>()
+    }
+
+    /// The rotational kinetic energy `sum_k L_k^2 / (2 I_k)`.
+    pub fn rotational_energy(&self) -> f64 {
+        0.5 * self
+            .angular_momenta
+            .iter()
+            .zip(&self.inertia)
+            .map(|(&l, &i)| S::angular_dot(l, S::angular_velocity_of(l, i)))
+            .sum::<f64>()
+    }
+
+    /// The translational temperature of the bodies, `sum M |V - v_ref|^2 / (d N_bodies)`, with
+    /// `v_ref` the velocity the motion is measured against (the centre-of-mass velocity of
+    /// the system). NaN without bodies.
+    pub fn translational_temperature(&self, v_ref: S::Vector) -> f64 {
+        let sum: f64 = self
+            .velocities
+            .iter()
+            .zip(&self.masses)
+            .map(|(&v, &m)| m * S::dot(v - v_ref, v - v_ref))
+            .sum();
+        sum / (S::DIM * self.len()) as f64
+    }
+
+    /// The rotational temperature, `2 E_rot / (d_rot N_bodies)` (`d_rot` = 1 in 2D, 3 in 3D).
+    /// NaN without bodies.
+    pub fn rotational_temperature(&self) -> f64 {
+        2.0 * self.rotational_energy() / (S::ROTATIONAL_DIM * self.len()) as f64
+    }
+
+    /// The first half of a velocity-Verlet step: half a kick with the forces and torques of the
+    /// last evaluation, a drift of the centre, and the free rotation over `dt`.
+    pub(crate) fn first_half(&mut self, dt: f64, periodic_box: &PeriodicBox<S>) {
+        self.kick(dt);
+        for k in 0..self.len() {
+            self.positions[k] = periodic_box.wrap(self.positions[k] + self.velocities[k] * dt);
+            let (q, l) = S::free_rotation(
+                self.orientations[k],
+                self.angular_momenta[k],
+                self.inertia[k],
+                dt,
+            );
+            self.orientations[k] = q;
+            self.angular_momenta[k] = l;
+        }
+    }
+
+    /// The second half of a velocity-Verlet step: half a kick with the new forces and torques.
+    pub(crate) fn second_half(&mut self, dt: f64) {
+        self.kick(dt);
+    }
+
+    fn kick(&mut self, dt: f64) {
+        let half = 0.5 * dt;
+        for k in 0..self.len() {
+            self.velocities[k] += self.forces[k] * (half / self.masses[k]);
+            let torque = S::to_body_frame(self.orientations[k], self.torques[k]);
+            self.angular_momenta[k] += torque * half;
+        }
+    }
+
+    /// Computes each body's force and torque from the forces on its constituents (`forces`,
+    /// the pair forces of this evaluation, by slot) and adds each constituent's tether force
+    /// to them. Returns the tether virial `sum d (x) F_S` when `VIRIAL`.
+    pub(crate) fn couple<B: Tether, const VIRIAL: bool>(
+        &mut self,
+        periodic_box: &PeriodicBox<S>,
+        tether: &B,
+        positions: &[S::Vector],
+        forces: &mut [S::Vector],
+        slot_of: &[u32],
+    ) -> S::Tensor {
+        let mut virial = S::zero_tensor();
+        for k in 0..self.len() {
+            let (centre, q) = (self.positions[k], self.orientations[k]);
+            let shape = &self.shapes[self.shape[k] as usize];
+            let ids = &self.constituents[self.first[k] as usize..self.first[k + 1] as usize];
+            let mut force = S::zero();
+            let mut torque = S::Angular::default();
+            for (&site, &id) in shape.sites().iter().zip(ids) {
+                let slot = slot_of[id as usize] as usize;
+                let arm = S::rotate(q, site);
+                let r = positions[slot];
+                let d = periodic_box.minimum_image(r - (centre + arm));
+                let spring = d * -tether.stiffness(S::dot(d, d));
+                match self.coupling {
+                    Coupling::Paper => {
+                        let f = forces[slot];
+                        force += f;
+                        torque += S::cross(periodic_box.minimum_image(r - centre), f);
+                    }
+                    Coupling::Reaction => {
+                        force -= spring;
+                        torque -= S::cross(arm, spring);
+                    }
+                }
+                forces[slot] += spring;
+                if VIRIAL {
+                    virial += S::outer(d, spring);
+                }
+            }
+            self.forces[k] = force;
+            self.torques[k] = torque;
+        }
+        virial
+    }
+
+    /// The tether energy `sum U(|r_i - r_site|^2)`.
+    pub(crate) fn tether_energy<B: Tether>(
+        &self,
+        periodic_box: &PeriodicBox<S>,
+        tether: &B,
+        positions: &[S::Vector],
+        slot_of: &[u32],
+    ) -> f64 {
+        self.extensions(periodic_box, positions, slot_of)
+            .map(|d| tether.energy(S::dot(d, d)))
+            .sum()
+    }
+
+    /// Each constituent's extension `r_i - r_site` (minimum image), body by body.
+    pub(crate) fn extensions<'a>(
+        &'a self,
+        periodic_box: &'a PeriodicBox<S>,
+        positions: &'a [S::Vector],
+        slot_of: &'a [u32],
+    ) -> impl Iterator<Item = S::Vector> + 'a {
+        (0..self.len()).flat_map(move |k| {
+            self.sites(k)
+                .zip(self.constituents(k))
+                .map(move |(site, &id)| {
+                    periodic_box.minimum_image(positions[slot_of[id as usize] as usize] - site)
+                })
+        })
+    }
+
+    /// The first body whose state is not finite.
+    pub(crate) fn first_non_finite(&self) -> Option<usize> {
+        (0..self.len()).find(|&k| {
+            !(S::is_finite(self.positions[k])
+                && S::is_finite(self.velocities[k])
+                && S::angular_dot(self.angular_momenta[k], self.angular_momenta[k]).is_finite())
+        })
+    }
+
+    /// Restores the forces and torques of a checkpoint.
+    pub(crate) fn restore_forces(
+        &mut self,
+        forces: &[S::Vector],
+        torques: &[S::Angular],
+    ) -> Result<(), Error> {
+        if forces.len() != self.len() || torques.len() != self.len() {
+            return Err(Error::Bodies(format!(
+                "the checkpoint has {} body forces and {} torques for {} bodies",
+                forces.len(),
+                torques.len(),
+                self.len()
+            )));
+        }
+        self.forces.copy_from_slice(forces);
+        self.torques.copy_from_slice(torques);
+        Ok(())
+    }
+}
