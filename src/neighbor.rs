@@ -45,6 +45,10 @@ pub struct CellList<S: Space> {
     inverse_cell_edge: S::Vector,
     /// Particle indices sorted by cell.
     order: Vec<u32>,
+    /// The inverse of the order the last binning found: particle `i` goes to sorted slot
+    /// `destination[i]` (left as it is by `mark_sorted`, which only the rebuild calls, after
+    /// using it).
+    destination: Vec<u32>,
     /// `order[cell_start[c]..cell_start[c + 1]]` are the particles in cell `c`.
     cell_start: Vec<u32>,
     cell_of: Vec<u32>,
@@ -100,6 +104,7 @@ impl<S: Space> CellList<S> {
             cells_per_axis: [1; 3],
             inverse_cell_edge: S::zero(),
             order: Vec::new(),
+            destination: Vec::new(),
             cell_start: Vec::new(),
             cell_of: Vec::new(),
             next_slot: Vec::new(),
@@ -177,11 +182,13 @@ impl<S: Space> CellList<S> {
             self.cell_start[c + 1] += self.cell_start[c];
         }
         self.order.resize(positions.len(), 0);
+        self.destination.resize(positions.len(), 0);
         // Stable counting sort, so that sorted input keeps its order.
         self.next_slot.copy_from_slice(&self.cell_start);
-        for (i, &c) in self.cell_of.iter().enumerate() {
+        for ((i, &c), destination) in self.cell_of.iter().enumerate().zip(&mut self.destination) {
             let slot = &mut self.next_slot[c as usize];
             self.order[*slot as usize] = i as u32;
+            *destination = *slot;
             *slot += 1;
         }
     }
@@ -212,6 +219,12 @@ impl<S: Space> CellList<S> {
     /// The particle indices sorted by cell (the permutation the last [`bin`](Self::bin) found).
     pub fn order(&self) -> &[u32] {
         &self.order
+    }
+
+    /// The inverse of the order the last [`bin`](Self::bin) found: the sorted slot of each
+    /// particle.
+    pub(crate) fn destination(&self) -> &[u32] {
+        &self.destination
     }
 
     /// Calls `visit(i, j, r_ij, r_ij^2)` once for every pair closer than the cutoff, with
@@ -519,7 +532,7 @@ impl<S: Space> VerletList<S> {
         balance: &Balance,
     ) {
         self.cells.bin_on(&particles.positions, threads);
-        particles.permute(self.cells.order(), threads);
+        particles.permute(self.cells.order(), self.cells.destination(), threads);
         self.cells.mark_sorted(threads);
         let positions = &particles.positions;
         let count = threads.count().max(1);
@@ -821,6 +834,10 @@ mod tests {
         let mut ids = particles.ids.clone();
         ids.sort_unstable();
         prop_assert_eq!(ids, (0..n as u32).collect::<Vec<_>>());
+        // The id-to-slot table follows the permutation.
+        for id in 0..n {
+            prop_assert_eq!(particles.ids[particles.slot_of(id)] as usize, id);
+        }
         for k in 0..n {
             let id = particles.ids[k] as usize;
             prop_assert_eq!(particles.positions[k], positions[id]);
@@ -839,6 +856,9 @@ mod tests {
             &Threads::new(None).unwrap(),
             &Balance::default(),
         );
+        for id in 0..n {
+            prop_assert_eq!(particles.ids[particles.slot_of(id)] as usize, id);
+        }
         check_list(&periodic_box, &list, &particles.positions)?;
         Ok(())
     }

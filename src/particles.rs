@@ -2,7 +2,9 @@
 //!
 //! [`Particles`] holds one array per field (position, velocity, force, id, species). The order of
 //! the arrays changes whenever the simulation sorts particles by cell; a particle's `id` is its
-//! stable label, so observables that follow particles use ids, never array slots.
+//! stable label, so observables that follow particles use ids, never array slots. The inverse
+//! table, [`Particles::slot_of_id`], is kept up to date with every reorder, so reading the
+//! particles in id order costs no search and no allocation.
 //!
 //! [`ParticleSet`] is the input: positions, velocities and species, in id order.
 //!
@@ -168,6 +170,8 @@ pub struct Particles<S: Space> {
     /// predicted velocity); empty when unused.
     pub(crate) predicted_velocities: Vec<S::Vector>,
     pub(crate) ids: Vec<u32>,
+    /// The slot of each id, the inverse of `ids`: `ids[slot_of_id[id]] == id`.
+    slot_of_id: Vec<u32>,
     pub(crate) species: Vec<u32>,
     /// Scratch for reordering.
     scratch_vectors: Vec<S::Vector>,
@@ -183,6 +187,7 @@ impl<S: Space> Particles<S> {
             forces: vec![S::zero(); n],
             predicted_velocities: Vec::new(),
             ids: (0..n as u32).collect(),
+            slot_of_id: (0..n as u32).collect(),
             species: set.species,
             scratch_vectors: Vec::with_capacity(n),
             scratch_labels: Vec::with_capacity(n),
@@ -219,14 +224,49 @@ impl<S: Space> Particles<S> {
         &self.ids
     }
 
+    /// The slot of each particle id, the inverse of [`ids`](Self::ids): particle `id` is in
+    /// slot `slot_of_id()[id]`, so `ids()[slot_of_id()[id] as usize] == id`. Reading the
+    /// arrays through it visits the particles in id order:
+    ///
+    /// ```
+    /// # use dpd::prelude::*;
+    /// # let b = PeriodicBox::<D2>::cubic(6.0)?;
+    /// # let mut sim = Simulation::builder(b)
+    /// #     .particles(ParticleSet::random_fluid(&b, 3.0, 1.0, 1)?)
+    /// #     .pair_force(SoftRepulsion::new(25.0, 1.0)?)
+    /// #     .time_step(0.01)
+    /// #     .build()?;
+    /// # sim.run(10)?;
+    /// let p = sim.particles();
+    /// let positions_by_id: Vec<_> = p.slot_of_id().iter().map(|&k| p.positions()[k as usize]).collect();
+    /// assert!(p.slot_of_id().iter().enumerate().all(|(id, &k)| p.ids()[k as usize] == id as u32));
+    /// # assert_eq!(positions_by_id.len(), p.len());
+    /// # Ok::<(), dpd::Error>(())
+    /// ```
+    ///
+    /// The table is updated whenever the particles are sorted by cell.
+    pub fn slot_of_id(&self) -> &[u32] {
+        &self.slot_of_id
+    }
+
+    /// The slot of particle `id` now.
+    #[inline]
+    pub(crate) fn slot_of(&self, id: usize) -> usize {
+        self.slot_of_id[id] as usize
+    }
+
     /// The species of each particle.
     pub fn species(&self) -> &[u32] {
         &self.species
     }
 
-    /// Reorders every array so that slot `k` holds what slot `order[k]` held, on `threads`.
-    /// The forces are left alone: a reorder is always followed by a force evaluation.
-    pub(crate) fn permute(&mut self, order: &[u32], threads: &Threads) {
+    /// Reorders every array so that slot `k` holds what slot `order[k]` held, on `threads`;
+    /// `destination` is the inverse permutation (the particle in slot `s` moves to slot
+    /// `destination[s]`), from which the id-to-slot table is updated in place. The forces are
+    /// left alone: a reorder is always followed by a force evaluation.
+    pub(crate) fn permute(&mut self, order: &[u32], destination: &[u32], threads: &Threads) {
+        debug_assert_eq!(order.len(), self.len());
+        debug_assert_eq!(destination.len(), self.len());
         for array in [
             &mut self.positions,
             &mut self.velocities,
@@ -240,6 +280,11 @@ impl<S: Space> Particles<S> {
         for array in [&mut self.ids, &mut self.species] {
             gather(array, &mut self.scratch_labels, order, threads);
         }
+        threads.chunks_for_each(&mut self.slot_of_id, |_, slots| {
+            for slot in slots {
+                *slot = destination[*slot as usize];
+            }
+        });
     }
 }
 

@@ -34,11 +34,14 @@ fn l1<S: Space>(v: S::Vector) -> f64 {
 
 /// The slot of each id: `slots[id]` is where particle `id` sits now.
 fn slots_by_id<S: Space, F, T, I>(sim: &Simulation<S, F, T, I>) -> Vec<usize> {
-    let ids = sim.particles().ids();
-    let mut slots = vec![usize::MAX; ids.len()];
-    for (slot, &id) in ids.iter().enumerate() {
-        slots[id as usize] = slot;
-    }
+    let p = sim.particles();
+    let slots: Vec<usize> = p.slot_of_id().iter().map(|&k| k as usize).collect();
+    assert!(
+        slots
+            .iter()
+            .enumerate()
+            .all(|(id, &k)| p.ids()[k] as usize == id)
+    );
     slots
 }
 

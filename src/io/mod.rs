@@ -80,18 +80,17 @@ impl<S: Space> Frame<S> {
     /// The state of `sim` now, in particle-id order.
     pub fn of<F, T, I>(sim: &Simulation<S, F, T, I>) -> Self {
         let p = sim.particles();
-        let n = p.len();
-        let mut particles = ParticleSet {
-            positions: vec![S::zero(); n],
-            velocities: vec![S::zero(); n],
-            species: vec![0; n],
+        let by_id =
+            |array: &[S::Vector]| p.slot_of_id().iter().map(|&k| array[k as usize]).collect();
+        let particles = ParticleSet {
+            positions: by_id(p.positions()),
+            velocities: by_id(p.velocities()),
+            species: p
+                .slot_of_id()
+                .iter()
+                .map(|&k| p.species()[k as usize])
+                .collect(),
         };
-        for (slot, &id) in p.ids().iter().enumerate() {
-            let id = id as usize;
-            particles.positions[id] = p.positions()[slot];
-            particles.velocities[id] = p.velocities()[slot];
-            particles.species[id] = p.species()[slot];
-        }
         Self {
             step: sim.current_step(),
             time: sim.time(),
@@ -112,13 +111,12 @@ pub(crate) trait FrameText {
     ) -> std::io::Result<()>;
 }
 
-/// What the trajectory writers share: the buffered destination, its path for error messages,
-/// and the id-to-slot table reused from frame to frame.
+/// What the trajectory writers share: the buffered destination and its path for error
+/// messages.
 #[derive(Debug)]
 pub(crate) struct FrameOutput<W: Write> {
     out: BufWriter<W>,
     path: PathBuf,
-    slot_of_id: Vec<usize>,
 }
 
 impl<W: Write> FrameOutput<W> {
@@ -126,7 +124,6 @@ impl<W: Write> FrameOutput<W> {
         Self {
             out: BufWriter::new(out),
             path,
-            slot_of_id: Vec::new(),
         }
     }
 
@@ -136,7 +133,7 @@ impl<W: Write> FrameOutput<W> {
         frame: &Frame<S>,
         text: &impl FrameText,
     ) -> Result<(), Error> {
-        let rows = Rows::of_frame(frame, &mut self.slot_of_id);
+        let rows = Rows::of_frame(frame);
         let written = text.write_frame(&mut self.out, &rows);
         self.finish(written)
     }
@@ -147,7 +144,7 @@ impl<W: Write> FrameOutput<W> {
         sim: &Simulation<S, F, T, I>,
         text: &impl FrameText,
     ) -> Result<(), Error> {
-        let rows = Rows::of_simulation(sim, &mut self.slot_of_id);
+        let rows = Rows::of_simulation(sim);
         let written = text.write_frame(&mut self.out, &rows);
         self.finish(written)
     }
@@ -182,19 +179,18 @@ pub(crate) struct Rows<'a, S: Space> {
     positions: &'a [S::Vector],
     velocities: &'a [S::Vector],
     species: &'a [u32],
-    /// The array slot of each id.
-    slot_of_id: &'a [usize],
+    /// The array slot of each id (the simulation's table); `None` when the arrays are in id
+    /// order.
+    slot_of_id: Option<&'a [u32]>,
 }
 
 /// A row: id, species, position, velocity.
 pub(crate) type Row<S> = (u32, u32, <S as Space>::Vector, <S as Space>::Vector);
 
 impl<'a, S: Space> Rows<'a, S> {
-    /// The rows of a frame (already in id order; `slot_of_id` is a buffer to reuse).
-    pub(crate) fn of_frame(frame: &'a Frame<S>, slot_of_id: &'a mut Vec<usize>) -> Self {
+    /// The rows of a frame (already in id order).
+    pub(crate) fn of_frame(frame: &'a Frame<S>) -> Self {
         let p = &frame.particles;
-        slot_of_id.clear();
-        slot_of_id.extend(0..p.len());
         Self {
             step: frame.step,
             time: frame.time,
@@ -202,21 +198,13 @@ impl<'a, S: Space> Rows<'a, S> {
             positions: &p.positions,
             velocities: &p.velocities,
             species: &p.species,
-            slot_of_id,
+            slot_of_id: None,
         }
     }
 
-    /// The rows of a running simulation (in cell order; `slot_of_id` is a buffer to reuse).
-    pub(crate) fn of_simulation<F, T, I>(
-        sim: &'a Simulation<S, F, T, I>,
-        slot_of_id: &'a mut Vec<usize>,
-    ) -> Self {
+    /// The rows of a running simulation (in cell order, read through its id-to-slot table).
+    pub(crate) fn of_simulation<F, T, I>(sim: &'a Simulation<S, F, T, I>) -> Self {
         let p = sim.particles();
-        slot_of_id.clear();
-        slot_of_id.resize(p.len(), 0);
-        for (slot, &id) in p.ids().iter().enumerate() {
-            slot_of_id[id as usize] = slot;
-        }
         Self {
             step: sim.current_step(),
             time: sim.time(),
@@ -224,17 +212,18 @@ impl<'a, S: Space> Rows<'a, S> {
             positions: p.positions(),
             velocities: p.velocities(),
             species: p.species(),
-            slot_of_id,
+            slot_of_id: Some(p.slot_of_id()),
         }
     }
 
     pub(crate) fn len(&self) -> usize {
-        self.slot_of_id.len()
+        self.positions.len()
     }
 
     /// `(id, species, position, velocity)` in id order.
     pub(crate) fn iter(&self) -> impl Iterator<Item = Row<S>> + '_ {
-        self.slot_of_id.iter().enumerate().map(|(id, &slot)| {
+        (0..self.len()).map(|id| {
+            let slot = self.slot_of_id.map_or(id, |table| table[id] as usize);
             (
                 id as u32,
                 self.species[slot],

@@ -312,23 +312,16 @@ impl<S: Space, F: Clone, T: Clone, I: Clone> Simulation<S, F, T, I> {
     /// The complete current state (see [`Checkpoint`]).
     pub fn checkpoint(&self) -> Checkpoint<S, F, T, I> {
         let p = &self.particles;
-        let mut particles = ParticleSet {
-            positions: vec![S::zero(); p.len()],
-            velocities: vec![S::zero(); p.len()],
-            species: vec![0; p.len()],
+        let by_id = |array: &[S::Vector]| (0..p.len()).map(|id| array[p.slot_of(id)]).collect();
+        let particles = ParticleSet {
+            positions: by_id(&p.positions),
+            velocities: by_id(&p.velocities),
+            species: (0..p.len()).map(|id| p.species[p.slot_of(id)]).collect(),
         };
-        let mut forces = vec![S::zero(); p.len()];
-        for (slot, &id) in p.ids.iter().enumerate() {
-            let id = id as usize;
-            particles.positions[id] = p.positions[slot];
-            particles.velocities[id] = p.velocities[slot];
-            particles.species[id] = p.species[slot];
-            forces[id] = p.forces[slot];
-        }
         Checkpoint {
             periodic_box: self.periodic_box,
             particles,
-            forces,
+            forces: by_id(&p.forces),
             force: self.force.clone(),
             thermostat: self.thermostat.clone(),
             integrator: self.integrator.clone(),

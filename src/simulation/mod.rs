@@ -676,12 +676,9 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator> Simulation<S, F, 
     /// with different thread counts, or a restart, can be compared cheaply.
     pub fn state_hash(&self) -> u64 {
         let p = &self.particles;
-        let mut slot_of_id = vec![0usize; p.len()];
-        for (slot, &id) in p.ids.iter().enumerate() {
-            slot_of_id[id as usize] = slot;
-        }
         let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
-        for slot in slot_of_id {
+        for id in 0..p.len() {
+            let slot = p.slot_of(id);
             for v in [p.positions[slot], p.velocities[slot]] {
                 for axis in 0..S::DIM {
                     for byte in v[axis].to_bits().to_le_bytes() {
