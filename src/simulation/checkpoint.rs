@@ -67,7 +67,7 @@ use std::path::Path;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
-use super::{Simulation, SimulationBuilder};
+use super::{Settings, Simulation, SimulationBuilder};
 use crate::boundary::PeriodicBox;
 use crate::error::Error;
 use crate::particles::ParticleSet;
@@ -378,19 +378,21 @@ impl<S: Space, F, T, I> SimulationBuilder<S, F, T, I> {
     /// trajectory does not depend on it), and [`build`](Self::build) checks everything as for
     /// a new run.
     pub fn from_checkpoint(checkpoint: Checkpoint<S, F, T, I>) -> Self {
-        Self {
-            periodic_box: checkpoint.periodic_box,
+        let settings = Settings {
             particles: Some(checkpoint.particles),
-            force: checkpoint.force,
-            thermostat: checkpoint.thermostat,
-            integrator: checkpoint.integrator,
             dt: Some(checkpoint.time_step),
             seed: checkpoint.seed,
             skin: Some(checkpoint.neighbor_skin),
             masses: checkpoint.species_masses,
-            threads: None,
             step: checkpoint.step,
             forces: Some(checkpoint.forces),
+            ..Settings::new(checkpoint.periodic_box)
+        };
+        Self {
+            settings,
+            force: checkpoint.force,
+            thermostat: checkpoint.thermostat,
+            integrator: checkpoint.integrator,
         }
     }
 }

@@ -96,15 +96,65 @@ fn automatic_skin(
 /// sim.run(10)?;
 /// # Ok::<(), dpd::Error>(())
 /// ```
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(
-    deny_unknown_fields,
-    bound(
-        serialize = "F: Serialize, T: Serialize, I: Serialize",
-        deserialize = "F: Deserialize<'de>, T: Deserialize<'de>, I: Deserialize<'de>"
-    )
-)]
+#[derive(Debug, Clone)]
 pub struct SimulationBuilder<S: Space, F, T, I> {
+    settings: Settings<S>,
+    force: F,
+    thermostat: T,
+    integrator: I,
+}
+
+/// Everything a builder holds besides its three generic parts: one value, moved as a whole
+/// when a part changes type. A new setting is a field here and its default in
+/// [`new`](Self::new); one that is data also gets its key in [`BuilderData`] and
+/// [`BuilderDataRef`].
+#[derive(Debug, Clone)]
+struct Settings<S: Space> {
+    periodic_box: PeriodicBox<S>,
+    particles: Option<ParticleSet<S>>,
+    /// The time step (required).
+    dt: Option<f64>,
+    /// The seed of the pair noise.
+    seed: u64,
+    /// The Verlet-list skin; chosen from the temperature when absent.
+    skin: Option<f64>,
+    /// The mass of each species; empty for 1 each.
+    masses: Vec<f64>,
+    /// The thread count; rayon's global pool's when absent.
+    threads: Option<usize>,
+    /// The step to start from (a checkpoint's; 0 otherwise).
+    step: u64,
+    /// The forces the integrator carries into the first step, in particle-id order (a
+    /// checkpoint's); computed at the start when absent.
+    forces: Option<Vec<S::Vector>>,
+}
+
+impl<S: Space> Settings<S> {
+    /// The defaults, in `periodic_box`.
+    fn new(periodic_box: PeriodicBox<S>) -> Self {
+        Self {
+            periodic_box,
+            particles: None,
+            dt: None,
+            seed: 0,
+            skin: None,
+            masses: Vec::new(),
+            threads: None,
+            step: 0,
+            forces: None,
+        }
+    }
+}
+
+/// The serde form of a builder, as loaded: the settings that are data (not the resumed step
+/// and forces) and the three parts, under their keys.
+#[derive(Deserialize)]
+#[serde(
+    rename = "SimulationBuilder",
+    deny_unknown_fields,
+    bound(deserialize = "F: Deserialize<'de>, T: Deserialize<'de>, I: Deserialize<'de>")
+)]
+struct BuilderData<S: Space, F, T, I> {
     #[serde(rename = "box")]
     periodic_box: PeriodicBox<S>,
     #[serde(default)]
@@ -112,69 +162,120 @@ pub struct SimulationBuilder<S: Space, F, T, I> {
     force: F,
     thermostat: T,
     integrator: I,
-    #[serde(rename = "time_step", default)]
-    dt: Option<f64>,
+    #[serde(default)]
+    time_step: Option<f64>,
     #[serde(default)]
     seed: u64,
-    #[serde(rename = "neighbor_skin", default)]
-    skin: Option<f64>,
-    #[serde(rename = "species_masses", default)]
-    masses: Vec<f64>,
+    #[serde(default)]
+    neighbor_skin: Option<f64>,
+    #[serde(default)]
+    species_masses: Vec<f64>,
     #[serde(default)]
     threads: Option<usize>,
-    /// The step to start from (a checkpoint's; 0 otherwise).
-    #[serde(skip)]
-    step: u64,
-    /// The forces the integrator carries into the first step, in particle-id order (a
-    /// checkpoint's); computed at the start when absent.
-    #[serde(skip)]
-    forces: Option<Vec<S::Vector>>,
+}
+
+/// [`BuilderData`] borrowed from a builder, to save it without copying.
+#[derive(Serialize)]
+#[serde(
+    rename = "SimulationBuilder",
+    bound(serialize = "F: Serialize, T: Serialize, I: Serialize")
+)]
+struct BuilderDataRef<'a, S: Space, F, T, I> {
+    #[serde(rename = "box")]
+    periodic_box: &'a PeriodicBox<S>,
+    particles: &'a Option<ParticleSet<S>>,
+    force: &'a F,
+    thermostat: &'a T,
+    integrator: &'a I,
+    time_step: Option<f64>,
+    seed: u64,
+    neighbor_skin: Option<f64>,
+    species_masses: &'a [f64],
+    threads: Option<usize>,
+}
+
+impl<S: Space, F: Serialize, T: Serialize, I: Serialize> Serialize
+    for SimulationBuilder<S, F, T, I>
+{
+    fn serialize<Z: serde::Serializer>(&self, serializer: Z) -> Result<Z::Ok, Z::Error> {
+        let settings = &self.settings;
+        BuilderDataRef {
+            periodic_box: &settings.periodic_box,
+            particles: &settings.particles,
+            force: &self.force,
+            thermostat: &self.thermostat,
+            integrator: &self.integrator,
+            time_step: settings.dt,
+            seed: settings.seed,
+            neighbor_skin: settings.skin,
+            species_masses: &settings.masses,
+            threads: settings.threads,
+        }
+        .serialize(serializer)
+    }
+}
+
+impl<'de, S: Space, F, T, I> Deserialize<'de> for SimulationBuilder<S, F, T, I>
+where
+    F: Deserialize<'de>,
+    T: Deserialize<'de>,
+    I: Deserialize<'de>,
+{
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let data = BuilderData::<S, F, T, I>::deserialize(deserializer)?;
+        let mut settings = Settings::new(data.periodic_box);
+        settings.particles = data.particles;
+        settings.dt = data.time_step;
+        settings.seed = data.seed;
+        settings.skin = data.neighbor_skin;
+        settings.masses = data.species_masses;
+        settings.threads = data.threads;
+        Ok(Self {
+            settings,
+            force: data.force,
+            thermostat: data.thermostat,
+            integrator: data.integrator,
+        })
+    }
 }
 
 impl<S: Space, F, T, I> SimulationBuilder<S, F, T, I> {
     /// The particles to start from. On a builder from a checkpoint this discards the
     /// checkpoint's forces, which are then computed for the new particles.
     pub fn particles(mut self, particles: ParticleSet<S>) -> Self {
-        self.particles = Some(particles);
-        self.forces = None;
+        self.settings.particles = Some(particles);
+        self.settings.forces = None;
         self
     }
 
     /// The conservative pair force (default: none).
     pub fn pair_force<F2: PairForce>(self, force: F2) -> SimulationBuilder<S, F2, T, I> {
-        let (_, thermostat, integrator, builder) = self.into_parts();
-        builder.with(force, thermostat, integrator)
+        SimulationBuilder {
+            settings: self.settings,
+            force,
+            thermostat: self.thermostat,
+            integrator: self.integrator,
+        }
     }
 
     /// The pairwise thermostat (default: none, NVE).
     pub fn thermostat<T2: PairThermostat>(self, thermostat: T2) -> SimulationBuilder<S, F, T2, I> {
-        let (force, _, integrator, builder) = self.into_parts();
-        builder.with(force, thermostat, integrator)
+        SimulationBuilder {
+            settings: self.settings,
+            force: self.force,
+            thermostat,
+            integrator: self.integrator,
+        }
     }
 
     /// The integrator (default: plain velocity Verlet).
     pub fn integrator<I2: Integrator>(self, integrator: I2) -> SimulationBuilder<S, F, T, I2> {
-        let (force, thermostat, _, builder) = self.into_parts();
-        builder.with(force, thermostat, integrator)
-    }
-
-    /// Splits off the three generic parts, leaving the rest of the settings.
-    fn into_parts(self) -> (F, T, I, SimulationBuilder<S, (), (), ()>) {
-        let rest = SimulationBuilder {
-            periodic_box: self.periodic_box,
-            particles: self.particles,
-            force: (),
-            thermostat: (),
-            integrator: (),
-            dt: self.dt,
-            seed: self.seed,
-            skin: self.skin,
-            masses: self.masses,
-            threads: self.threads,
-            step: self.step,
-            forces: self.forces,
-        };
-        (self.force, self.thermostat, self.integrator, rest)
+        SimulationBuilder {
+            settings: self.settings,
+            force: self.force,
+            thermostat: self.thermostat,
+            integrator,
+        }
     }
 
     /// The number of threads (default: all of rayon's global pool, which honours
@@ -187,19 +288,19 @@ impl<S: Space, F, T, I> SimulationBuilder<S, F, T, I> {
     /// the cores, but it shows as busy. To run many small simulations side by side, give each
     /// one thread and run them in parallel instead.
     pub fn threads(mut self, threads: usize) -> Self {
-        self.threads = Some(threads);
+        self.settings.threads = Some(threads);
         self
     }
 
     /// The time step `dt` (DPD time units); required.
     pub fn time_step(mut self, dt: f64) -> Self {
-        self.dt = Some(dt);
+        self.settings.dt = Some(dt);
         self
     }
 
     /// The seed of the pair noise (default 0).
     pub fn seed(mut self, seed: u64) -> Self {
-        self.seed = seed;
+        self.settings.seed = seed;
         self
     }
 
@@ -207,38 +308,14 @@ impl<S: Space, F, T, I> SimulationBuilder<S, F, T, I> {
     /// chosen from the temperature and the time step (see [`Simulation::neighbor_skin`]). The
     /// trajectory does not depend on it beyond round-off.
     pub fn neighbor_skin(mut self, skin: f64) -> Self {
-        self.skin = Some(skin);
+        self.settings.skin = Some(skin);
         self
     }
 
     /// The mass of each species (default: 1 for every species).
     pub fn species_masses(mut self, masses: Vec<f64>) -> Self {
-        self.masses = masses;
+        self.settings.masses = masses;
         self
-    }
-}
-
-impl<S: Space> SimulationBuilder<S, (), (), ()> {
-    fn with<F, T, I>(
-        self,
-        force: F,
-        thermostat: T,
-        integrator: I,
-    ) -> SimulationBuilder<S, F, T, I> {
-        SimulationBuilder {
-            periodic_box: self.periodic_box,
-            particles: self.particles,
-            force,
-            thermostat,
-            integrator,
-            dt: self.dt,
-            seed: self.seed,
-            skin: self.skin,
-            masses: self.masses,
-            threads: self.threads,
-            step: self.step,
-            forces: self.forces,
-        }
     }
 }
 
@@ -252,15 +329,26 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator> SimulationBuilder
     /// and the particle checks of [`ParticleSet`] (count, lengths, positions, velocities, species);
     /// from a checkpoint, [`Error::LengthMismatch`] or [`Error::NotFinite`] for its forces.
     pub fn build(self) -> Result<Simulation<S, F, T, I>, Error> {
-        let dt = positive("time step dt", self.dt.ok_or(Error::Missing("time step"))?)?;
-        let set = self.particles.ok_or(Error::Missing("particles"))?;
-        set.validate(&self.periodic_box)?;
+        let Settings {
+            periodic_box,
+            particles,
+            dt,
+            seed,
+            skin,
+            masses,
+            threads,
+            step,
+            forces,
+        } = self.settings;
+        let dt = positive("time step dt", dt.ok_or(Error::Missing("time step"))?)?;
+        let set = particles.ok_or(Error::Missing("particles"))?;
+        set.validate(&periodic_box)?;
         let species_count = set.species.iter().max().map_or(1, |&s| s as usize + 1);
         self.force.check_species(species_count)?;
-        let masses = if self.masses.is_empty() {
+        let masses = if masses.is_empty() {
             vec![1.0; species_count]
         } else {
-            self.masses
+            masses
         };
         if masses.len() < species_count {
             return Err(Error::UnknownSpecies {
@@ -275,7 +363,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator> SimulationBuilder
         let cutoff = self.force.cutoff().max(self.thermostat.cutoff());
         let cutoff = positive("interaction cutoff", cutoff)
             .map_err(|_| Error::Missing("an interaction with a positive cutoff"))?;
-        let skin = self.skin.unwrap_or_else(|| {
+        let skin = skin.unwrap_or_else(|| {
             let lightest = masses.iter().copied().fold(f64::INFINITY, f64::min);
             let kt = self.thermostat.temperature().unwrap_or_else(|| {
                 let v2: f64 = set.velocities.iter().map(|&v| S::dot(v, v)).sum();
@@ -283,31 +371,31 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator> SimulationBuilder
             });
             automatic_skin(kt, lightest, set.len(), S::DIM, dt, cutoff)
         });
-        let neighbors = VerletList::new(&self.periodic_box, cutoff, skin)?;
+        let neighbors = VerletList::new(&periodic_box, cutoff, skin)?;
         let mut particles = Particles::from_set(set);
         if self.integrator.uses_predicted_velocities() {
             particles.predicted_velocities = particles.velocities.clone();
         }
         let mut sim = Simulation {
-            periodic_box: self.periodic_box,
+            periodic_box,
             force: self.force,
             thermostat: self.thermostat,
             integrator: self.integrator,
             dt,
-            step: self.step,
-            noise: NoiseStream::new(self.seed),
+            step,
+            noise: NoiseStream::new(seed),
             particles,
             masses,
             inverse_masses,
             neighbors,
             cutoff,
             neighbor_builds: 0,
-            threads: Threads::new(self.threads)?,
+            threads: Threads::new(threads)?,
             balance: Balance::default(),
             force_work: ForceWork::default(),
         };
         sim.rebuild_neighbors();
-        match self.forces {
+        match forces {
             Some(forces) => sim.restore_forces(&forces)?,
             None => sim.pair_forces::<false>(false).map(|_| ())?,
         }
@@ -345,18 +433,10 @@ impl<S: Space> Simulation<S, NoForce, NoThermostat, VelocityVerlet> {
         periodic_box: PeriodicBox<S>,
     ) -> SimulationBuilder<S, NoForce, NoThermostat, VelocityVerlet> {
         SimulationBuilder {
-            periodic_box,
-            particles: None,
+            settings: Settings::new(periodic_box),
             force: NoForce,
             thermostat: NoThermostat,
             integrator: VelocityVerlet::new(),
-            dt: None,
-            seed: 0,
-            skin: None,
-            masses: Vec::new(),
-            threads: None,
-            step: 0,
-            forces: None,
         }
     }
 }
