@@ -584,47 +584,83 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator> Simulation<S, F, 
         threads.install(|| (0..steps).try_for_each(|_| self.advance::<false>().map(|_| ())))
     }
 
+    /// One time step, stage by stage.
     fn advance<const VIRIAL: bool>(&mut self) -> Result<PairVirial<S>, Error> {
         let step = self.step + 1;
-        let uses_predicted = self.integrator.uses_predicted_velocities();
-        let (integrator, threads) = (&self.integrator, &self.threads);
+        self.integrate_first_half();
+        self.wrap_positions();
+        let moved2 = self.check_displacements(step)?;
+        self.rebuild_if_needed(moved2);
+        self.step = step;
+        let virial = self.pair_forces::<VIRIAL>(self.integrator.uses_predicted_velocities())?;
+        self.integrate_second_half();
+        self.check_velocities(step)?;
+        Ok(virial)
+    }
+
+    /// The integrator's first half ([`Integrator::before_forces`]), with the old forces.
+    fn integrate_first_half(&mut self) {
+        let integrator = &self.integrator;
         in_chunks(
-            threads,
+            &self.threads,
             step_state(&mut self.particles, &self.inverse_masses, self.dt),
             &|state| integrator.before_forces(state),
         );
+    }
+
+    /// Puts every position back into the box.
+    fn wrap_positions(&mut self) {
         let periodic_box = &self.periodic_box;
-        threads.chunks_for_each(&mut self.particles.positions, |_, chunk| {
-            for r in chunk {
-                *r = periodic_box.wrap(*r);
-            }
-        });
+        self.threads
+            .chunks_for_each(&mut self.particles.positions, |_, chunk| {
+                for r in chunk {
+                    *r = periodic_box.wrap(*r);
+                }
+            });
+    }
+
+    /// The largest squared displacement since the last neighbour build, or the error of `step`
+    /// if a particle moved further than the list can follow (or a position is not finite).
+    fn check_displacements(&self, step: u64) -> Result<f64, Error> {
         let moved2 = self.neighbors.max_displacement_squared(
-            periodic_box,
+            &self.periodic_box,
             &self.particles.positions,
-            threads,
+            &self.threads,
         );
         let limit = self.cutoff + 0.5 * self.neighbors.skin();
         if moved2.is_nan() || moved2 > limit * limit {
             return Err(self.instability(step));
         }
+        Ok(moved2)
+    }
+
+    /// Rebuilds the neighbour structure (sorting the particles) if some particle moved more
+    /// than half the skin (`moved2` is the largest squared displacement).
+    fn rebuild_if_needed(&mut self, moved2: f64) {
         if self.neighbors.needs_rebuild(moved2) {
             self.rebuild_neighbors();
         }
-        self.step = step;
-        let virial = self.pair_forces::<VIRIAL>(uses_predicted)?;
-        let (integrator, threads) = (&self.integrator, &self.threads);
+    }
+
+    /// The integrator's second half ([`Integrator::after_forces`]), with the new forces.
+    fn integrate_second_half(&mut self) {
+        let integrator = &self.integrator;
         in_chunks(
-            threads,
+            &self.threads,
             step_state(&mut self.particles, &self.inverse_masses, self.dt),
             &|state| integrator.after_forces(state),
         );
+    }
+
+    /// The error of `step` if a velocity is not finite or fast enough to cross the cutoff in
+    /// one step.
+    fn check_velocities(&self, step: u64) -> Result<(), Error> {
         // A particle fast enough to cross the cutoff in one step would pass through others
         // without interacting; the displacement check alone misses one that moves by nearly a
         // whole box edge, which looks small through the minimum image.
         let reach2 = (self.cutoff / self.dt).powi(2);
         let velocities = &self.particles.velocities;
-        let first_too_fast = threads.map_reduce(
+        let first_too_fast = self.threads.map_reduce(
             velocities.len(),
             |range| {
                 let first = range.start;
@@ -639,20 +675,20 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator> Simulation<S, F, 
             usize::min,
             || usize::MAX,
         );
-        if first_too_fast != usize::MAX {
-            let k = first_too_fast;
-            let what = if S::is_finite(velocities[k]) {
-                "is fast enough to cross the interaction cutoff in one step"
-            } else {
-                "has a non-finite velocity"
-            };
-            return Err(Error::Unstable {
-                step,
-                id: self.particles.ids[k],
-                what,
-            });
+        if first_too_fast == usize::MAX {
+            return Ok(());
         }
-        Ok(virial)
+        let k = first_too_fast;
+        let what = if S::is_finite(velocities[k]) {
+            "is fast enough to cross the interaction cutoff in one step"
+        } else {
+            "has a non-finite velocity"
+        };
+        Err(Error::Unstable {
+            step,
+            id: self.particles.ids[k],
+            what,
+        })
     }
 
     /// Recomputes [`particles().forces()`](Particles::forces) at the current positions and
