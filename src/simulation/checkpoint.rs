@@ -67,7 +67,7 @@ use std::path::Path;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
-use super::{Simulation, SimulationBuilder};
+use super::{Settings, Simulation, SimulationBuilder};
 use crate::boundary::PeriodicBox;
 use crate::error::Error;
 use crate::particles::ParticleSet;
@@ -312,23 +312,16 @@ impl<S: Space, F: Clone, T: Clone, I: Clone> Simulation<S, F, T, I> {
     /// The complete current state (see [`Checkpoint`]).
     pub fn checkpoint(&self) -> Checkpoint<S, F, T, I> {
         let p = &self.particles;
-        let mut particles = ParticleSet {
-            positions: vec![S::zero(); p.len()],
-            velocities: vec![S::zero(); p.len()],
-            species: vec![0; p.len()],
+        let by_id = |array: &[S::Vector]| (0..p.len()).map(|id| array[p.slot_of(id)]).collect();
+        let particles = ParticleSet {
+            positions: by_id(&p.positions),
+            velocities: by_id(&p.velocities),
+            species: (0..p.len()).map(|id| p.species[p.slot_of(id)]).collect(),
         };
-        let mut forces = vec![S::zero(); p.len()];
-        for (slot, &id) in p.ids.iter().enumerate() {
-            let id = id as usize;
-            particles.positions[id] = p.positions[slot];
-            particles.velocities[id] = p.velocities[slot];
-            particles.species[id] = p.species[slot];
-            forces[id] = p.forces[slot];
-        }
         Checkpoint {
             periodic_box: self.periodic_box,
             particles,
-            forces,
+            forces: by_id(&p.forces),
             force: self.force.clone(),
             thermostat: self.thermostat.clone(),
             integrator: self.integrator.clone(),
@@ -385,19 +378,21 @@ impl<S: Space, F, T, I> SimulationBuilder<S, F, T, I> {
     /// trajectory does not depend on it), and [`build`](Self::build) checks everything as for
     /// a new run.
     pub fn from_checkpoint(checkpoint: Checkpoint<S, F, T, I>) -> Self {
-        Self {
-            periodic_box: checkpoint.periodic_box,
+        let settings = Settings {
             particles: Some(checkpoint.particles),
-            force: checkpoint.force,
-            thermostat: checkpoint.thermostat,
-            integrator: checkpoint.integrator,
             dt: Some(checkpoint.time_step),
             seed: checkpoint.seed,
             skin: Some(checkpoint.neighbor_skin),
             masses: checkpoint.species_masses,
-            threads: None,
             step: checkpoint.step,
             forces: Some(checkpoint.forces),
+            ..Settings::new(checkpoint.periodic_box)
+        };
+        Self {
+            settings,
+            force: checkpoint.force,
+            thermostat: checkpoint.thermostat,
+            integrator: checkpoint.integrator,
         }
     }
 }
