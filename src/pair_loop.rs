@@ -40,6 +40,8 @@ pub(crate) struct PairVirial<S: Space> {
     pub conservative: S::Tensor,
     pub dissipative: S::Tensor,
     pub random: S::Tensor,
+    /// The tethers' virial, which the simulation adds after the pair loop.
+    pub springs: S::Tensor,
 }
 
 /// The per-particle inputs of a force evaluation, in list order.
@@ -177,6 +179,7 @@ where
         conservative: tensor(&virial[0]),
         dissipative: tensor(&virial[1]),
         random: tensor(&virial[2]),
+        springs: S::zero_tensor(),
     })
 }
 

@@ -171,7 +171,7 @@ pub struct Particles<S: Space> {
     pub(crate) predicted_velocities: Vec<S::Vector>,
     pub(crate) ids: Vec<u32>,
     /// The slot of each id, the inverse of `ids`: `ids[slot_of_id[id]] == id`.
-    slot_of_id: Vec<u32>,
+    pub(crate) slot_of_id: Vec<u32>,
     pub(crate) species: Vec<u32>,
     /// Scratch for reordering.
     scratch_vectors: Vec<S::Vector>,

@@ -191,6 +191,10 @@ pub trait Space:
     /// A rotation drawn uniformly (Haar measure) from two or four standard normal variates
     /// `g` (2D: the angle of `(g[0], g[1])`; 3D: the normalised quaternion `g`).
     fn rotation_from_normals(g: [f64; 4]) -> Self::Rotation;
+    /// The numbers that make up a rotation (the angle; the quaternion's x, y, z, w).
+    fn rotation_components(q: Self::Rotation) -> impl IntoIterator<Item = f64>;
+    /// The components of an angular quantity.
+    fn angular_components(a: Self::Angular) -> impl IntoIterator<Item = f64>;
 }
 
 /// Two dimensions.
@@ -331,6 +335,12 @@ impl Space for D2 {
     }
     fn rotation_from_normals(g: [f64; 4]) -> f64 {
         g[1].atan2(g[0])
+    }
+    fn rotation_components(q: f64) -> impl IntoIterator<Item = f64> {
+        [q]
+    }
+    fn angular_components(a: f64) -> impl IntoIterator<Item = f64> {
+        [a]
     }
 }
 
@@ -490,6 +500,12 @@ impl Space for D3 {
     }
     fn rotation_from_normals(g: [f64; 4]) -> DQuat {
         DQuat::from_xyzw(g[0], g[1], g[2], g[3]).normalize()
+    }
+    fn rotation_components(q: DQuat) -> impl IntoIterator<Item = f64> {
+        q.to_array()
+    }
+    fn angular_components(a: DVec3) -> impl IntoIterator<Item = f64> {
+        a.to_array()
     }
 }
 

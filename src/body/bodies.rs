@@ -118,6 +118,7 @@ pub struct Bodies<S: Space> {
     /// The body of each particle id, or [`NO_BODY`].
     body_of: Vec<u32>,
     coupling: Coupling,
+    mass_scale: f64,
 }
 
 impl<S: Space> Bodies<S> {
@@ -147,6 +148,7 @@ impl<S: Space> Bodies<S> {
             constituents: Vec::with_capacity(set.constituent_count()),
             body_of: vec![NO_BODY; if n == 0 { 0 } else { particle_count }],
             coupling,
+            mass_scale,
             shapes: Vec::new(),
         };
         for (k, b) in set.bodies.into_iter().enumerate() {
@@ -239,6 +241,11 @@ impl<S: Space> Bodies<S> {
     /// How the bodies are driven.
     pub fn coupling(&self) -> Coupling {
         self.coupling
+    }
+
+    /// The bodies' masses and inertia as multiples of their constituents'.
+    pub fn mass_scale(&self) -> f64 {
+        self.mass_scale
     }
 
     /// The shape of body `k`.
@@ -495,6 +502,48 @@ impl<S: Space> Bodies<S> {
         }
         self.forces.copy_from_slice(forces);
         self.torques.copy_from_slice(torques);
+        Ok(())
+    }
+}
+
+impl<S: Space> Bodies<S> {
+    /// Checks that no two bodies overlap (centres closer than their radii together) and that
+    /// no body, with the interaction cutoff around it, would meet its own periodic image.
+    pub(crate) fn check_geometry(
+        &self,
+        periodic_box: &PeriodicBox<S>,
+        cutoff: f64,
+    ) -> Result<(), Error> {
+        let edge = S::min_element(periodic_box.edges());
+        if let Some(widest) = (0..self.len()).max_by(|&a, &b| {
+            self.shape(a).radius().total_cmp(&self.shape(b).radius())
+        }) {
+            let diameter = 2.0 * self.shape(widest).radius();
+            let needed = 2.0 * (diameter + cutoff);
+            if edge < needed {
+                return Err(Error::ColloidTooLarge {
+                    diameter,
+                    cutoff,
+                    edge,
+                    needed,
+                });
+            }
+        }
+        for a in 0..self.len() {
+            for b in a + 1..self.len() {
+                let d = periodic_box.minimum_image(self.positions[a] - self.positions[b]);
+                let distance = S::dot(d, d).sqrt();
+                let minimum = self.shape(a).radius() + self.shape(b).radius();
+                if distance < minimum {
+                    return Err(Error::Overlap {
+                        first: a,
+                        second: b,
+                        distance,
+                        minimum,
+                    });
+                }
+            }
+        }
         Ok(())
     }
 }

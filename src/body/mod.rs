@@ -54,7 +54,6 @@ mod bodies;
 mod shape;
 mod tether;
 
-pub(crate) use bodies::NO_BODY;
 pub use bodies::{Bodies, BodySet, BodyState, Coupling};
 pub use shape::{BodyShape, PAPER_SITE_RADIUS_RATIO};
 pub use tether::{HarmonicTether, PAPER_SPRING_STIFFNESS, Tether};

@@ -78,9 +78,9 @@ impl<W: Write> LammpsDumpWriter<W> {
     ///
     /// # Errors
     /// As [`write`](Self::write).
-    pub fn write_simulation<S: Space, F, T, I>(
+    pub fn write_simulation<S: Space, F, T, I, B>(
         &mut self,
-        sim: &Simulation<S, F, T, I>,
+        sim: &Simulation<S, F, T, I, B>,
     ) -> Result<(), Error> {
         self.output.simulation(sim, &DumpText)
     }
@@ -139,10 +139,10 @@ impl FrameText for DumpText {
     }
 }
 
-impl<S: Space, F, T, I, W: Write> Observer<S, F, T, I> for LammpsDumpWriter<W> {
+impl<S: Space, F, T, I, B, W: Write> Observer<S, F, T, I, B> for LammpsDumpWriter<W> {
     fn observe(
         &mut self,
-        sim: &Simulation<S, F, T, I>,
+        sim: &Simulation<S, F, T, I, B>,
         _pressure: Option<&PressureTensor<S>>,
     ) -> Result<(), Error> {
         self.write_simulation(sim)

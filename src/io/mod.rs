@@ -78,7 +78,7 @@ pub struct Frame<S: Space> {
 
 impl<S: Space> Frame<S> {
     /// The state of `sim` now, in particle-id order.
-    pub fn of<F, T, I>(sim: &Simulation<S, F, T, I>) -> Self {
+    pub fn of<F, T, I, B>(sim: &Simulation<S, F, T, I, B>) -> Self {
         let p = sim.particles();
         let by_id =
             |array: &[S::Vector]| p.slot_of_id().iter().map(|&k| array[k as usize]).collect();
@@ -139,9 +139,9 @@ impl<W: Write> FrameOutput<W> {
     }
 
     /// Writes the current state of `sim` as `text` and hands it to the operating system.
-    pub(crate) fn simulation<S: Space, F, T, I>(
+    pub(crate) fn simulation<S: Space, F, T, I, B>(
         &mut self,
-        sim: &Simulation<S, F, T, I>,
+        sim: &Simulation<S, F, T, I, B>,
         text: &impl FrameText,
     ) -> Result<(), Error> {
         let rows = Rows::of_simulation(sim);
@@ -203,7 +203,7 @@ impl<'a, S: Space> Rows<'a, S> {
     }
 
     /// The rows of a running simulation (in cell order, read through its id-to-slot table).
-    pub(crate) fn of_simulation<F, T, I>(sim: &'a Simulation<S, F, T, I>) -> Self {
+    pub(crate) fn of_simulation<F, T, I, B>(sim: &'a Simulation<S, F, T, I, B>) -> Self {
         let p = sim.particles();
         Self {
             step: sim.current_step(),

@@ -1,5 +1,6 @@
 //! The thermo log: one CSV row per observed step.
 
+use crate::body::Tether;
 use crate::error::Error;
 use crate::force::PairForce;
 use crate::integrate::Integrator;
@@ -66,9 +67,9 @@ impl ThermoLog<File> {
     ///
     /// # Errors
     /// [`Error::Io`] if the file cannot be created or written.
-    pub fn create<S: Space, F: PairForce, T: PairThermostat, I>(
+    pub fn create<S: Space, F: PairForce, T: PairThermostat, I, B: Tether>(
         path: impl AsRef<Path>,
-        sim: &Simulation<S, F, T, I>,
+        sim: &Simulation<S, F, T, I, B>,
         note: &str,
     ) -> Result<Self, Error> {
         let path = path.as_ref();
@@ -82,10 +83,10 @@ impl<W: Write> ThermoLog<W> {
     ///
     /// # Errors
     /// [`Error::Io`] if writing fails.
-    pub fn new<S: Space, F: PairForce, T: PairThermostat, I>(
+    pub fn new<S: Space, F: PairForce, T: PairThermostat, I, B: Tether>(
         out: W,
         path: impl Into<PathBuf>,
-        sim: &Simulation<S, F, T, I>,
+        sim: &Simulation<S, F, T, I, B>,
         note: &str,
     ) -> Result<Self, Error> {
         let mut log = Self {
@@ -129,9 +130,9 @@ impl<W: Write> ThermoLog<W> {
     ///
     /// # Errors
     /// [`Error::Io`] if writing fails.
-    pub fn write<S: Space, F: PairForce, T: PairThermostat, I: Integrator>(
+    pub fn write<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>(
         &mut self,
-        sim: &Simulation<S, F, T, I>,
+        sim: &Simulation<S, F, T, I, B>,
         pressure: &PressureTensor<S>,
     ) -> Result<(), Error> {
         let io = |e: std::io::Error| Error::io(&self.path, &e);
@@ -177,12 +178,13 @@ fn tensor_elements<S: Space>() -> impl Iterator<Item = (usize, usize)> {
     diagonal.chain(upper)
 }
 
-impl<S, F, T, I, W> Observer<S, F, T, I> for ThermoLog<W>
+impl<S, F, T, I, B, W> Observer<S, F, T, I, B> for ThermoLog<W>
 where
     S: Space,
     F: PairForce,
     T: PairThermostat,
     I: Integrator,
+    B: Tether,
     W: Write,
 {
     fn needs(&self, _step: u64) -> Needs {
@@ -191,7 +193,7 @@ where
 
     fn observe(
         &mut self,
-        sim: &Simulation<S, F, T, I>,
+        sim: &Simulation<S, F, T, I, B>,
         pressure: Option<&PressureTensor<S>>,
     ) -> Result<(), Error> {
         let pressure = pressure.ok_or(Error::Observable(

@@ -156,9 +156,9 @@ impl<W: Write> XyzWriter<W> {
     ///
     /// # Errors
     /// As [`write`](Self::write).
-    pub fn write_simulation<S: Space, F, T, I>(
+    pub fn write_simulation<S: Space, F, T, I, B>(
         &mut self,
-        sim: &Simulation<S, F, T, I>,
+        sim: &Simulation<S, F, T, I, B>,
     ) -> Result<(), Error> {
         self.output.simulation(sim, &self.names)
     }
@@ -214,10 +214,10 @@ impl FrameText for SpeciesNames {
     }
 }
 
-impl<S: Space, F, T, I, W: Write> Observer<S, F, T, I> for XyzWriter<W> {
+impl<S: Space, F, T, I, B, W: Write> Observer<S, F, T, I, B> for XyzWriter<W> {
     fn observe(
         &mut self,
-        sim: &Simulation<S, F, T, I>,
+        sim: &Simulation<S, F, T, I, B>,
         _pressure: Option<&PressureTensor<S>>,
     ) -> Result<(), Error> {
         self.write_simulation(sim)

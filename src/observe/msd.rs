@@ -88,7 +88,7 @@ impl<S: Space> MeanSquaredDisplacement<S> {
     /// # Errors
     /// As [`sample_positions`](Self::sample_positions), and [`Error::Observable`] if the
     /// simulation's box is not the one the MSD was made for.
-    pub fn sample<F, T, I>(&mut self, sim: &Simulation<S, F, T, I>) -> Result<(), Error>
+    pub fn sample<F, T, I, B>(&mut self, sim: &Simulation<S, F, T, I, B>) -> Result<(), Error>
     where
         F: PairForce,
         T: PairThermostat,

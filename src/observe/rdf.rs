@@ -193,7 +193,7 @@ impl<S: Space> RadialDistribution<S> {
     ///
     /// # Errors
     /// [`Error::Observable`] if the simulation's box is not the one the RDF was made for.
-    pub fn sample<F, T, I>(&mut self, sim: &Simulation<S, F, T, I>) -> Result<(), Error>
+    pub fn sample<F, T, I, B>(&mut self, sim: &Simulation<S, F, T, I, B>) -> Result<(), Error>
     where
         F: PairForce,
         T: PairThermostat,

@@ -34,12 +34,15 @@ pub struct PressureTensor<S: Space> {
     pub dissipative: S::Tensor,
     /// The random-force virial.
     pub random: S::Tensor,
+    /// The virial of the tethers between constituents and their sites, `sum d (x) F_S`
+    /// (zero without bodies).
+    pub springs: S::Tensor,
 }
 
 impl<S: Space> PressureTensor<S> {
     /// The whole pressure tensor.
     pub fn total(&self) -> S::Tensor {
-        self.kinetic + self.conservative + self.dissipative + self.random
+        self.kinetic + self.conservative + self.dissipative + self.random + self.springs
     }
 
     /// The stress tensor `T = -P` of eq 17.

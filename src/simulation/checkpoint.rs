@@ -57,8 +57,11 @@
 //! file always holds a complete checkpoint (tests/checkpoint.rs,
 //! `periodic_checkpoints_lose_nothing_when_a_run_fails`).
 //!
-//! Bodies (colloids) and a shear offset will join the state in a later format version; a
-//! loader reads exactly the versions it knows and names the one it found otherwise.
+//! Format version 2 adds the rigid bodies (their shapes and states in body order, the force and
+//! torque of the last evaluation, which the bodies' integrator carries like the particles'
+//! forces), the tether law (named in the identity), the coupling and the body mass scale.
+//! Version 1 files, from before bodies existed, still load, as runs without bodies. A loader
+//! reads exactly the versions it knows and names the one it found otherwise.
 
 use std::any::type_name;
 use std::io::Write;
@@ -68,13 +71,14 @@ use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
 use super::{Settings, Simulation, SimulationBuilder};
+use crate::body::{BodySet, Coupling, HarmonicTether};
 use crate::boundary::PeriodicBox;
 use crate::error::Error;
 use crate::particles::ParticleSet;
 use crate::space::Space;
 
 /// The version of the checkpoint format this build writes and reads.
-pub const CHECKPOINT_FORMAT_VERSION: u32 = 1;
+pub const CHECKPOINT_FORMAT_VERSION: u32 = 2;
 
 /// The first bytes of every checkpoint file.
 const MAGIC: &[u8; 8] = b"DPDCHKPT";
@@ -90,11 +94,11 @@ const HEADER_LEN: usize = 8 + 4 + 8 + 4;
 /// from the changed state.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(bound(
-    serialize = "F: Serialize, T: Serialize, I: Serialize",
-    deserialize = "F: Deserialize<'de>, T: Deserialize<'de>, I: Deserialize<'de>"
+    serialize = "F: Serialize, T: Serialize, I: Serialize, B: Serialize",
+    deserialize = "F: Deserialize<'de>, T: Deserialize<'de>, I: Deserialize<'de>, B: Deserialize<'de>"
 ))]
 #[non_exhaustive]
-pub struct Checkpoint<S: Space, F, T, I> {
+pub struct Checkpoint<S: Space, F, T, I, B = HarmonicTether> {
     /// The periodic box.
     pub periodic_box: PeriodicBox<S>,
     /// Positions, velocities and species, in particle-id order.
@@ -117,6 +121,35 @@ pub struct Checkpoint<S: Space, F, T, I> {
     pub neighbor_skin: f64,
     /// The mass of each species.
     pub species_masses: Vec<f64>,
+    /// The rigid bodies, in body order (none for a plain fluid).
+    pub bodies: BodySet<S>,
+    /// The force on each body from the last evaluation.
+    pub body_forces: Vec<S::Vector>,
+    /// The torque on each body from the last evaluation.
+    pub body_torques: Vec<S::Angular>,
+    /// The constituents' tether law.
+    pub tether: B,
+    /// What drives the bodies.
+    pub coupling: Coupling,
+    /// The bodies' mass and inertia as multiples of their constituents'.
+    pub body_mass_scale: f64,
+}
+
+/// A version 1 checkpoint: the state before bodies existed.
+#[derive(Deserialize)]
+#[serde(bound(deserialize = "F: Deserialize<'de>, T: Deserialize<'de>, I: Deserialize<'de>"))]
+struct CheckpointV1<S: Space, F, T, I> {
+    periodic_box: PeriodicBox<S>,
+    particles: ParticleSet<S>,
+    forces: Vec<S::Vector>,
+    force: F,
+    thermostat: T,
+    integrator: I,
+    time_step: f64,
+    step: u64,
+    seed: u64,
+    neighbor_skin: f64,
+    species_masses: Vec<f64>,
 }
 
 /// What a checkpoint is of, decoded and checked before the state so that loading it as the
@@ -127,15 +160,19 @@ struct Identity {
     force: String,
     thermostat: String,
     integrator: String,
+    /// Absent in version 1, which had no bodies.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    tether: Option<String>,
 }
 
 impl Identity {
-    fn of<S: Space, F, T, I>() -> Self {
+    fn of<S: Space, F, T, I, B>() -> Self {
         Self {
             dimension: S::DIM as u32,
             force: type_name::<F>().to_string(),
             thermostat: type_name::<T>().to_string(),
             integrator: type_name::<I>().to_string(),
+            tether: Some(type_name::<B>().to_string()),
         }
     }
 
@@ -151,6 +188,11 @@ impl Identity {
             ("force", &self.force, &expected.force),
             ("thermostat", &self.thermostat, &expected.thermostat),
             ("integrator", &self.integrator, &expected.integrator),
+            (
+                "tether",
+                self.tether.as_ref().unwrap_or(&String::new()),
+                expected.tether.as_ref().unwrap_or(&String::new()),
+            ),
         ]
         .into_iter()
         .find(|(_, found, wanted)| found != wanted)
@@ -160,7 +202,7 @@ impl Identity {
     }
 }
 
-impl<S: Space, F: Serialize, T: Serialize, I: Serialize> Checkpoint<S, F, T, I> {
+impl<S: Space, F: Serialize, T: Serialize, I: Serialize, B: Serialize> Checkpoint<S, F, T, I, B> {
     /// Writes the checkpoint to `path` atomically: to a temporary file in the same directory,
     /// flushed and synced to disk, then renamed over `path` (and the directory synced), so that
     /// `path` holds either the old file or the complete new one, whatever happens meanwhile.
@@ -210,7 +252,8 @@ impl<S: Space, F: Serialize, T: Serialize, I: Serialize> Checkpoint<S, F, T, I> 
     fn to_bytes(&self) -> Result<Vec<u8>, String> {
         let encode_error =
             |e: rmp_serde::encode::Error| format!("cannot encode the checkpoint: {e}");
-        let mut payload = rmp_serde::to_vec(&Identity::of::<S, F, T, I>()).map_err(encode_error)?;
+        let mut payload =
+            rmp_serde::to_vec(&Identity::of::<S, F, T, I, B>()).map_err(encode_error)?;
         payload.extend(rmp_serde::to_vec(self).map_err(encode_error)?);
         let mut bytes = Vec::with_capacity(HEADER_LEN + payload.len());
         bytes.extend_from_slice(MAGIC);
@@ -222,11 +265,12 @@ impl<S: Space, F: Serialize, T: Serialize, I: Serialize> Checkpoint<S, F, T, I> 
     }
 }
 
-impl<S: Space, F, T, I> Checkpoint<S, F, T, I>
+impl<S: Space, F, T, I, B> Checkpoint<S, F, T, I, B>
 where
     F: DeserializeOwned,
     T: DeserializeOwned,
     I: DeserializeOwned,
+    B: DeserializeOwned + Default,
 {
     /// Reads a checkpoint written by [`save`](Self::save) or [`write_to`](Self::write_to) for
     /// the same dimension and physics types.
@@ -256,7 +300,7 @@ where
         let version = u32::from_le_bytes(field(header, 8));
         let announced = u64::from_le_bytes(field(header, 12));
         let checksum = u32::from_le_bytes(field(header, 20));
-        if version != CHECKPOINT_FORMAT_VERSION {
+        if version != CHECKPOINT_FORMAT_VERSION && version != 1 {
             let by = if version > CHECKPOINT_FORMAT_VERSION {
                 "a newer"
             } else {
@@ -288,11 +332,22 @@ where
         let decode_error =
             |e: rmp_serde::decode::Error| format!("the payload does not decode: {e}");
         let mut rest = payload;
-        let identity: Identity = rmp_serde::from_read(&mut rest).map_err(decode_error)?;
-        if let Some(reason) = identity.mismatch(&Identity::of::<S, F, T, I>()) {
+        let mut identity: Identity = rmp_serde::from_read(&mut rest).map_err(decode_error)?;
+        let expected = Identity::of::<S, F, T, I, B>();
+        if version == 1 {
+            // No bodies then, so any tether law will do.
+            identity.tether.clone_from(&expected.tether);
+        }
+        if let Some(reason) = identity.mismatch(&expected) {
             return Err(reason);
         }
-        let checkpoint: Self = rmp_serde::from_read(&mut rest).map_err(decode_error)?;
+        let checkpoint: Self = if version == 1 {
+            let old: CheckpointV1<S, F, T, I> =
+                rmp_serde::from_read(&mut rest).map_err(decode_error)?;
+            Self::from_version_1(old)
+        } else {
+            rmp_serde::from_read(&mut rest).map_err(decode_error)?
+        };
         if !rest.is_empty() {
             return Err(format!(
                 "the payload has {} bytes after the state",
@@ -303,14 +358,39 @@ where
     }
 }
 
+impl<S: Space, F, T, I, B: Default> Checkpoint<S, F, T, I, B> {
+    /// A version 1 checkpoint as one of a run without bodies.
+    fn from_version_1(old: CheckpointV1<S, F, T, I>) -> Self {
+        Self {
+            periodic_box: old.periodic_box,
+            particles: old.particles,
+            forces: old.forces,
+            force: old.force,
+            thermostat: old.thermostat,
+            integrator: old.integrator,
+            time_step: old.time_step,
+            step: old.step,
+            seed: old.seed,
+            neighbor_skin: old.neighbor_skin,
+            species_masses: old.species_masses,
+            bodies: BodySet::default(),
+            body_forces: Vec::new(),
+            body_torques: Vec::new(),
+            tether: B::default(),
+            coupling: Coupling::default(),
+            body_mass_scale: 1.0,
+        }
+    }
+}
+
 /// The `N` header bytes from `at`.
 fn field<const N: usize>(header: &[u8; HEADER_LEN], at: usize) -> [u8; N] {
     std::array::from_fn(|k| header[at + k])
 }
 
-impl<S: Space, F: Clone, T: Clone, I: Clone> Simulation<S, F, T, I> {
+impl<S: Space, F: Clone, T: Clone, I: Clone, B: Clone> Simulation<S, F, T, I, B> {
     /// The complete current state (see [`Checkpoint`]).
-    pub fn checkpoint(&self) -> Checkpoint<S, F, T, I> {
+    pub fn checkpoint(&self) -> Checkpoint<S, F, T, I, B> {
         let p = &self.particles;
         let by_id = |array: &[S::Vector]| (0..p.len()).map(|id| array[p.slot_of(id)]).collect();
         let particles = ParticleSet {
@@ -330,6 +410,12 @@ impl<S: Space, F: Clone, T: Clone, I: Clone> Simulation<S, F, T, I> {
             seed: self.noise.seed(),
             neighbor_skin: self.neighbors.skin(),
             species_masses: self.masses.clone(),
+            bodies: self.bodies.to_set(),
+            body_forces: self.bodies.forces.clone(),
+            body_torques: self.bodies.torques.clone(),
+            tether: self.tether.clone(),
+            coupling: self.bodies.coupling(),
+            body_mass_scale: self.bodies.mass_scale(),
         }
     }
 
@@ -342,12 +428,13 @@ impl<S: Space, F: Clone, T: Clone, I: Clone> Simulation<S, F, T, I> {
         F: Serialize,
         T: Serialize,
         I: Serialize,
+        B: Serialize,
     {
         self.checkpoint().save(path)
     }
 }
 
-impl<S: Space, F, T, I> Simulation<S, F, T, I> {
+impl<S: Space, F, T, I, B> Simulation<S, F, T, I, B> {
     /// Puts the forces of a checkpoint, in id order, into the particles' current slots.
     pub(super) fn restore_forces(&mut self, forces: &[S::Vector]) -> Result<(), Error> {
         let p = &mut self.particles;
@@ -372,12 +459,12 @@ impl<S: Space, F, T, I> Simulation<S, F, T, I> {
     }
 }
 
-impl<S: Space, F, T, I> SimulationBuilder<S, F, T, I> {
+impl<S: Space, F, T, I, B> SimulationBuilder<S, F, T, I, B> {
     /// A builder that continues the run saved in `checkpoint`: its particles, forces, step,
     /// physics, time step, seed, skin and masses. The thread count may still be chosen (the
     /// trajectory does not depend on it), and [`build`](Self::build) checks everything as for
     /// a new run.
-    pub fn from_checkpoint(checkpoint: Checkpoint<S, F, T, I>) -> Self {
+    pub fn from_checkpoint(checkpoint: Checkpoint<S, F, T, I, B>) -> Self {
         let settings = Settings {
             particles: Some(checkpoint.particles),
             dt: Some(checkpoint.time_step),
@@ -386,6 +473,10 @@ impl<S: Space, F, T, I> SimulationBuilder<S, F, T, I> {
             masses: checkpoint.species_masses,
             step: checkpoint.step,
             forces: Some(checkpoint.forces),
+            bodies: Some(checkpoint.bodies),
+            coupling: checkpoint.coupling,
+            body_mass_scale: checkpoint.body_mass_scale,
+            body_forces: Some((checkpoint.body_forces, checkpoint.body_torques)),
             ..Settings::new(checkpoint.periodic_box)
         };
         Self {
@@ -393,6 +484,7 @@ impl<S: Space, F, T, I> SimulationBuilder<S, F, T, I> {
             force: checkpoint.force,
             thermostat: checkpoint.thermostat,
             integrator: checkpoint.integrator,
+            tether: checkpoint.tether,
         }
     }
 }

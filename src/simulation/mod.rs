@@ -18,6 +18,7 @@
 //! # Ok::<(), dpd::Error>(())
 //! ```
 
+use crate::body::{BodySet, Bodies, Coupling, HarmonicTether, Tether};
 use crate::boundary::PeriodicBox;
 use crate::error::{Error, positive};
 use crate::force::{NoForce, PairForce};
@@ -97,11 +98,12 @@ fn automatic_skin(
 /// # Ok::<(), dpd::Error>(())
 /// ```
 #[derive(Debug, Clone)]
-pub struct SimulationBuilder<S: Space, F, T, I> {
+pub struct SimulationBuilder<S: Space, F, T, I, B = HarmonicTether> {
     settings: Settings<S>,
     force: F,
     thermostat: T,
     integrator: I,
+    tether: B,
 }
 
 /// Everything a builder holds besides its three generic parts: one value, moved as a whole
@@ -127,6 +129,14 @@ struct Settings<S: Space> {
     /// The forces the integrator carries into the first step, in particle-id order (a
     /// checkpoint's); computed at the start when absent.
     forces: Option<Vec<S::Vector>>,
+    /// The rigid bodies (colloids), if any.
+    bodies: Option<BodySet<S>>,
+    /// What drives the bodies.
+    coupling: Coupling,
+    /// The body masses and inertia as multiples of their constituents'.
+    body_mass_scale: f64,
+    /// The bodies' forces and torques carried into the first step (a checkpoint's).
+    body_forces: Option<(Vec<S::Vector>, Vec<S::Angular>)>,
 }
 
 impl<S: Space> Settings<S> {
@@ -142,8 +152,24 @@ impl<S: Space> Settings<S> {
             threads: None,
             step: 0,
             forces: None,
+            bodies: None,
+            coupling: Coupling::Paper,
+            body_mass_scale: 1.0,
+            body_forces: None,
         }
     }
+}
+
+fn is_default<V: Default + PartialEq>(value: &V) -> bool {
+    *value == V::default()
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+fn is_one(value: &f64) -> bool {
+    *value == 1.0
 }
 
 /// The serde form of a builder, as loaded: the settings that are data (not the resumed step
@@ -152,9 +178,11 @@ impl<S: Space> Settings<S> {
 #[serde(
     rename = "SimulationBuilder",
     deny_unknown_fields,
-    bound(deserialize = "F: Deserialize<'de>, T: Deserialize<'de>, I: Deserialize<'de>")
+    bound(
+        deserialize = "F: Deserialize<'de>, T: Deserialize<'de>, I: Deserialize<'de>, B: Deserialize<'de> + Default"
+    )
 )]
-struct BuilderData<S: Space, F, T, I> {
+struct BuilderData<S: Space, F, T, I, B> {
     #[serde(rename = "box")]
     periodic_box: PeriodicBox<S>,
     #[serde(default)]
@@ -172,15 +200,23 @@ struct BuilderData<S: Space, F, T, I> {
     species_masses: Vec<f64>,
     #[serde(default)]
     threads: Option<usize>,
+    #[serde(default)]
+    bodies: Option<BodySet<S>>,
+    #[serde(default)]
+    tether: B,
+    #[serde(default)]
+    coupling: Coupling,
+    #[serde(default = "one")]
+    body_mass_scale: f64,
 }
 
 /// [`BuilderData`] borrowed from a builder, to save it without copying.
 #[derive(Serialize)]
 #[serde(
     rename = "SimulationBuilder",
-    bound(serialize = "F: Serialize, T: Serialize, I: Serialize")
+    bound(serialize = "F: Serialize, T: Serialize, I: Serialize, B: Serialize")
 )]
-struct BuilderDataRef<'a, S: Space, F, T, I> {
+struct BuilderDataRef<'a, S: Space, F, T, I, B> {
     #[serde(rename = "box")]
     periodic_box: &'a PeriodicBox<S>,
     particles: &'a Option<ParticleSet<S>>,
@@ -192,10 +228,19 @@ struct BuilderDataRef<'a, S: Space, F, T, I> {
     neighbor_skin: Option<f64>,
     species_masses: &'a [f64],
     threads: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    bodies: &'a Option<BodySet<S>>,
+    /// Only with bodies, which it is part of.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    tether: Option<&'a B>,
+    #[serde(skip_serializing_if = "is_default")]
+    coupling: Coupling,
+    #[serde(skip_serializing_if = "is_one")]
+    body_mass_scale: f64,
 }
 
-impl<S: Space, F: Serialize, T: Serialize, I: Serialize> Serialize
-    for SimulationBuilder<S, F, T, I>
+impl<S: Space, F: Serialize, T: Serialize, I: Serialize, B: Serialize> Serialize
+    for SimulationBuilder<S, F, T, I, B>
 {
     fn serialize<Z: serde::Serializer>(&self, serializer: Z) -> Result<Z::Ok, Z::Error> {
         let settings = &self.settings;
@@ -210,19 +255,24 @@ impl<S: Space, F: Serialize, T: Serialize, I: Serialize> Serialize
             neighbor_skin: settings.skin,
             species_masses: &settings.masses,
             threads: settings.threads,
+            bodies: &settings.bodies,
+            tether: settings.bodies.as_ref().map(|_| &self.tether),
+            coupling: settings.coupling,
+            body_mass_scale: settings.body_mass_scale,
         }
         .serialize(serializer)
     }
 }
 
-impl<'de, S: Space, F, T, I> Deserialize<'de> for SimulationBuilder<S, F, T, I>
+impl<'de, S: Space, F, T, I, B> Deserialize<'de> for SimulationBuilder<S, F, T, I, B>
 where
     F: Deserialize<'de>,
     T: Deserialize<'de>,
     I: Deserialize<'de>,
+    B: Deserialize<'de> + Default,
 {
     fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
-        let data = BuilderData::<S, F, T, I>::deserialize(deserializer)?;
+        let data = BuilderData::<S, F, T, I, B>::deserialize(deserializer)?;
         let mut settings = Settings::new(data.periodic_box);
         settings.particles = data.particles;
         settings.dt = data.time_step;
@@ -230,16 +280,20 @@ where
         settings.skin = data.neighbor_skin;
         settings.masses = data.species_masses;
         settings.threads = data.threads;
+        settings.bodies = data.bodies;
+        settings.coupling = data.coupling;
+        settings.body_mass_scale = data.body_mass_scale;
         Ok(Self {
             settings,
             force: data.force,
             thermostat: data.thermostat,
             integrator: data.integrator,
+            tether: data.tether,
         })
     }
 }
 
-impl<S: Space, F, T, I> SimulationBuilder<S, F, T, I> {
+impl<S: Space, F, T, I, B> SimulationBuilder<S, F, T, I, B> {
     /// The particles to start from. On a builder from a checkpoint this discards the
     /// checkpoint's forces, which are then computed for the new particles.
     pub fn particles(mut self, particles: ParticleSet<S>) -> Self {
@@ -249,33 +303,74 @@ impl<S: Space, F, T, I> SimulationBuilder<S, F, T, I> {
     }
 
     /// The conservative pair force (default: none).
-    pub fn pair_force<F2: PairForce>(self, force: F2) -> SimulationBuilder<S, F2, T, I> {
+    pub fn pair_force<F2: PairForce>(self, force: F2) -> SimulationBuilder<S, F2, T, I, B> {
         SimulationBuilder {
             settings: self.settings,
             force,
             thermostat: self.thermostat,
             integrator: self.integrator,
+            tether: self.tether,
         }
     }
 
     /// The pairwise thermostat (default: none, NVE).
-    pub fn thermostat<T2: PairThermostat>(self, thermostat: T2) -> SimulationBuilder<S, F, T2, I> {
+    pub fn thermostat<T2: PairThermostat>(
+        self,
+        thermostat: T2,
+    ) -> SimulationBuilder<S, F, T2, I, B> {
         SimulationBuilder {
             settings: self.settings,
             force: self.force,
             thermostat,
             integrator: self.integrator,
+            tether: self.tether,
         }
     }
 
     /// The integrator (default: plain velocity Verlet).
-    pub fn integrator<I2: Integrator>(self, integrator: I2) -> SimulationBuilder<S, F, T, I2> {
+    pub fn integrator<I2: Integrator>(self, integrator: I2) -> SimulationBuilder<S, F, T, I2, B> {
         SimulationBuilder {
             settings: self.settings,
             force: self.force,
             thermostat: self.thermostat,
             integrator,
+            tether: self.tether,
         }
+    }
+
+    /// The rigid bodies (colloids of the spring model, [`crate::body`]) to start from: their
+    /// constituents are particles of [`particles`](Self::particles). On a builder from a
+    /// checkpoint this discards the checkpoint's body forces, which are then computed anew.
+    pub fn bodies(mut self, bodies: BodySet<S>) -> Self {
+        self.settings.bodies = Some(bodies);
+        self.settings.body_forces = None;
+        self
+    }
+
+    /// The law that ties each constituent to its site (default: [`HarmonicTether`] with the
+    /// paper's `H = 3000`).
+    pub fn tether<B2: Tether>(self, tether: B2) -> SimulationBuilder<S, F, T, I, B2> {
+        SimulationBuilder {
+            settings: self.settings,
+            force: self.force,
+            thermostat: self.thermostat,
+            integrator: self.integrator,
+            tether,
+        }
+    }
+
+    /// What drives the bodies (default: [`Coupling::Paper`], eqs 18-21).
+    pub fn coupling(mut self, coupling: Coupling) -> Self {
+        self.settings.coupling = coupling;
+        self
+    }
+
+    /// The mass and the moments of inertia of every body as a multiple of those of its
+    /// constituents at their sites (default 1; see [`crate::body`] for what each coupling
+    /// makes of it).
+    pub fn body_mass_scale(mut self, scale: f64) -> Self {
+        self.settings.body_mass_scale = scale;
+        self
     }
 
     /// The number of threads (default: all of rayon's global pool, which honours
@@ -319,7 +414,9 @@ impl<S: Space, F, T, I> SimulationBuilder<S, F, T, I> {
     }
 }
 
-impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator> SimulationBuilder<S, F, T, I> {
+impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
+    SimulationBuilder<S, F, T, I, B>
+{
     /// Checks every setting and computes the initial forces.
     ///
     /// # Errors
@@ -328,7 +425,12 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator> SimulationBuilder
     /// cutoff; [`Error::UnknownSpecies`] for a species the force or the masses do not cover;
     /// and the particle checks of [`ParticleSet`] (count, lengths, positions, velocities, species);
     /// from a checkpoint, [`Error::LengthMismatch`] or [`Error::NotFinite`] for its forces.
-    pub fn build(self) -> Result<Simulation<S, F, T, I>, Error> {
+    ///
+    /// With bodies: [`Error::Bodies`] when they do not fit the particles, [`Error::Overlap`]
+    /// for two bodies closer than their radii together, [`Error::ColloidTooLarge`] for a body
+    /// that would meet its own image, [`Error::NotPositive`] for a bad body mass scale,
+    /// [`Error::TimeStepTooLarge`] when the springs' `omega dt` reaches 2.
+    pub fn build(self) -> Result<Simulation<S, F, T, I, B>, Error> {
         let Settings {
             periodic_box,
             particles,
@@ -339,6 +441,10 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator> SimulationBuilder
             threads,
             step,
             forces,
+            bodies,
+            coupling,
+            body_mass_scale,
+            body_forces,
         } = self.settings;
         let dt = positive("time step dt", dt.ok_or(Error::Missing("time step"))?)?;
         let set = particles.ok_or(Error::Missing("particles"))?;
@@ -372,6 +478,17 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator> SimulationBuilder
             automatic_skin(kt, lightest, set.len(), S::DIM, dt, cutoff)
         });
         let neighbors = VerletList::new(&periodic_box, cutoff, skin)?;
+        let species_of_id = set.species.clone();
+        let bodies = Bodies::from_set(
+            bodies.unwrap_or_default(),
+            &periodic_box,
+            set.len(),
+            |id| masses[species_of_id[id as usize] as usize],
+            positive("body mass scale", body_mass_scale)?,
+            coupling,
+        )?;
+        bodies.check_geometry(&periodic_box, cutoff)?;
+        check_spring_time_step(&bodies, &self.tether, &masses, &species_of_id, dt)?;
         let mut particles = Particles::from_set(set);
         if self.integrator.uses_predicted_velocities() {
             particles.predicted_velocities = particles.velocities.clone();
@@ -381,6 +498,8 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator> SimulationBuilder
             force: self.force,
             thermostat: self.thermostat,
             integrator: self.integrator,
+            tether: self.tether,
+            bodies,
             dt,
             step,
             noise: NoiseStream::new(seed),
@@ -395,22 +514,34 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator> SimulationBuilder
             force_work: ForceWork::default(),
         };
         sim.rebuild_neighbors();
-        match forces {
-            Some(forces) => sim.restore_forces(&forces)?,
-            None => sim.pair_forces::<false>(false).map(|_| ())?,
+        // A checkpoint's forces resume it; new particles or new bodies need new forces.
+        match (forces, body_forces) {
+            (Some(forces), Some((body_forces, torques))) => {
+                sim.restore_forces(&forces)?;
+                sim.bodies.restore_forces(&body_forces, &torques)?;
+            }
+            (Some(forces), None) if sim.bodies.is_empty() => sim.restore_forces(&forces)?,
+            _ => {
+                sim.pair_forces::<false>(false)?;
+                sim.couple_bodies::<false>();
+            }
         }
         Ok(sim)
     }
 }
 
-/// A running DPD simulation in the space `S`, with conservative force `F`, thermostat `T` and
-/// integrator `I` (all statically dispatched).
+/// A running DPD simulation in the space `S`, with conservative force `F`, thermostat `T`,
+/// integrator `I` and, for the constituents of rigid bodies, tether law `B` (all statically
+/// dispatched).
 #[derive(Debug, Clone)]
-pub struct Simulation<S: Space, F, T, I> {
+pub struct Simulation<S: Space, F, T, I, B = HarmonicTether> {
     periodic_box: PeriodicBox<S>,
     force: F,
     thermostat: T,
     integrator: I,
+    tether: B,
+    /// The rigid bodies (none for a plain fluid).
+    bodies: Bodies<S>,
     dt: f64,
     step: u64,
     noise: NoiseStream,
@@ -437,11 +568,59 @@ impl<S: Space> Simulation<S, NoForce, NoThermostat, VelocityVerlet> {
             force: NoForce,
             thermostat: NoThermostat,
             integrator: VelocityVerlet::new(),
+            tether: HarmonicTether::default(),
         }
     }
 }
 
-impl<S: Space, F, T, I> Simulation<S, F, T, I> {
+impl<S: Space, F, T, I, B> Simulation<S, F, T, I, B> {
+    /// The rigid bodies (colloids), in body order.
+    pub fn bodies(&self) -> &Bodies<S> {
+        &self.bodies
+    }
+
+    /// The tether law of the bodies' constituents.
+    pub fn tether(&self) -> &B {
+        &self.tether
+    }
+
+    /// The total momentum of particles and bodies, `sum m v + sum M V`: conserved to
+    /// round-off with [`Coupling::Reaction`] (see [`crate::body`]).
+    pub fn momentum_with_bodies(&self) -> S::Vector {
+        self.total_momentum() + self.bodies.momentum()
+    }
+
+    /// The kinetic energy of particles and bodies (translation and rotation).
+    pub fn kinetic_energy_with_bodies(&self) -> f64 {
+        self.kinetic_energy() + self.bodies.translational_energy() + self.bodies.rotational_energy()
+    }
+
+    /// The bodies' translational temperature, their centre velocities measured against the
+    /// particles' centre-of-mass velocity (NaN without bodies).
+    pub fn body_translational_temperature(&self) -> f64 {
+        self.bodies
+            .translational_temperature(self.centre_of_mass_velocity())
+    }
+
+    /// The mean squared extension `<|r_i - r_site|^2>` of the constituents' tethers (NaN without
+    /// bodies).
+    pub fn mean_squared_extension(&self) -> f64 {
+        let p = &self.particles;
+        let (sum, count) = self
+            .bodies
+            .extensions(&self.periodic_box, &p.positions, p.slot_of_id())
+            .fold((0.0, 0usize), |(sum, count), d| (sum + S::dot(d, d), count + 1));
+        sum / count as f64
+    }
+
+    /// Each constituent's extension `r_i - r_site` (DPD length units), body by body in the
+    /// order of [`Bodies::constituents`].
+    pub fn tether_extensions(&self) -> impl Iterator<Item = S::Vector> + '_ {
+        let p = &self.particles;
+        self.bodies
+            .extensions(&self.periodic_box, &p.positions, p.slot_of_id())
+    }
+
     /// The particles, in the simulation's current (cell) order.
     pub fn particles(&self) -> &Particles<S> {
         &self.particles
@@ -553,7 +732,7 @@ impl<S: Space, F, T, I> Simulation<S, F, T, I> {
     }
 }
 
-impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator> Simulation<S, F, T, I> {
+impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether> Simulation<S, F, T, I, B> {
     /// Advances one time step.
     ///
     /// # Errors
@@ -588,13 +767,17 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator> Simulation<S, F, 
     fn advance<const VIRIAL: bool>(&mut self) -> Result<PairVirial<S>, Error> {
         let step = self.step + 1;
         self.integrate_first_half();
+        self.bodies.first_half(self.dt, &self.periodic_box);
         self.wrap_positions();
         let moved2 = self.check_displacements(step)?;
         self.rebuild_if_needed(moved2);
         self.step = step;
-        let virial = self.pair_forces::<VIRIAL>(self.integrator.uses_predicted_velocities())?;
+        let mut virial = self.pair_forces::<VIRIAL>(self.integrator.uses_predicted_velocities())?;
+        virial.springs = self.couple_bodies::<VIRIAL>();
         self.integrate_second_half();
+        self.bodies.second_half(self.dt);
         self.check_velocities(step)?;
+        self.check_bodies(step)?;
         Ok(virial)
     }
 
@@ -691,6 +874,31 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator> Simulation<S, F, 
         })
     }
 
+    /// The bodies' forces and torques from the pair forces just evaluated, and the tether
+    /// forces added to the constituents'; the tether virial when `VIRIAL`.
+    fn couple_bodies<const VIRIAL: bool>(&mut self) -> S::Tensor {
+        let p = &mut self.particles;
+        self.bodies.couple::<B, VIRIAL>(
+            &self.periodic_box,
+            &self.tether,
+            &p.positions,
+            &mut p.forces,
+            &p.slot_of_id,
+        )
+    }
+
+    /// The error of `step` if a body's state is no longer finite.
+    fn check_bodies(&self, step: u64) -> Result<(), Error> {
+        match self.bodies.first_non_finite() {
+            None => Ok(()),
+            Some(k) => Err(Error::Unstable {
+                step,
+                id: self.bodies.constituents(k)[0],
+                what: "is a constituent of a body whose motion became non-finite",
+            }),
+        }
+    }
+
     /// Recomputes [`particles().forces()`](Particles::forces) at the current positions and
     /// velocities with the noise of the current step, as a step does after moving the
     /// particles. The state is otherwise unchanged; useful to time the pair loop.
@@ -698,7 +906,9 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator> Simulation<S, F, 
     /// # Errors
     /// [`Error::Unstable`] if a pair force is not finite or beyond `2^16` force units.
     pub fn evaluate_forces(&mut self) -> Result<(), Error> {
-        self.pair_forces::<false>(false).map(|_| ())
+        self.pair_forces::<false>(false)?;
+        self.couple_bodies::<false>();
+        Ok(())
     }
 
     fn instability(&self, step: u64) -> Error {
@@ -784,6 +994,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator> Simulation<S, F, 
             conservative: S::scale_tensor(virial.conservative, inverse_volume),
             dissipative: S::scale_tensor(virial.dissipative, inverse_volume),
             random: S::scale_tensor(virial.random, inverse_volume),
+            springs: S::scale_tensor(virial.springs, inverse_volume),
         }
     }
 
@@ -797,17 +1008,36 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator> Simulation<S, F, 
             let slot = p.slot_of(id);
             for v in [p.positions[slot], p.velocities[slot]] {
                 for axis in 0..S::DIM {
-                    for byte in v[axis].to_bits().to_le_bytes() {
-                        hash = (hash ^ u64::from(byte)).wrapping_mul(0x0000_0100_0000_01b3);
-                    }
+                    fnv1a(&mut hash, v[axis]);
                 }
+            }
+        }
+        let b = &self.bodies;
+        for k in 0..b.len() {
+            for v in [b.positions[k], b.velocities[k]] {
+                for axis in 0..S::DIM {
+                    fnv1a(&mut hash, v[axis]);
+                }
+            }
+            let (q, l) = (b.orientations[k], b.angular_momenta[k]);
+            for x in S::rotation_components(q).into_iter().chain(S::angular_components(l)) {
+                fnv1a(&mut hash, x);
             }
         }
         hash
     }
 
-    /// The conservative potential energy, summed over pairs.
+    /// The potential energy: the conservative pair energy plus the tethers' energy.
     pub fn potential_energy(&self) -> f64 {
+        let p = &self.particles;
+        let tethers =
+            self.bodies
+                .tether_energy(&self.periodic_box, &self.tether, &p.positions, &p.slot_of_id);
+        self.pair_energy() + tethers
+    }
+
+    /// The conservative potential energy, summed over pairs.
+    pub fn pair_energy(&self) -> f64 {
         let p = &self.particles;
         let cutoff = self.force.cutoff();
         let mut energy = 0.0;
@@ -821,6 +1051,13 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator> Simulation<S, F, 
             });
         }
         energy
+    }
+}
+
+/// Folds the bits of `x` into an FNV-1a hash.
+fn fnv1a(hash: &mut u64, x: f64) {
+    for byte in x.to_bits().to_le_bytes() {
+        *hash = (*hash ^ u64::from(byte)).wrapping_mul(0x0000_0100_0000_01b3);
     }
 }
 
@@ -886,4 +1123,38 @@ fn in_runs<S: Space>(
         || in_runs(threads, a, share, work),
         || in_runs(threads, b, share, work),
     );
+}
+
+/// Refuses a time step at which velocity Verlet cannot follow a tether's oscillation:
+/// `omega^2 = k / m` for a constituent on a site that moves regardless of it (the paper's
+/// coupling), `k (1/m + p/M)` when the body feels the `p` springs' reactions.
+fn check_spring_time_step<S: Space, B: Tether>(
+    bodies: &Bodies<S>,
+    tether: &B,
+    masses: &[f64],
+    species_of_id: &[u32],
+    dt: f64,
+) -> Result<(), Error> {
+    let stiffness = positive("tether stiffness", tether.max_stiffness())?;
+    let worst = (0..bodies.len())
+        .map(|k| {
+            let ids = bodies.constituents(k);
+            let m = masses[species_of_id[ids[0] as usize] as usize];
+            let body = match bodies.coupling() {
+                Coupling::Paper => 0.0,
+                Coupling::Reaction => ids.len() as f64 / bodies.masses()[k],
+            };
+            stiffness * (1.0 / m + body)
+        })
+        .fold(0.0, f64::max);
+    let omega = worst.sqrt();
+    if omega * dt >= 2.0 {
+        return Err(Error::TimeStepTooLarge {
+            dt,
+            what: "the tethers of the bodies' constituents",
+            omega,
+            omega_dt: omega * dt,
+        });
+    }
+    Ok(())
 }

@@ -40,6 +40,7 @@
 //! ```
 
 use super::Simulation;
+use crate::body::{HarmonicTether, Tether};
 use crate::error::Error;
 use crate::force::PairForce;
 use crate::integrate::Integrator;
@@ -63,7 +64,7 @@ pub enum Needs {
 ///
 /// `S`, `F`, `T`, `I` are those of the simulation observed; an observer that works for any
 /// simulation (the trajectory writers of [`crate::io`]) implements the trait for all of them.
-pub trait Observer<S: Space, F, T, I> {
+pub trait Observer<S: Space, F, T, I, B = HarmonicTether> {
     /// What the observer needs after step `step` (counted from the simulation's start, so the
     /// first step of a fresh simulation is 1). The default: the state after every step.
     fn needs(&self, step: u64) -> Needs {
@@ -80,7 +81,7 @@ pub trait Observer<S: Space, F, T, I> {
     /// Any error: it stops the run, which returns it after calling [`flush`](Self::flush).
     fn observe(
         &mut self,
-        sim: &Simulation<S, F, T, I>,
+        sim: &Simulation<S, F, T, I, B>,
         pressure: Option<&PressureTensor<S>>,
     ) -> Result<(), Error>;
 
@@ -94,7 +95,7 @@ pub trait Observer<S: Space, F, T, I> {
     }
 }
 
-impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator> Simulation<S, F, T, I> {
+impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether> Simulation<S, F, T, I, B> {
     /// Advances `steps` time steps, calling `observer` after the steps it asks for, and its
     /// [`flush`](Observer::flush) at the end (also after an error). The virial is evaluated
     /// only on the steps where the observer needs the pressure; the steps in between cost what
@@ -105,7 +106,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator> Simulation<S, F, 
     /// the step it observed. Either way the error of the run comes first, then that of `flush`.
     pub fn run_observed<O>(&mut self, steps: u64, observer: &mut O) -> Result<(), Error>
     where
-        O: Observer<S, F, T, I> + Send + ?Sized,
+        O: Observer<S, F, T, I, B> + Send + ?Sized,
     {
         let threads = self.threads.clone();
         let run = threads.install(|| {
@@ -166,7 +167,7 @@ impl<O> Every<O> {
     }
 }
 
-impl<S: Space, F, T, I, O: Observer<S, F, T, I>> Observer<S, F, T, I> for Every<O> {
+impl<S: Space, F, T, I, B, O: Observer<S, F, T, I, B>> Observer<S, F, T, I, B> for Every<O> {
     fn needs(&self, step: u64) -> Needs {
         if step.is_multiple_of(self.interval) {
             self.observer.needs(step)
@@ -177,7 +178,7 @@ impl<S: Space, F, T, I, O: Observer<S, F, T, I>> Observer<S, F, T, I> for Every<
 
     fn observe(
         &mut self,
-        sim: &Simulation<S, F, T, I>,
+        sim: &Simulation<S, F, T, I, B>,
         pressure: Option<&PressureTensor<S>>,
     ) -> Result<(), Error> {
         self.observer.observe(sim, pressure)
@@ -198,10 +199,10 @@ pub struct ObserveFn<C> {
 /// An observer that calls `callback(sim, pressure)` after every step (wrap it in [`every`] for
 /// fewer); `pressure` is `None` unless [`with_pressure`](ObserveFn::with_pressure) asked for
 /// it. For progress reports, samples of an observable, stopping criteria (return an error).
-pub fn observe_fn<S, F, T, I, C>(callback: C) -> ObserveFn<C>
+pub fn observe_fn<S, F, T, I, B, C>(callback: C) -> ObserveFn<C>
 where
     S: Space,
-    C: FnMut(&Simulation<S, F, T, I>, Option<&PressureTensor<S>>) -> Result<(), Error>,
+    C: FnMut(&Simulation<S, F, T, I, B>, Option<&PressureTensor<S>>) -> Result<(), Error>,
 {
     ObserveFn {
         callback,
@@ -220,10 +221,10 @@ impl<C> ObserveFn<C> {
     }
 }
 
-impl<S, F, T, I, C> Observer<S, F, T, I> for ObserveFn<C>
+impl<S, F, T, I, B, C> Observer<S, F, T, I, B> for ObserveFn<C>
 where
     S: Space,
-    C: FnMut(&Simulation<S, F, T, I>, Option<&PressureTensor<S>>) -> Result<(), Error>,
+    C: FnMut(&Simulation<S, F, T, I, B>, Option<&PressureTensor<S>>) -> Result<(), Error>,
 {
     fn needs(&self, _step: u64) -> Needs {
         self.needs
@@ -231,21 +232,21 @@ where
 
     fn observe(
         &mut self,
-        sim: &Simulation<S, F, T, I>,
+        sim: &Simulation<S, F, T, I, B>,
         pressure: Option<&PressureTensor<S>>,
     ) -> Result<(), Error> {
         (self.callback)(sim, pressure)
     }
 }
 
-impl<S: Space, F, T, I, O: Observer<S, F, T, I> + ?Sized> Observer<S, F, T, I> for &mut O {
+impl<S: Space, F, T, I, B, O: Observer<S, F, T, I, B> + ?Sized> Observer<S, F, T, I, B> for &mut O {
     fn needs(&self, step: u64) -> Needs {
         (**self).needs(step)
     }
 
     fn observe(
         &mut self,
-        sim: &Simulation<S, F, T, I>,
+        sim: &Simulation<S, F, T, I, B>,
         pressure: Option<&PressureTensor<S>>,
     ) -> Result<(), Error> {
         (**self).observe(sim, pressure)
@@ -256,14 +257,14 @@ impl<S: Space, F, T, I, O: Observer<S, F, T, I> + ?Sized> Observer<S, F, T, I> f
     }
 }
 
-impl<S: Space, F, T, I, O: Observer<S, F, T, I> + ?Sized> Observer<S, F, T, I> for Box<O> {
+impl<S: Space, F, T, I, B, O: Observer<S, F, T, I, B> + ?Sized> Observer<S, F, T, I, B> for Box<O> {
     fn needs(&self, step: u64) -> Needs {
         (**self).needs(step)
     }
 
     fn observe(
         &mut self,
-        sim: &Simulation<S, F, T, I>,
+        sim: &Simulation<S, F, T, I, B>,
         pressure: Option<&PressureTensor<S>>,
     ) -> Result<(), Error> {
         (**self).observe(sim, pressure)
@@ -276,14 +277,14 @@ impl<S: Space, F, T, I, O: Observer<S, F, T, I> + ?Sized> Observer<S, F, T, I> f
 
 /// An optional observer (an output file the user may or may not have asked for): `None`
 /// observes nothing.
-impl<S: Space, F, T, I, O: Observer<S, F, T, I>> Observer<S, F, T, I> for Option<O> {
+impl<S: Space, F, T, I, B, O: Observer<S, F, T, I, B>> Observer<S, F, T, I, B> for Option<O> {
     fn needs(&self, step: u64) -> Needs {
         self.as_ref().map_or(Needs::Nothing, |o| o.needs(step))
     }
 
     fn observe(
         &mut self,
-        sim: &Simulation<S, F, T, I>,
+        sim: &Simulation<S, F, T, I, B>,
         pressure: Option<&PressureTensor<S>>,
     ) -> Result<(), Error> {
         self.as_mut().map_or(Ok(()), |o| o.observe(sim, pressure))
@@ -295,7 +296,7 @@ impl<S: Space, F, T, I, O: Observer<S, F, T, I>> Observer<S, F, T, I> for Option
 }
 
 /// Observers in a slice or `Vec` are called in order; each sees the steps it asked for.
-impl<S: Space, F, T, I, O: Observer<S, F, T, I>> Observer<S, F, T, I> for [O] {
+impl<S: Space, F, T, I, B, O: Observer<S, F, T, I, B>> Observer<S, F, T, I, B> for [O] {
     fn needs(&self, step: u64) -> Needs {
         self.iter()
             .map(|o| o.needs(step))
@@ -305,7 +306,7 @@ impl<S: Space, F, T, I, O: Observer<S, F, T, I>> Observer<S, F, T, I> for [O] {
 
     fn observe(
         &mut self,
-        sim: &Simulation<S, F, T, I>,
+        sim: &Simulation<S, F, T, I, B>,
         pressure: Option<&PressureTensor<S>>,
     ) -> Result<(), Error> {
         let step = sim.current_step();
@@ -327,14 +328,14 @@ impl<S: Space, F, T, I, O: Observer<S, F, T, I>> Observer<S, F, T, I> for [O] {
     }
 }
 
-impl<S: Space, F, T, I, O: Observer<S, F, T, I>> Observer<S, F, T, I> for Vec<O> {
+impl<S: Space, F, T, I, B, O: Observer<S, F, T, I, B>> Observer<S, F, T, I, B> for Vec<O> {
     fn needs(&self, step: u64) -> Needs {
         self.as_slice().needs(step)
     }
 
     fn observe(
         &mut self,
-        sim: &Simulation<S, F, T, I>,
+        sim: &Simulation<S, F, T, I, B>,
         pressure: Option<&PressureTensor<S>>,
     ) -> Result<(), Error> {
         self.as_mut_slice().observe(sim, pressure)
@@ -349,7 +350,7 @@ impl<S: Space, F, T, I, O: Observer<S, F, T, I>> Observer<S, F, T, I> for Vec<O>
 /// every one and returns the first error.
 macro_rules! tuple_observer {
     ($($name:ident),+) => {
-        impl<S: Space, F, T, I, $($name: Observer<S, F, T, I>),+> Observer<S, F, T, I>
+        impl<S: Space, F, T, I, B, $($name: Observer<S, F, T, I, B>),+> Observer<S, F, T, I, B>
             for ($($name,)+)
         {
             fn needs(&self, step: u64) -> Needs {
@@ -360,7 +361,7 @@ macro_rules! tuple_observer {
 
             fn observe(
                 &mut self,
-                sim: &Simulation<S, F, T, I>,
+                sim: &Simulation<S, F, T, I, B>,
                 pressure: Option<&PressureTensor<S>>,
             ) -> Result<(), Error> {
                 let step = sim.current_step();
@@ -383,9 +384,9 @@ macro_rules! tuple_observer {
     };
 }
 
-tuple_observer!(A);
-tuple_observer!(A, B);
-tuple_observer!(A, B, C);
-tuple_observer!(A, B, C, D);
-tuple_observer!(A, B, C, D, E);
-tuple_observer!(A, B, C, D, E, G);
+tuple_observer!(O1);
+tuple_observer!(O1, O2);
+tuple_observer!(O1, O2, O3);
+tuple_observer!(O1, O2, O3, O4);
+tuple_observer!(O1, O2, O3, O4, O5);
+tuple_observer!(O1, O2, O3, O4, O5, O6);
