@@ -184,7 +184,9 @@ pub trait Space:
     ) -> (Self::Rotation, Self::Angular);
     /// The principal moments of inertia of unit masses at `points` (about the origin) and the
     /// rotation from the principal frame to the frame of `points`; `None` in 3D when the points
-    /// are collinear, where a moment vanishes.
+    /// are collinear, where a moment vanishes. Points already in their principal frame to
+    /// round-off (in 3D, off-diagonal inertia within `1e-13` of the largest moment) give the
+    /// identity, so that points turned into the frame this returns give it back unchanged.
     fn principal_axes(points: &[Self::Vector]) -> Option<(Self::Inertia, Self::Rotation)>;
     /// The inverse rotation.
     fn inverse_rotation(q: Self::Rotation) -> Self::Rotation;
@@ -478,12 +480,28 @@ impl Space for D3 {
                 }
             }
         }
-        let (moments, axes) = symmetric_eigen(tensor);
+        // Points already in their principal frame to round-off keep it: the identity. Points
+        // turned into the frame found by the Jacobi rotations (converged to off-diagonal
+        // elements below 1e-15 of the diagonal) carry a few ulps of rounding in each
+        // coordinate, so their tensor's off-diagonal elements are a few eps of the moments,
+        // at the Jacobi tolerance itself; without the margin of this test they would be
+        // turned again by ~1e-15 rad, and a shape read back would not be the shape written.
+        let off = tensor[0][1]
+            .abs()
+            .max(tensor[0][2].abs())
+            .max(tensor[1][2].abs());
+        let diagonal = DVec3::new(tensor[0][0], tensor[1][1], tensor[2][2]);
+        let (moments, frame) = if off <= ALREADY_PRINCIPAL * diagonal.max_element() {
+            (diagonal, DQuat::IDENTITY)
+        } else {
+            let (moments, axes) = symmetric_eigen(tensor);
+            (moments, DQuat::from_mat3(&axes))
+        };
         let scale = moments.max_element();
         if !(scale > 0.0) || moments.min_element() <= 1e-12 * scale {
             return None;
         }
-        Some((moments, DQuat::from_mat3(&axes)))
+        Some((moments, frame))
     }
     fn inverse_rotation(q: DQuat) -> DQuat {
         q.conjugate()
@@ -492,6 +510,13 @@ impl Space for D3 {
         DQuat::from_xyzw(g[0], g[1], g[2], g[3]).normalize()
     }
 }
+
+/// The largest off-diagonal element of an inertia tensor, relative to its largest diagonal
+/// element, for which [`D3::principal_axes`] takes the points to be in their principal frame
+/// already: ~500 eps, far above the rounding of points turned into that frame (a few eps) and
+/// far below any off-diagonal inertia that matters (the moments it leaves out are of its
+/// square).
+const ALREADY_PRINCIPAL: f64 = 1e-13;
 
 /// The eigenvalues of a symmetric 3x3 matrix and a proper rotation whose columns are the
 /// eigenvectors (cyclic Jacobi rotations, converged to round-off).
