@@ -465,7 +465,7 @@ impl Space for D3 {
                 1 => DQuat::from_rotation_y(theta),
                 _ => DQuat::from_rotation_z(theta),
             };
-            q = q * turn;
+            q *= turn;
             l = turn.conjugate() * l;
         }
         (q.normalize(), l)
@@ -498,7 +498,7 @@ impl Space for D3 {
             (moments, DQuat::from_mat3(&axes))
         };
         let scale = moments.max_element();
-        if !(scale > 0.0) || moments.min_element() <= 1e-12 * scale {
+        if scale.is_nan() || scale <= 0.0 || moments.min_element() <= 1e-12 * scale {
             return None;
         }
         Some((moments, frame))
@@ -537,13 +537,13 @@ fn symmetric_eigen(mut a: [[f64; 3]; 3]) -> (DVec3, DMat3) {
             let t = if theta == 0.0 { 1.0 } else { t };
             let c = 1.0 / (t * t + 1.0).sqrt();
             let s = t * c;
-            for k in 0..3 {
-                let (akp, akq) = (a[k][p], a[k][q]);
-                a[k][p] = c * akp - s * akq;
-                a[k][q] = s * akp + c * akq;
+            for row in &mut a {
+                let (akp, akq) = (row[p], row[q]);
+                row[p] = c * akp - s * akq;
+                row[q] = s * akp + c * akq;
             }
-            for k in 0..3 {
-                let (apk, aqk) = (a[p][k], a[q][k]);
+            let (row_p, row_q) = (a[p], a[q]);
+            for (k, (&apk, &aqk)) in row_p.iter().zip(&row_q).enumerate() {
                 a[p][k] = c * apk - s * aqk;
                 a[q][k] = s * apk + c * aqk;
             }
