@@ -77,6 +77,12 @@ impl Fixture for D3 {
     }
 }
 
+/// Numbers in scientific notation, for the measured errors the tests print.
+fn sci(values: &[f64]) -> String {
+    let values: Vec<String> = values.iter().map(|v| format!("{v:.3e}")).collect();
+    values.join(", ")
+}
+
 fn length<S: Space>(v: S::Vector) -> f64 {
     S::dot(v, v).sqrt()
 }
@@ -753,7 +759,10 @@ fn free_rotation_conserves_energy_to_second_order() {
         .iter()
         .map(|&dt| energy_error(dt))
         .collect();
-    eprintln!("energy error at dt = 0.04, 0.02, 0.01, 0.005: {errors:?}");
+    eprintln!(
+        "energy error at dt = 0.04, 0.02, 0.01, 0.005: {}",
+        sci(&errors)
+    );
     for pair in errors.windows(2) {
         let ratio = pair[0] / pair[1];
         eprintln!("  ratio {ratio:.4}");
@@ -776,4 +785,346 @@ fn free_rotation_conserves_energy_to_second_order() {
     }
     eprintln!("energy error over 450 <= t <= 500 at dt = 0.01: {late:.3e}");
     assert!(late <= 1.1 * errors[2]);
+}
+
+// ---------------------------------------------------------------------------------------------
+// 5. Tops.
+
+/// The angle (unwrapped) through which the body-frame angular momentum of a symmetric top
+/// (`I1 = I2 = 1`, `I3 = 1.5`, `L = (0.3, 0, 1.5)`, so `w3 = 1`) turns about axis 3 in time 20.
+fn precession_angle(dt: f64) -> f64 {
+    let inertia = DVec3::new(1.0, 1.0, 1.5);
+    let (mut q, mut l) = (DQuat::IDENTITY, DVec3::new(0.3, 0.0, 1.5));
+    let mut angle = 0.0;
+    for _ in 0..(20.0 / dt).round() as usize {
+        let before = l.truncate();
+        (q, l) = D3::free_rotation(q, l, inertia, dt);
+        let after = l.truncate();
+        angle += before.perp_dot(after).atan2(before.dot(after));
+    }
+    angle
+}
+
+/// Torque-free precession of a symmetric top: in the body frame the angular velocity turns
+/// about axis 3 at `Omega = (I3 - I1) / I1 w3` (Landau and Lifshitz, Mechanics, section 33),
+/// here 0.5, so by 10 rad in time 20. The splitting's error in the angle is `O(dt^2)`: halving
+/// `dt` divides it by 4, and the Richardson extrapolation `(4 a(dt/2) - a(dt)) / 3` removes
+/// it, leaving the `O(dt^4)` rest.
+#[test]
+fn symmetric_top_precesses_at_the_analytic_rate() {
+    let exact = (1.5 - 1.0) / 1.0 * (1.5 / 1.5) * 20.0;
+    let dts = [0.04, 0.02, 0.01];
+    let angles: Vec<f64> = dts.iter().map(|&dt| precession_angle(dt)).collect();
+    let errors: Vec<f64> = angles.iter().map(|a| a - exact).collect();
+    eprintln!(
+        "precession angle error (exact {exact}) at dt = {dts:?}: {}",
+        sci(&errors)
+    );
+    for pair in errors.windows(2) {
+        let ratio = pair[0] / pair[1];
+        eprintln!("  ratio {ratio:.4}");
+        assert!((ratio - 4.0).abs() <= 0.1, "ratio {ratio}");
+    }
+    // The relative error of the rate is (|w| dt)^2 times a number of order one (|w| ~ 1).
+    assert!(errors[2].abs() <= exact * 0.01f64.powi(2));
+    let extrapolated = (4.0 * angles[2] - angles[1]) / 3.0;
+    eprintln!("  extrapolated error {:.3e}", extrapolated - exact);
+    // The O(dt^4) rest is ~(|w| dt)^2 = 1e-4 of the O(dt^2) error: 1e-3 leaves a margin of 10.
+    assert!((extrapolated - exact).abs() <= 1e-3 * errors[2].abs());
+}
+
+const ASYMMETRIC: DVec3 = DVec3::new(1.0, 2.0, 3.0);
+
+/// The largest body-frame angular momentum off axis `axis` over time `duration` at `dt = 0.01`.
+fn largest_excursion(l: DVec3, axis: usize, duration: f64) -> (f64, DVec3) {
+    let mut q = DQuat::IDENTITY;
+    let mut l = l;
+    let off = |l: DVec3| {
+        let mut l = l;
+        l[axis] = 0.0;
+        l.length()
+    };
+    let mut worst = off(l);
+    let mut extreme = l;
+    for _ in 0..(duration / 0.01).round() as usize {
+        (q, l) = D3::free_rotation(q, l, ASYMMETRIC, 0.01);
+        if off(l) > worst {
+            (worst, extreme) = (off(l), l);
+        }
+        if l[axis] < extreme[axis] {
+            extreme[axis] = l[axis];
+        }
+    }
+    (worst, extreme)
+}
+
+/// The tennis-racket theorem: rotation about the axes of the smallest and the largest moment
+/// is stable, about the intermediate one unstable. Near axis `a` of `I_a` the exact flow keeps
+/// `Q = sum_k l_k^2 (1 - I_a / I_k)` (a combination of `|L|^2` and the energy); for `a` the
+/// smallest or the largest axis every term has one sign, so each off-axis component is bounded
+/// by `sqrt(Q / min |1 - I_a / I_k|)`. The splitting keeps `|L|` exactly and the energy to
+/// `O(dt^2)` of the perturbation's energy, so the bound holds to a relative `~1e-4`. About the
+/// intermediate axis a perturbation grows as `exp(lambda t)`, `lambda^2 = w2^2 (I2 - I1)
+/// (I3 - I2) / (I1 I3)` (the linearised Euler equations), until the body flips over.
+#[test]
+fn rotation_is_stable_about_the_extreme_axes_only() {
+    let delta = 1e-6;
+    for (axis, l) in [
+        (0, DVec3::new(1.0, delta, delta)),
+        (2, DVec3::new(delta, delta, 3.0)),
+    ] {
+        let ia = ASYMMETRIC[axis];
+        let others = [0, 1, 2].into_iter().filter(|&k| k != axis);
+        let q: f64 = others
+            .clone()
+            .map(|k| l[k] * l[k] * (1.0 - ia / ASYMMETRIC[k]))
+            .sum();
+        let weakest = others
+            .map(|k| (1.0 - ia / ASYMMETRIC[k]).abs())
+            .fold(f64::INFINITY, f64::min);
+        let bound = (q.abs() / weakest).sqrt();
+        let (worst, _) = largest_excursion(l, axis, 200.0);
+        eprintln!(
+            "axis {}: largest excursion {:.4} delta, bound {:.4} delta",
+            axis + 1,
+            worst / delta,
+            bound / delta
+        );
+        assert!(worst <= bound * (1.0 + 1e-3), "{worst} > {bound}");
+    }
+    // About the intermediate axis: the perturbation grows to the size of L and the body flips.
+    let (worst, extreme) = largest_excursion(DVec3::new(delta, 2.0, delta), 1, 200.0);
+    eprintln!(
+        "axis 2: largest excursion {:.3e} delta, l2 down to {:.4}",
+        worst / delta,
+        extreme.y
+    );
+    assert!(worst >= 0.5 * 2.0);
+    assert!(extreme.y <= -1.9, "the body turns over: l2 {}", extreme.y);
+}
+
+/// The growth rate of a small perturbation about the intermediate axis, measured between times
+/// `6 / lambda` and `12 / lambda` (the decaying mode is down by `exp(-12)` by then, the
+/// perturbation still `~1e-4` of `L`, so nonlinear terms are `~1e-8`).
+fn growth_rate(dt: f64, lambda: f64) -> f64 {
+    let (n1, n2) = (
+        (6.0 / lambda / dt).round() as usize,
+        (12.0 / lambda / dt).round() as usize,
+    );
+    let mut q = DQuat::IDENTITY;
+    let mut l = DVec3::new(1e-9, 2.0, 1e-9);
+    let mut at_n1 = 0.0;
+    for step in 1..=n2 {
+        (q, l) = D3::free_rotation(q, l, ASYMMETRIC, dt);
+        if step == n1 {
+            at_n1 = DVec3::new(l.x, 0.0, l.z).length();
+        }
+    }
+    let at_n2 = DVec3::new(l.x, 0.0, l.z).length();
+    (at_n2 / at_n1).ln() / ((n2 - n1) as f64 * dt)
+}
+
+#[test]
+fn intermediate_axis_instability_grows_at_the_analytic_rate() {
+    let [i1, i2, i3] = ASYMMETRIC.to_array();
+    let w2 = 2.0 / i2;
+    let lambda = w2 * ((i2 - i1) * (i3 - i2) / (i1 * i3)).sqrt();
+    let rates: Vec<f64> = [0.02, 0.01]
+        .iter()
+        .map(|&dt| growth_rate(dt, lambda))
+        .collect();
+    let errors: Vec<f64> = rates.iter().map(|r| r / lambda - 1.0).collect();
+    eprintln!(
+        "growth rate, lambda = {lambda:.6}: relative error at dt = 0.02, 0.01: {}",
+        sci(&errors)
+    );
+    // O((w2 dt)^2) with w2 = 1, and a measurement error ~1e-6 (the decaying mode, exp(-12)
+    // of the amplitude at the first time, over a log-ratio of 6).
+    assert!(errors[1].abs() <= (w2 * 0.01).powi(2));
+    assert!(errors[0].abs() <= (w2 * 0.02).powi(2));
+}
+
+/// The complete elliptic integral of the first kind `K(m)`, `m = k^2`, by the
+/// arithmetic-geometric mean: `K = pi / (2 agm(1, sqrt(1 - m)))`.
+fn elliptic_k(m: f64) -> f64 {
+    let (mut a, mut b) = (1.0f64, (1.0 - m).sqrt());
+    while (a - b).abs() > 4.0 * EPS * a {
+        (a, b) = (0.5 * (a + b), (a * b).sqrt());
+    }
+    PI / (a + b)
+}
+
+#[test]
+fn elliptic_k_matches_known_values() {
+    // K(0) = pi/2; K(1/2) = Gamma(1/4)^2 / (4 sqrt(pi)) = 1.854074677301372 (Abramowitz and
+    // Stegun table 17.1); K(m) ~ ln(4 / sqrt(1 - m)) as m -> 1.
+    assert!((elliptic_k(0.0) - PI / 2.0).abs() <= 4.0 * EPS);
+    assert!((elliptic_k(0.5) - 1.854_074_677_301_372).abs() <= 1e-14);
+    let m = 1.0 - 1e-12;
+    assert!((elliptic_k(m) - (4.0 / (1.0 - m).sqrt()).ln()).abs() <= 1e-10);
+}
+
+/// The period of the body-frame angular velocity of the Euler top `I1 < I2 < I3` with
+/// body-frame angular momentum `l` (Landau and Lifshitz, Mechanics, section 37): for
+/// `M^2 > 2 E I2`, `T = 4 K(m) sqrt(I1 I2 I3 / ((I3 - I2)(M^2 - 2 E I1)))` with
+/// `m = (I2 - I1)(2 E I3 - M^2) / ((I3 - I2)(M^2 - 2 E I1))`; for `M^2 < 2 E I2` the same
+/// with the indices 1 and 3 exchanged.
+fn euler_top_period(l: DVec3, inertia: DVec3) -> f64 {
+    let m2 = l.length_squared();
+    let two_e = (l * l / inertia).element_sum();
+    let [i1, i2, i3] = inertia.to_array();
+    let (i1, i3) = if m2 > two_e * i2 { (i1, i3) } else { (i3, i1) };
+    let m = (i2 - i1) * (two_e * i3 - m2) / ((i3 - i2) * (m2 - two_e * i1));
+    4.0 * elliptic_k(m) * (i1 * i2 * i3 / ((i3 - i2) * (m2 - two_e * i1))).sqrt()
+}
+
+/// The period measured from the zeros of `l2` (those of `sn`, every half period; linear
+/// interpolation between steps, exact to `O(dt^3)` there since `sn'' = 0` at its zeros).
+fn measured_period(l: DVec3, dt: f64, periods: f64) -> f64 {
+    let duration = periods * euler_top_period(l, ASYMMETRIC);
+    let (mut q, mut l) = (DQuat::IDENTITY, l);
+    let mut zeros = Vec::new();
+    for step in 0..(duration / dt).round() as usize {
+        let before = l.y;
+        (q, l) = D3::free_rotation(q, l, ASYMMETRIC, dt);
+        if before != 0.0 && (before < 0.0) != (l.y < 0.0) {
+            zeros.push((step as f64 + before / (before - l.y)) * dt);
+        }
+    }
+    2.0 * (zeros[zeros.len() - 1] - zeros[0]) / (zeros.len() - 1) as f64
+}
+
+/// The splitting's period error is `O(dt^2)`: halving `dt` divides it by 4, and the Richardson
+/// extrapolation matches the analytic period to the `O(dt^4)` rest and the `O(dt^3)` error of
+/// the interpolated zeros.
+#[test]
+fn euler_top_has_the_analytic_period() {
+    for l in [DVec3::new(1.0, 0.0, 2.5), DVec3::new(2.0, 0.0, 1.5)] {
+        let exact = euler_top_period(l, ASYMMETRIC);
+        let dts = [0.02, 0.01, 0.005];
+        let periods: Vec<f64> = dts.iter().map(|&dt| measured_period(l, dt, 10.0)).collect();
+        let errors: Vec<f64> = periods.iter().map(|t| t / exact - 1.0).collect();
+        eprintln!(
+            "L = {l}: T = {exact:.10}; relative period error at dt = {dts:?}: {}",
+            sci(&errors)
+        );
+        for pair in errors.windows(2) {
+            let ratio = pair[0] / pair[1];
+            eprintln!("  ratio {ratio:.4}");
+            assert!((ratio - 4.0).abs() <= 0.2, "ratio {ratio}");
+        }
+        let w = (l / ASYMMETRIC).length();
+        assert!(errors[2].abs() <= (w * 0.005).powi(2));
+        let extrapolated = (4.0 * periods[2] - periods[1]) / 3.0 / exact - 1.0;
+        eprintln!("  extrapolated relative error {extrapolated:.3e}");
+        // The O(dt^4) rest is ~(|w| dt)^2 < 1e-4 of the O(dt^2) error, the zeros' O(dt^3)
+        // interpolation error below that: 1e-3 leaves a margin of 10.
+        assert!(extrapolated.abs() <= 1e-3 * errors[2].abs());
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// 6. The free rotation in 2D.
+
+/// In 2D the free rotation is exact: the angle advances by `L / I dt` and `L` is kept bit for
+/// bit. With `L / I = 6` and `dt = 1/8` every step adds exactly 3/4, so after `n` steps the
+/// angle is `3n/4` with no rounding at all.
+#[test]
+fn free_rotation_in_2d_advances_the_angle_by_l_over_i_dt() {
+    let (mut q, mut l) = (0.0, 3.0);
+    for n in 1..=10_000 {
+        (q, l) = D2::free_rotation(q, l, 0.5, 0.125);
+        assert_eq!(l, 3.0);
+        assert_eq!(q, 0.75 * n as f64);
+    }
+    // Any values: one rounding of each of the three operations.
+    let mut rng = Rng(21);
+    for _ in 0..1000 {
+        let (q0, l0) = (rng.uniform() * 10.0, rng.uniform() * 3.0);
+        let (inertia, dt) = (0.1 + rng.uniform().abs(), 0.01 * rng.uniform().abs());
+        let (q1, l1) = D2::free_rotation(q0, l0, inertia, dt);
+        assert_eq!(l1.to_bits(), l0.to_bits());
+        let advance = l0 / inertia * dt;
+        assert!((q1 - q0 - advance).abs() <= 2.0 * EPS * (q0.abs() + advance.abs()));
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// 7. Tethers.
+
+#[test]
+fn harmonic_tether_force_and_energy() -> Result<(), Error> {
+    use dpd::body::{HarmonicTether, PAPER_SPRING_STIFFNESS, Tether};
+    let spring = HarmonicTether::default();
+    assert_eq!(spring.h(), PAPER_SPRING_STIFFNESS);
+    assert_eq!(PAPER_SPRING_STIFFNESS, 3000.0);
+    let h = 1234.5;
+    let spring = HarmonicTether::new(h)?;
+    assert_eq!(spring.h(), h);
+    assert_eq!(spring.max_stiffness(), h);
+    assert_eq!(spring.energy(0.0), 0.0);
+    let mut rng = Rng(31);
+    for _ in 0..100 {
+        let d = D3::vector(&mut rng) * 0.1;
+        let d2 = d.length_squared();
+        // Linear: F = -H d whatever the extension.
+        assert_eq!(spring.stiffness(d2), h);
+        assert_eq!(spring.energy(d2), 0.5 * h * d2);
+        // The force is minus the gradient of the energy, by central differences (exact for a
+        // quadratic energy but for the rounding of E ~ H |d|^2, relative eps E / (h |F|)).
+        let step = 1e-4;
+        let energy_at = |v: DVec3| spring.energy(v.length_squared());
+        let gradient = DVec3::new(
+            energy_at(d + DVec3::X * step) - energy_at(d - DVec3::X * step),
+            energy_at(d + DVec3::Y * step) - energy_at(d - DVec3::Y * step),
+            energy_at(d + DVec3::Z * step) - energy_at(d - DVec3::Z * step),
+        ) / (2.0 * step);
+        let force = -d * spring.stiffness(d2);
+        let tol = 16.0 * EPS * h * 0.03 / step;
+        assert!((force + gradient).length() <= tol, "{force} {gradient}");
+    }
+    Ok(())
+}
+
+#[test]
+fn harmonic_tether_reads_and_writes_its_stiffness() -> Result<(), Error> {
+    use dpd::body::HarmonicTether;
+    let spring = HarmonicTether::new(1234.5)?;
+    let json = serde_json::to_string(&spring).expect("to JSON");
+    assert_eq!(json, r#"{"H":1234.5}"#);
+    assert_eq!(
+        serde_json::from_str::<HarmonicTether>(&json).expect("from JSON"),
+        spring
+    );
+    let toml = toml::to_string(&HarmonicTether::default()).expect("to TOML");
+    assert_eq!(toml.trim(), "H = 3000.0");
+    assert_eq!(
+        toml::from_str::<HarmonicTether>(&toml).expect("from TOML"),
+        HarmonicTether::default()
+    );
+    for bad in [
+        0.0,
+        -0.0,
+        -3000.0,
+        f64::NAN,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    ] {
+        assert!(
+            matches!(HarmonicTether::new(bad), Err(Error::NotPositive { .. })),
+            "{bad}"
+        );
+    }
+    for bad in [
+        r#"{"H":0}"#,
+        r#"{"H":-1.5}"#,
+        r#"{"H":3000,"k":1}"#,
+        r#"{}"#,
+    ] {
+        assert!(
+            serde_json::from_str::<HarmonicTether>(bad).is_err(),
+            "{bad}"
+        );
+    }
+    Ok(())
 }
