@@ -639,7 +639,8 @@ fn inertia_is_that_of_the_sites<S: Fixture>(shape: &BodyShape<S>) {
         let two_t: f64 = velocities.map(|v| S::dot(v, v)).sum();
         let omega = S::angular_velocity_of(l, inertia);
         let scale = shape.radius().powi(2) * shape.len() as f64;
-        assert!(S::angular_norm(omega - w) * scale <= 1e-13 * scale);
+        // Sums of n products of ~r^2 terms: relative round-off ~n eps.
+        assert!(S::angular_norm(omega - w) <= 1e-13 * S::angular_norm(w));
         assert!((two_t - S::angular_dot(omega, l)).abs() <= 1e-13 * scale);
     }
 }
@@ -835,8 +836,9 @@ fn symmetric_top_precesses_at_the_analytic_rate() {
 
 const ASYMMETRIC: DVec3 = DVec3::new(1.0, 2.0, 3.0);
 
-/// The largest body-frame angular momentum off axis `axis` over time `duration` at `dt = 0.01`.
-fn largest_excursion(l: DVec3, axis: usize, duration: f64) -> (f64, DVec3) {
+/// The largest body-frame angular momentum off axis `axis` over time `duration` at `dt = 0.01`,
+/// and the smallest component along it.
+fn largest_excursion(l: DVec3, axis: usize, duration: f64) -> (f64, f64) {
     let mut q = DQuat::IDENTITY;
     let mut l = l;
     let off = |l: DVec3| {
@@ -844,18 +846,13 @@ fn largest_excursion(l: DVec3, axis: usize, duration: f64) -> (f64, DVec3) {
         l[axis] = 0.0;
         l.length()
     };
-    let mut worst = off(l);
-    let mut extreme = l;
+    let (mut worst, mut along) = (off(l), l[axis]);
     for _ in 0..(duration / 0.01).round() as usize {
         (q, l) = D3::free_rotation(q, l, ASYMMETRIC, 0.01);
-        if off(l) > worst {
-            (worst, extreme) = (off(l), l);
-        }
-        if l[axis] < extreme[axis] {
-            extreme[axis] = l[axis];
-        }
+        worst = worst.max(off(l));
+        along = along.min(l[axis]);
     }
-    (worst, extreme)
+    (worst, along)
 }
 
 /// The tennis-racket theorem: rotation about the axes of the smallest and the largest moment
@@ -893,14 +890,14 @@ fn rotation_is_stable_about_the_extreme_axes_only() {
         assert!(worst <= bound * (1.0 + 1e-3), "{worst} > {bound}");
     }
     // About the intermediate axis: the perturbation grows to the size of L and the body flips.
-    let (worst, extreme) = largest_excursion(DVec3::new(delta, 2.0, delta), 1, 200.0);
+    let (worst, l2) = largest_excursion(DVec3::new(delta, 2.0, delta), 1, 200.0);
     eprintln!(
         "axis 2: largest excursion {:.3e} delta, l2 down to {:.4}",
         worst / delta,
-        extreme.y
+        l2
     );
     assert!(worst >= 0.5 * 2.0);
-    assert!(extreme.y <= -1.9, "the body turns over: l2 {}", extreme.y);
+    assert!(l2 <= -1.9, "the body turns over: l2 {}", l2);
 }
 
 /// The growth rate of a small perturbation about the intermediate axis, measured between times
