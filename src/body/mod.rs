@@ -30,6 +30,13 @@
 //!   `omega^2 = H (1/m + p/M)`. [`SimulationBuilder::body_mass_scale`](crate::SimulationBuilder::body_mass_scale)
 //!   scales `M` and `I`.
 //!
+//! # Suspensions
+//!
+//! [`Suspension::builder`] makes the particles and bodies of a suspension: a number of
+//! colloids of one shape, or a volume fraction (eq 23), among solvent particles at a number
+//! density, placed at random or on a lattice, with velocities at a temperature.
+//! [`check_overlaps`] checks any bodies for colloids closer than the sum of their radii.
+//!
 //! # Integration
 //!
 //! Bodies move by velocity Verlet alongside the particles: half a kick with the force and
@@ -52,9 +59,11 @@
 
 mod bodies;
 mod shape;
+mod suspension;
 mod tether;
 
 pub(crate) use bodies::NO_BODY;
 pub use bodies::{Bodies, BodySet, BodyState, Coupling};
 pub use shape::{BodyShape, PAPER_SITE_RADIUS_RATIO};
+pub use suspension::{Placement, Suspension, SuspensionBuilder, check_overlaps};
 pub use tether::{HarmonicTether, PAPER_SPRING_STIFFNESS, Tether};
