@@ -64,5 +64,6 @@ mod tether;
 
 pub use bodies::{Bodies, BodySet, BodyState, Coupling};
 pub use shape::{BodyShape, PAPER_SITE_RADIUS_RATIO};
+pub(crate) use suspension::check_colloid_size;
 pub use suspension::{Placement, Suspension, SuspensionBuilder, check_overlaps};
 pub use tether::{HarmonicTether, PAPER_SPRING_STIFFNESS, Tether};

@@ -402,15 +402,7 @@ impl<S: Space> SuspensionBuilder<S> {
         }
         let diameter = 2.0 * self.shape.radius();
         if colloids > 0 {
-            let edge = S::min_element(self.periodic_box.edges());
-            if diameter + cutoff > 0.5 * edge {
-                return Err(Error::ColloidTooLarge {
-                    diameter,
-                    cutoff,
-                    edge,
-                    needed: 2.0 * (diameter + cutoff),
-                });
-            }
+            check_colloid_size(&self.periodic_box, self.shape.radius(), cutoff)?;
         }
         let b = &self.periodic_box;
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(self.seed);
@@ -506,6 +498,26 @@ impl<S: Space> SuspensionBuilder<S> {
             colloids,
         })
     }
+}
+
+/// [`Error::ColloidTooLarge`] unless a colloid of radius `radius`, its diameter plus the
+/// interaction cutoff, fits in half the shortest edge of the box, so that it cannot meet its
+/// own periodic image.
+pub(crate) fn check_colloid_size<S: Space>(
+    periodic_box: &PeriodicBox<S>,
+    radius: f64,
+    cutoff: f64,
+) -> Result<(), Error> {
+    let (diameter, edge) = (2.0 * radius, S::min_element(periodic_box.edges()));
+    if diameter + cutoff > 0.5 * edge {
+        return Err(Error::ColloidTooLarge {
+            diameter,
+            cutoff,
+            edge,
+            needed: 2.0 * (diameter + cutoff),
+        });
+    }
+    Ok(())
 }
 
 /// Checks that no two bodies overlap: that every two centres are at least the sum of their

@@ -18,7 +18,11 @@
 //! # Ok::<(), dpd::Error>(())
 //! ```
 
-use crate::body::{BodySet, Bodies, Coupling, HarmonicTether, Tether};
+use crate::body::{
+    Bodies, BodySet, BodyShape, Coupling, HarmonicTether, Tether, check_colloid_size,
+    check_overlaps,
+};
+
 use crate::boundary::PeriodicBox;
 use crate::error::{Error, positive};
 use crate::force::{NoForce, PairForce};
@@ -71,6 +75,9 @@ fn automatic_skin(
         skin.min(0.5 * cutoff)
     }
 }
+
+/// The forces and torques on the bodies, in body order.
+type BodyForces<S> = (Vec<<S as Space>::Vector>, Vec<<S as Space>::Angular>);
 
 /// Builds a [`Simulation`]; every setting is checked in [`build`](Self::build).
 ///
@@ -136,7 +143,7 @@ struct Settings<S: Space> {
     /// The body masses and inertia as multiples of their constituents'.
     body_mass_scale: f64,
     /// The bodies' forces and torques carried into the first step (a checkpoint's).
-    body_forces: Option<(Vec<S::Vector>, Vec<S::Angular>)>,
+    body_forces: Option<BodyForces<S>>,
 }
 
 impl<S: Space> Settings<S> {
@@ -479,15 +486,19 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
         });
         let neighbors = VerletList::new(&periodic_box, cutoff, skin)?;
         let species_of_id = set.species.clone();
+        let bodies = bodies.unwrap_or_default();
+        check_overlaps(&periodic_box, &bodies)?;
+        if let Some(widest) = bodies.shapes.iter().map(BodyShape::radius).reduce(f64::max) {
+            check_colloid_size(&periodic_box, widest, cutoff)?;
+        }
         let bodies = Bodies::from_set(
-            bodies.unwrap_or_default(),
+            bodies,
             &periodic_box,
             set.len(),
             |id| masses[species_of_id[id as usize] as usize],
             positive("body mass scale", body_mass_scale)?,
             coupling,
         )?;
-        bodies.check_geometry(&periodic_box, cutoff)?;
         check_spring_time_step(&bodies, &self.tether, &masses, &species_of_id, dt)?;
         let mut particles = Particles::from_set(set);
         if self.integrator.uses_predicted_velocities() {
@@ -609,7 +620,9 @@ impl<S: Space, F, T, I, B> Simulation<S, F, T, I, B> {
         let (sum, count) = self
             .bodies
             .extensions(&self.periodic_box, &p.positions, p.slot_of_id())
-            .fold((0.0, 0usize), |(sum, count), d| (sum + S::dot(d, d), count + 1));
+            .fold((0.0, 0usize), |(sum, count), d| {
+                (sum + S::dot(d, d), count + 1)
+            });
         sum / count as f64
     }
 
@@ -732,7 +745,9 @@ impl<S: Space, F, T, I, B> Simulation<S, F, T, I, B> {
     }
 }
 
-impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether> Simulation<S, F, T, I, B> {
+impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
+    Simulation<S, F, T, I, B>
+{
     /// Advances one time step.
     ///
     /// # Errors
@@ -1020,7 +1035,10 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether> Simula
                 }
             }
             let (q, l) = (b.orientations[k], b.angular_momenta[k]);
-            for x in S::rotation_components(q).into_iter().chain(S::angular_components(l)) {
+            for x in S::rotation_components(q)
+                .into_iter()
+                .chain(S::angular_components(l))
+            {
                 fnv1a(&mut hash, x);
             }
         }
@@ -1030,9 +1048,12 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether> Simula
     /// The potential energy: the conservative pair energy plus the tethers' energy.
     pub fn potential_energy(&self) -> f64 {
         let p = &self.particles;
-        let tethers =
-            self.bodies
-                .tether_energy(&self.periodic_box, &self.tether, &p.positions, &p.slot_of_id);
+        let tethers = self.bodies.tether_energy(
+            &self.periodic_box,
+            &self.tether,
+            &p.positions,
+            &p.slot_of_id,
+        );
         self.pair_energy() + tethers
     }
 

@@ -95,7 +95,9 @@ pub trait Observer<S: Space, F, T, I, B = HarmonicTether> {
     }
 }
 
-impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether> Simulation<S, F, T, I, B> {
+impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
+    Simulation<S, F, T, I, B>
+{
     /// Advances `steps` time steps, calling `observer` after the steps it asks for, and its
     /// [`flush`](Observer::flush) at the end (also after an error). The virial is evaluated
     /// only on the steps where the observer needs the pressure; the steps in between cost what
