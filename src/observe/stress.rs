@@ -24,7 +24,11 @@ use crate::space::Space;
 /// assert_eq!(p.stress(), -p.total());
 /// # Ok::<(), dpd::Error>(())
 /// ```
+///
+/// More contributions may join (the virial of bonds and rigid bodies), so the struct cannot be
+/// built outside the crate; read its fields or use [`total`](Self::total).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct PressureTensor<S: Space> {
     /// The kinetic (momentum transport) part, `sum m V V / V`.
     pub kinetic: S::Tensor,
@@ -37,6 +41,21 @@ pub struct PressureTensor<S: Space> {
 }
 
 impl<S: Space> PressureTensor<S> {
+    /// The tensor with these parts, each already divided by the volume.
+    pub(crate) fn new(
+        kinetic: S::Tensor,
+        conservative: S::Tensor,
+        dissipative: S::Tensor,
+        random: S::Tensor,
+    ) -> Self {
+        Self {
+            kinetic,
+            conservative,
+            dissipative,
+            random,
+        }
+    }
+
     /// The whole pressure tensor.
     pub fn total(&self) -> S::Tensor {
         self.kinetic + self.conservative + self.dissipative + self.random

@@ -779,12 +779,12 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator> Simulation<S, F, 
             kinetic += S::scale_tensor(S::outer(peculiar, peculiar), self.masses[s as usize]);
         }
         let inverse_volume = 1.0 / self.periodic_box.volume();
-        PressureTensor {
-            kinetic: S::scale_tensor(kinetic, inverse_volume),
-            conservative: S::scale_tensor(virial.conservative, inverse_volume),
-            dissipative: S::scale_tensor(virial.dissipative, inverse_volume),
-            random: S::scale_tensor(virial.random, inverse_volume),
-        }
+        PressureTensor::new(
+            S::scale_tensor(kinetic, inverse_volume),
+            S::scale_tensor(virial.conservative, inverse_volume),
+            S::scale_tensor(virial.dissipative, inverse_volume),
+            S::scale_tensor(virial.random, inverse_volume),
+        )
     }
 
     /// A 64-bit FNV-1a hash of the bit patterns of every position and velocity, in particle-id
