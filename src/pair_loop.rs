@@ -1,8 +1,11 @@
-//! The force evaluation over the Verlet list: the crate's hot loop.
+//! The force evaluation over the Verlet list, or over the cells when there is no list: the
+//! crate's hot loop.
 //!
 //! Monomorphised over the dimension, the conservative force and the thermostat; the virial is
 //! accumulated only when the const parameter `VIRIAL` asks for it, so ordinary steps pay
-//! nothing for it. Each pair is visited once and Newton's third law applied.
+//! nothing for it. Each pair closer than the larger of the two cutoffs is visited once and
+//! Newton's third law applied; coincident particles (`r = 0`) are left out, as there is no
+//! direction `e_ij` to push them along, so a pair at exactly zero distance feels no force.
 //!
 //! Forces are summed in fixed point. Each pair force is rounded to the nearest multiple of `2^-34`
 //! DPD force units (5.8e-11) and added to 64-bit integers. Integer addition is exact and

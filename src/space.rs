@@ -80,8 +80,6 @@ pub trait Space:
     }
     /// Each component rounded to the nearest integer (halfway cases away from zero).
     fn round(v: Self::Vector) -> Self::Vector;
-    /// Each component rounded down.
-    fn floor(v: Self::Vector) -> Self::Vector;
     /// Whether every component is finite.
     fn is_finite(v: Self::Vector) -> bool;
     /// The product of the components: the volume of a box with these edges.
@@ -141,10 +139,6 @@ impl Space for D2 {
     #[inline(always)]
     fn round(v: DVec2) -> DVec2 {
         v.round()
-    }
-    #[inline(always)]
-    fn floor(v: DVec2) -> DVec2 {
-        v.floor()
     }
     #[inline(always)]
     fn is_finite(v: DVec2) -> bool {
@@ -223,10 +217,6 @@ impl Space for D3 {
     #[inline(always)]
     fn round(v: DVec3) -> DVec3 {
         v.round()
-    }
-    #[inline(always)]
-    fn floor(v: DVec3) -> DVec3 {
-        v.floor()
     }
     #[inline(always)]
     fn is_finite(v: DVec3) -> bool {

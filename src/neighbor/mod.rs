@@ -1,17 +1,19 @@
 //! Neighbour search: cell lists and Verlet lists in a periodic box.
 //!
-//! [`CellList`] bins particles into cells at least one cutoff wide, sorted by cell with a stable
-//! counting sort (O(N)), and visits each pair closer than the cutoff once. The simulation's
-//! Verlet list (crate-private) keeps, for every particle, the later particles within
-//! `cutoff + skin`; it stays valid until some particle has moved more than `skin / 2`, so most
-//! steps do no neighbour search at all. Without a skin there is no list: the pair loop takes
-//! its candidates straight from the cells, rebuilt every step. The simulation sorts its
-//! particles by cell whenever it rebuilds, so a particle's neighbours lie close to it in
-//! memory.
+//! [`CellList`] bins particles into cells at least one cutoff wide (or at least half a cutoff
+//! wide, searched two cells out, when such cells hold a particle or more on average), sorted by
+//! cell with a stable counting sort (O(N)), and visits each pair closer than the cutoff once,
+//! coincident particles (`r = 0`) included. The simulation's Verlet list (crate-private) keeps,
+//! for every particle, the later particles within the list cutoff `cutoff + skin` (at most half
+//! the shortest box edge); it is rebuilt as soon as some particle has moved more than
+//! `skin / 2` since the last build, so most steps do no neighbour search at all. Without a skin
+//! there is no list: the pair loop takes its candidates straight from the cells, rebuilt every
+//! step. The simulation sorts its particles by cell whenever it rebuilds, so a particle's
+//! neighbours lie close to it in memory.
 //!
-//! An axis with fewer than three cells is treated as a single cell (every pair along it is a
-//! candidate), which keeps the search exact down to the smallest box the minimum-image
-//! convention allows, an edge of twice the cutoff.
+//! An axis too short for the search stencil (fewer than three cells a cutoff wide) is treated
+//! as a single cell (every pair along it is a candidate), which keeps the search exact down to
+//! the smallest box the minimum-image convention allows, an edge of twice the cutoff.
 //!
 //! ```
 //! use dpd::boundary::PeriodicBox;
@@ -39,7 +41,8 @@ pub(crate) use verlet::{Segment, VerletList, gather_within};
 #[cfg(test)]
 mod tests;
 
-/// Particles binned into cells of edge at least the cutoff.
+/// Particles binned into cells at least one cutoff wide, or at least half a cutoff wide when
+/// [`bin`](Self::bin) finds them full enough (a particle or more per cell on average).
 #[derive(Debug, Clone)]
 pub struct CellList<S: Space> {
     cutoff: f64,
@@ -119,7 +122,7 @@ impl<S: Space> CellList<S> {
         Ok(cells)
     }
 
-    /// Cells `cutoff / k` wide, searched `k` cells out (an axis too short for `2k + 1` cells
+    /// Cells at least `cutoff / k` wide, searched `k` cells out (an axis too short for `2k + 1` cells
     /// becomes a single cell).
     fn set_subdivision(&mut self, k: usize) {
         self.subdivision = k;
@@ -233,7 +236,8 @@ impl<S: Space> CellList<S> {
     }
 
     /// Calls `visit(i, j, r_ij, r_ij^2)` once for every pair closer than the cutoff, with
-    /// `r_ij = r_i - r_j` the minimum-image separation. Pairs come grouped by `i`, with `i` in
+    /// `r_ij = r_i - r_j` the minimum-image separation (zero for coincident particles, which
+    /// are visited too). Pairs come grouped by `i`, with `i` in
     /// cell order.
     pub fn for_each_pair(
         &self,

@@ -10,7 +10,9 @@ use crate::particles::Particles;
 use crate::space::Space;
 
 /// A half Verlet list: for each particle `i`, the particles `j` after it (in cell order)
-/// within `cutoff + skin`.
+/// within the list cutoff, `cutoff + skin` or half the shortest box edge if that is smaller.
+/// Coincident particles are listed too: they may have separated by the time the pair loop
+/// reads the list, which leaves out only pairs at `r = 0`.
 ///
 /// It is stored in segments, one per thread, each holding the lists of a run of whole cells
 /// (CSR layout); a particle's list does not depend on the segmentation.
@@ -53,8 +55,8 @@ impl Segment {
         self.start.last().map_or(0, |&n| n as usize)
     }
 
-    /// Lists, for each particle of its cells, the later particles within the cutoff (nothing
-    /// when `list_pairs` is false).
+    /// Lists, for each particle of its cells, the later particles within the cells' (list)
+    /// cutoff, coincident ones included (nothing when `list_pairs` is false).
     fn build<S: Space>(
         &mut self,
         cells: &CellList<S>,
@@ -91,6 +93,7 @@ impl Segment {
                         positions,
                         ri,
                         range,
+                        // From -1, so that coincident pairs are listed as well.
                         -1.0..cutoff2,
                         &mut self.neighbors,
                         cursor,
@@ -130,7 +133,8 @@ pub(crate) fn gather_within<S: Space>(
 }
 
 impl<S: Space> VerletList<S> {
-    /// A list for interactions with `cutoff`, built with `cutoff + skin`.
+    /// A list for interactions with `cutoff`, built with the list cutoff `cutoff + skin`, or
+    /// half the shortest box edge if that is smaller.
     ///
     /// # Errors
     /// [`Error::BoxTooSmall`] if an edge is shorter than twice `cutoff`;
@@ -145,8 +149,8 @@ impl<S: Space> VerletList<S> {
             });
         }
         periodic_box.check_cutoff(cutoff)?;
-        // The list cutoff may exceed half the box; the minimum image is still unique for the
-        // pairs that interact, because those are within `cutoff`.
+        // The list cutoff is capped at half the shortest edge, beyond which the minimum image
+        // of a pair is no longer unique (`CellList::new` refuses it).
         let list_cutoff = (cutoff + skin).min(0.5 * S::min_element(periodic_box.edges()));
         Ok(Self {
             cells: CellList::new(periodic_box, list_cutoff)?,

@@ -304,9 +304,11 @@ impl<S: Space, F, T, I> SimulationBuilder<S, F, T, I> {
         self
     }
 
-    /// The Verlet-list skin (DPD length units); 0 rebuilds the list every step. The default is
-    /// chosen from the temperature and the time step (see [`Simulation::neighbor_skin`]). The
-    /// trajectory does not depend on it beyond round-off.
+    /// The Verlet-list skin (DPD length units): the list is rebuilt once some particle has
+    /// moved more than half of it. With 0 there is no list, and the cells are rebuilt every
+    /// step. The default is chosen from the temperature and the time step (see
+    /// [`Simulation::neighbor_skin`]). The trajectory does not depend on it (forces are summed
+    /// in fixed point).
     pub fn neighbor_skin(mut self, skin: f64) -> Self {
         self.settings.skin = Some(skin);
         self
@@ -504,7 +506,10 @@ impl<S: Space, F, T, I> Simulation<S, F, T, I> {
 
     /// The Verlet-list skin in use: the one given to the builder, or by default about eight
     /// times the distance the fastest particle moves per step at the thermostat's temperature
-    /// (zero when that exceeds `0.6 rc`), capped so that `cutoff + skin` is at most half the box.
+    /// (or the initial velocities' if the thermostat has none), at most `rc / 2`, and in 3D
+    /// zero when that exceeds `0.6 rc`; [`FALLBACK_SKIN`] when neither gives a temperature.
+    /// Either way it is shrunk so that `cutoff + skin` is at most half the shortest box edge. The list is
+    /// rebuilt once some particle has moved more than half the skin.
     pub fn neighbor_skin(&self) -> f64 {
         self.neighbors.skin()
     }
@@ -558,8 +563,9 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator> Simulation<S, F, 
     ///
     /// # Errors
     /// [`Error::Unstable`] if a position or velocity became non-finite, a particle moved more
-    /// than the cutoff in this step, or a particle is fast enough to cross the cutoff in one
-    /// step. The state is then that of the failed step.
+    /// than `cutoff + skin / 2` from where it was at the last neighbour build (so more than the
+    /// cutoff in this step), a pair force is not finite or beyond `2^16`, or a particle is fast
+    /// enough to cross the cutoff in one step. The state is then that of the failed step.
     pub fn step(&mut self) -> Result<(), Error> {
         self.run(1)
     }
@@ -806,7 +812,9 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator> Simulation<S, F, 
         hash
     }
 
-    /// The conservative potential energy, summed over pairs.
+    /// The conservative potential energy, summed over the pairs closer than the force's
+    /// cutoff. Coincident pairs count, with `U(0)`, although they feel no force (the pair loop
+    /// has no direction for them).
     pub fn potential_energy(&self) -> f64 {
         let p = &self.particles;
         let cutoff = self.force.cutoff();
