@@ -27,7 +27,7 @@ use crate::neighbor::{Segment, VerletList, gather_within};
 use crate::parallel::Threads;
 use crate::rng::StepNoise;
 use crate::space::Space;
-use crate::thermostat::PairThermostat;
+use crate::thermostat::{PairThermostat, ThermostatForce};
 
 /// Fixed-point scale of the pair forces.
 const FORCE_SCALE: f64 = 1.0 / FORCE_RESOLUTION;
@@ -106,8 +106,8 @@ impl<S: Space> ForceWork<S> {
 pub(crate) fn evaluate<S, F, T, const VIRIAL: bool>(
     periodic_box: &PeriodicBox<S>,
     list: &VerletList<S>,
-    inputs: PairInputs<'_, S>,
-    interactions: Interactions<'_, F, T>,
+    inputs: &PairInputs<'_, S>,
+    interactions: &Interactions<'_, F, T>,
     work: &mut ForceWork<S>,
     threads: &Threads,
     forces: &mut [S::Vector],
@@ -128,8 +128,8 @@ where
                 periodic_box,
                 list,
                 segment,
-                &inputs,
-                &interactions,
+                inputs,
+                interactions,
                 segment_work,
             );
             segment_work.busy += start.elapsed().as_secs_f64();
@@ -204,14 +204,10 @@ fn evaluate_segment<S, F, T, const VIRIAL: bool>(
         ids,
         species,
     } = *inputs;
-    let Interactions {
-        force,
-        thermostat,
-        noise,
-    } = *interactions;
-    let force_cutoff = force.cutoff();
-    let thermostat_cutoff = thermostat.cutoff();
-    let cutoff = force_cutoff.max(thermostat_cutoff);
+    let cutoff = interactions
+        .force
+        .cutoff()
+        .max(interactions.thermostat.cutoff());
     let cutoff2 = cutoff * cutoff;
     let first = segment.particles.start;
     work.own.clear();
@@ -272,22 +268,20 @@ fn evaluate_segment<S, F, T, const VIRIAL: bool>(
             for &j in &close[..count] {
                 let j = j as usize;
                 let separation = periodic_box.separation(ri, positions[j]);
-                let r = S::dot(separation, separation).sqrt();
-                let e = separation * (1.0 / r);
-                let conservative = if r < force_cutoff {
-                    force.magnitude(species_i, species[j], r)
-                } else {
-                    0.0
-                };
-                let thermal = if r < thermostat_cutoff {
-                    let e_dot_v = S::dot(e, vi - velocities[j]);
-                    thermostat.pair_force(r, e_dot_v, noise.pair(id_i, ids[j]))
-                } else {
-                    Default::default()
-                };
-                let total = conservative + thermal.dissipative + thermal.random;
+                let PairTerms {
+                    e,
+                    conservative,
+                    thermal,
+                    fij,
+                    total,
+                } = pair_terms(
+                    separation,
+                    vi - velocities[j],
+                    (species_i, species[j]),
+                    (id_i, ids[j]),
+                    interactions,
+                );
                 bad |= total.is_nan() || total.abs() >= PAIR_FORCE_LIMIT;
-                let fij = S::to_fixed(e * total, FORCE_SCALE);
                 fi = S::fixed_add(fi, fij);
                 match own_sums.get_mut(j.wrapping_sub(first)) {
                     Some(sum) => *sum = S::fixed_sub(*sum, fij),
@@ -314,6 +308,101 @@ fn evaluate_segment<S, F, T, const VIRIAL: bool>(
                     }
                 }
             }
+        }
+    }
+}
+
+/// One pair's interaction as the pair loop sums it.
+struct PairTerms<S: Space> {
+    /// The unit vector from `j` to `i`.
+    e: S::Vector,
+    conservative: f64,
+    thermal: ThermostatForce,
+    /// `conservative + dissipative + random`.
+    total: f64,
+    /// The force on `i`, in fixed point.
+    fij: S::Fixed,
+}
+
+/// The force on `i` from `j` at `separation = r_i - r_j` (minimum image, `0 < r < cutoff`)
+/// with relative velocity `v_ij`; `species` and `ids` are those of `(i, j)`. Swapping `i` and
+/// `j` gives exactly the opposite force.
+#[inline(always)]
+fn pair_terms<S: Space, F: PairForce, T: PairThermostat>(
+    separation: S::Vector,
+    v_ij: S::Vector,
+    species: (u32, u32),
+    ids: (u32, u32),
+    interactions: &Interactions<'_, F, T>,
+) -> PairTerms<S> {
+    let r = S::dot(separation, separation).sqrt();
+    let e = separation * (1.0 / r);
+    let conservative = if r < interactions.force.cutoff() {
+        interactions.force.magnitude(species.0, species.1, r)
+    } else {
+        0.0
+    };
+    let thermal = if r < interactions.thermostat.cutoff() {
+        let e_dot_v = S::dot(e, v_ij);
+        let noise = interactions.noise.pair(ids.0, ids.1);
+        interactions.thermostat.pair_force(r, e_dot_v, noise)
+    } else {
+        Default::default()
+    };
+    let total = conservative + thermal.dissipative + thermal.random;
+    PairTerms {
+        e,
+        conservative,
+        thermal,
+        total,
+        fij: S::to_fixed(e * total, FORCE_SCALE),
+    }
+}
+
+/// Takes the forces of the pairs of slots `pairs` back out of `forces`, the result of
+/// [`evaluate`] with the same inputs, exactly: each force is a whole number of
+/// [`FORCE_RESOLUTION`] steps below `2^51` of them, so the difference of the floating-point
+/// sums is the sum without the pair, bit for bit. Pairs outside the cutoff, or coincident, were
+/// never summed and are skipped. With `VIRIAL` their virial is taken out of `virial` too (in
+/// floating point, to round-off).
+pub(crate) fn subtract_pairs<S, F, T, const VIRIAL: bool>(
+    periodic_box: &PeriodicBox<S>,
+    inputs: &PairInputs<'_, S>,
+    interactions: &Interactions<'_, F, T>,
+    pairs: impl Iterator<Item = (usize, usize)>,
+    forces: &mut [S::Vector],
+    virial: &mut PairVirial<S>,
+) where
+    S: Space,
+    F: PairForce,
+    T: PairThermostat,
+{
+    let cutoff = interactions
+        .force
+        .cutoff()
+        .max(interactions.thermostat.cutoff());
+    for (i, j) in pairs {
+        let p = inputs;
+        let separation = periodic_box.separation(p.positions[i], p.positions[j]);
+        let r2 = S::dot(separation, separation);
+        if !(r2 > 0.0 && r2 < cutoff * cutoff) {
+            continue;
+        }
+        let terms = pair_terms::<S, F, T>(
+            separation,
+            p.velocities[i] - p.velocities[j],
+            (p.species[i], p.species[j]),
+            (p.ids[i], p.ids[j]),
+            interactions,
+        );
+        let f = S::from_fixed(terms.fij, FORCE_RESOLUTION);
+        forces[i] -= f;
+        forces[j] += f;
+        if VIRIAL {
+            let re = S::outer(separation, terms.e);
+            virial.conservative += -S::scale_tensor(re, terms.conservative);
+            virial.dissipative += -S::scale_tensor(re, terms.thermal.dissipative);
+            virial.random += -S::scale_tensor(re, terms.thermal.random);
         }
     }
 }

@@ -119,6 +119,8 @@ pub struct Bodies<S: Space> {
     body_of: Vec<u32>,
     coupling: Coupling,
     mass_scale: f64,
+    /// Whether the constituents of one body interact with each other.
+    interact_within: bool,
 }
 
 impl<S: Space> Bodies<S> {
@@ -132,6 +134,7 @@ impl<S: Space> Bodies<S> {
         mass_of_id: impl Fn(u32) -> f64,
         mass_scale: f64,
         coupling: Coupling,
+        interact_within: bool,
     ) -> Result<Self, Error> {
         let n = set.bodies.len();
         let mut bodies = Self {
@@ -149,6 +152,7 @@ impl<S: Space> Bodies<S> {
             body_of: vec![NO_BODY; if n == 0 { 0 } else { particle_count }],
             coupling,
             mass_scale,
+            interact_within,
             shapes: Vec::new(),
         };
         for (k, b) in set.bodies.into_iter().enumerate() {
@@ -246,6 +250,31 @@ impl<S: Space> Bodies<S> {
     /// The bodies' masses and inertia as multiples of their constituents'.
     pub fn mass_scale(&self) -> f64 {
         self.mass_scale
+    }
+
+    /// Whether the constituents of one body interact with each other (the default, as eq 20
+    /// sums over every `j != i`; their forces cancel in the body's sums but not on the
+    /// constituents).
+    pub fn interact_within(&self) -> bool {
+        self.interact_within
+    }
+
+    /// The slots of every pair of constituents of one body, body by body.
+    pub(crate) fn pairs_within<'a>(
+        &'a self,
+        slot_of: &'a [u32],
+    ) -> impl Iterator<Item = (usize, usize)> + 'a {
+        (0..self.len()).flat_map(move |k| {
+            let ids = self.constituents(k);
+            (0..ids.len()).flat_map(move |a| {
+                (a + 1..ids.len()).map(move |b| {
+                    (
+                        slot_of[ids[a] as usize] as usize,
+                        slot_of[ids[b] as usize] as usize,
+                    )
+                })
+            })
+        })
     }
 
     /// The shape of body `k`.

@@ -133,6 +133,8 @@ pub struct Checkpoint<S: Space, F, T, I, B = HarmonicTether> {
     pub coupling: Coupling,
     /// The bodies' mass and inertia as multiples of their constituents'.
     pub body_mass_scale: f64,
+    /// Whether the constituents of one body interact with each other.
+    pub interactions_within_bodies: bool,
 }
 
 /// A version 1 checkpoint: the state before bodies existed.
@@ -379,6 +381,7 @@ impl<S: Space, F, T, I, B: Default> Checkpoint<S, F, T, I, B> {
             tether: B::default(),
             coupling: Coupling::default(),
             body_mass_scale: 1.0,
+            interactions_within_bodies: true,
         }
     }
 }
@@ -416,6 +419,7 @@ impl<S: Space, F: Clone, T: Clone, I: Clone, B: Clone> Simulation<S, F, T, I, B>
             tether: self.tether.clone(),
             coupling: self.bodies.coupling(),
             body_mass_scale: self.bodies.mass_scale(),
+            interactions_within_bodies: self.bodies.interact_within(),
         }
     }
 
@@ -476,6 +480,7 @@ impl<S: Space, F, T, I, B> SimulationBuilder<S, F, T, I, B> {
             bodies: Some(checkpoint.bodies),
             coupling: checkpoint.coupling,
             body_mass_scale: checkpoint.body_mass_scale,
+            interactions_within_bodies: checkpoint.interactions_within_bodies,
             body_forces: Some((checkpoint.body_forces, checkpoint.body_torques)),
             ..Settings::new(checkpoint.periodic_box)
         };

@@ -142,6 +142,8 @@ struct Settings<S: Space> {
     coupling: Coupling,
     /// The body masses and inertia as multiples of their constituents'.
     body_mass_scale: f64,
+    /// Whether the constituents of one body interact with each other.
+    interactions_within_bodies: bool,
     /// The bodies' forces and torques carried into the first step (a checkpoint's).
     body_forces: Option<BodyForces<S>>,
 }
@@ -162,6 +164,7 @@ impl<S: Space> Settings<S> {
             bodies: None,
             coupling: Coupling::Paper,
             body_mass_scale: 1.0,
+            interactions_within_bodies: true,
             body_forces: None,
         }
     }
@@ -177,6 +180,14 @@ fn one() -> f64 {
 
 fn is_one(value: &f64) -> bool {
     *value == 1.0
+}
+
+fn yes() -> bool {
+    true
+}
+
+fn is_true(value: &bool) -> bool {
+    *value
 }
 
 /// The serde form of a builder, as loaded: the settings that are data (not the resumed step
@@ -215,6 +226,8 @@ struct BuilderData<S: Space, F, T, I, B> {
     coupling: Coupling,
     #[serde(default = "one")]
     body_mass_scale: f64,
+    #[serde(default = "yes")]
+    interactions_within_bodies: bool,
 }
 
 /// [`BuilderData`] borrowed from a builder, to save it without copying.
@@ -244,6 +257,8 @@ struct BuilderDataRef<'a, S: Space, F, T, I, B> {
     coupling: Coupling,
     #[serde(skip_serializing_if = "is_one")]
     body_mass_scale: f64,
+    #[serde(skip_serializing_if = "is_true")]
+    interactions_within_bodies: bool,
 }
 
 impl<S: Space, F: Serialize, T: Serialize, I: Serialize, B: Serialize> Serialize
@@ -266,6 +281,7 @@ impl<S: Space, F: Serialize, T: Serialize, I: Serialize, B: Serialize> Serialize
             tether: settings.bodies.as_ref().map(|_| &self.tether),
             coupling: settings.coupling,
             body_mass_scale: settings.body_mass_scale,
+            interactions_within_bodies: settings.interactions_within_bodies,
         }
         .serialize(serializer)
     }
@@ -290,6 +306,7 @@ where
         settings.bodies = data.bodies;
         settings.coupling = data.coupling;
         settings.body_mass_scale = data.body_mass_scale;
+        settings.interactions_within_bodies = data.interactions_within_bodies;
         Ok(Self {
             settings,
             force: data.force,
@@ -380,6 +397,14 @@ impl<S: Space, F, T, I, B> SimulationBuilder<S, F, T, I, B> {
         self
     }
 
+    /// Whether the constituents of one body interact with each other (default: yes, as eq 20
+    /// sums over every `j != i`). Without, their pair forces are left out exactly, bit for bit
+    /// as if the pair loop had skipped them, and so is their pair energy.
+    pub fn interactions_within_bodies(mut self, interact: bool) -> Self {
+        self.settings.interactions_within_bodies = interact;
+        self
+    }
+
     /// The number of threads (default: all of rayon's global pool, which honours
     /// `RAYON_NUM_THREADS`). The trajectory is bit-identical at any thread count.
     ///
@@ -453,6 +478,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
             bodies,
             coupling,
             body_mass_scale,
+            interactions_within_bodies,
             body_forces,
         } = self.settings;
         let dt = positive("time step dt", dt.ok_or(Error::Missing("time step"))?)?;
@@ -500,6 +526,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
             |id| masses[species_of_id[id as usize] as usize],
             positive("body mass scale", body_mass_scale)?,
             coupling,
+            interactions_within_bodies,
         )?;
         check_spring_time_step(&bodies, &self.tether, &masses, &species_of_id, dt)?;
         let mut particles = Particles::from_set(set);
@@ -976,20 +1003,22 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
         } else {
             &p.velocities
         };
-        pair_loop::evaluate::<S, F, T, VIRIAL>(
+        let inputs = PairInputs {
+            positions: &p.positions,
+            velocities,
+            ids: &p.ids,
+            species: &p.species,
+        };
+        let interactions = Interactions {
+            force: &self.force,
+            thermostat: &self.thermostat,
+            noise: self.noise.at_step(self.step, self.dt),
+        };
+        let mut virial = pair_loop::evaluate::<S, F, T, VIRIAL>(
             &self.periodic_box,
             &self.neighbors,
-            PairInputs {
-                positions: &p.positions,
-                velocities,
-                ids: &p.ids,
-                species: &p.species,
-            },
-            Interactions {
-                force: &self.force,
-                thermostat: &self.thermostat,
-                noise: self.noise.at_step(self.step, self.dt),
-            },
+            &inputs,
+            &interactions,
             &mut self.force_work,
             &self.threads,
             &mut p.forces,
@@ -998,7 +1027,18 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
             step: self.step,
             id: p.ids[slot],
             what: "felt a pair force that is not finite or beyond 2^16 force units",
-        })
+        })?;
+        if !self.bodies.interact_within() {
+            pair_loop::subtract_pairs::<S, F, T, VIRIAL>(
+                &self.periodic_box,
+                &inputs,
+                &interactions,
+                self.bodies.pairs_within(&p.slot_of_id),
+                &mut p.forces,
+                &mut virial,
+            );
+        }
+        Ok(virial)
     }
 
     fn pressure_tensor_from(&self, virial: PairVirial<S>) -> PressureTensor<S> {
@@ -1069,12 +1109,18 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
     pub fn pair_energy(&self) -> f64 {
         let p = &self.particles;
         let cutoff = self.force.cutoff();
+        let b = &self.bodies;
+        let same_body = |i: usize, j: usize| {
+            !b.interact_within()
+                && b.body_of(p.ids[i])
+                    .is_some_and(|k| b.body_of(p.ids[j]) == Some(k))
+        };
         let mut energy = 0.0;
         for i in 0..p.len() {
             self.neighbors.for_each_candidate(i, |j| {
                 let d = self.periodic_box.separation(p.positions[i], p.positions[j]);
                 let r = S::dot(d, d).sqrt();
-                if r < cutoff {
+                if r < cutoff && !same_body(i, j) {
                     energy += self.force.energy(p.species[i], p.species[j], r);
                 }
             });
