@@ -1,6 +1,6 @@
 //! Observables: temperature and energies (methods of [`Simulation`](crate::Simulation)), the
-//! pressure tensor, the radial distribution function, the mean squared displacement, and time
-//! averages with error bars.
+//! pressure tensor, the radial distribution function, the mean squared displacement, time
+//! averages with error bars, and the conservative force field around a colloid.
 //!
 //! | observable | type |
 //! |---|---|
@@ -8,12 +8,15 @@
 //! | radial distribution function `g(q)` (eq 39) | [`RadialDistribution`] |
 //! | mean squared displacement, self-diffusion | [`MeanSquaredDisplacement`] |
 //! | mean and block-averaged standard error of a time series | [`TimeSeries`], [`BlockAverage`] |
+//! | conservative force field of one colloid (figure 12) | [`conservative_force_field`], [`radial_force_profile`] |
 
+mod force_field;
 mod msd;
 mod rdf;
 mod stats;
 mod stress;
 
+pub use force_field::{RadialForce, conservative_force_field, radial_force_profile};
 pub use msd::MeanSquaredDisplacement;
 pub use rdf::RadialDistribution;
 pub use stats::{BlockAverage, BlockLevel, MIN_BLOCKS, TimeSeries};
