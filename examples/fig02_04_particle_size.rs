@@ -109,6 +109,7 @@ fn panel(sweep: &Sweep, y_label: &str, label: &str, points: Vec<(f64, f64)>) -> 
         legend_position: SeriesLabelPosition::UpperRight,
         series: vec![Series {
             label: label.to_string(),
+            line: true,
             dashed: label.starts_with("a_eff"),
             markers: false,
             points,

@@ -436,6 +436,7 @@ fn plot(points: &[Point], path: &Path) -> Result<(), String> {
             Series {
                 label,
                 points,
+                line: true,
                 dashed: copies > 1,
                 markers: copies == 1,
             }

@@ -1,4 +1,5 @@
-//! The one line plot of the examples: curves with a legend, written as PNG or SVG.
+//! The one plot of the examples: curves (or scatter points) with a legend, written as PNG or
+//! SVG.
 //!
 //! Text is drawn with DejaVu Sans from the `dejavu` crate through plotters' `ab_glyph` feature,
 //! and the PNG is encoded by the pure-Rust `image` crate, so plotting needs no system library
@@ -31,17 +32,24 @@ const COLORS: [RGBColor; 10] = [
     RGBColor(23, 190, 207),
 ];
 
-/// One curve.
+/// One curve, or with `line: false` a set of points (a scatter plot).
 pub struct Series {
     /// The legend entry.
     pub label: String,
     /// `(x, y)` in data units, in drawing order.
     pub points: Vec<(f64, f64)>,
+    /// Join the points with a line; without one each point is a large dot and the legend
+    /// shows a dot (`dashed` and `markers` are then ignored).
+    pub line: bool,
     /// A dashed instead of a solid line.
     pub dashed: bool,
-    /// A dot at every point.
+    /// A dot at every point of the line.
     pub markers: bool,
 }
+
+/// The radius in pixels of the dot at each point of a line (`markers`) and of a scatter point.
+const MARKER_RADIUS: u32 = 3;
+const SCATTER_RADIUS: u32 = 6;
 
 /// A figure: a title over one or more panels side by side.
 pub struct Figure {
@@ -131,6 +139,15 @@ impl Panel {
         mesh.draw().map_err(|e| text(&e))?;
         for (i, series) in self.series.iter().enumerate() {
             let color = COLORS[i % COLORS.len()];
+            if !series.line {
+                let dot = move |p| Circle::new(p, SCATTER_RADIUS, color.filled());
+                chart
+                    .draw_series(series.points.iter().map(|&p| dot(p)))
+                    .map_err(|e| text(&e))?
+                    .label(series.label.as_str())
+                    .legend(move |(x, y)| Circle::new((x + 10, y), SCATTER_RADIUS, color.filled()));
+                continue;
+            }
             let style = color.stroke_width(2);
             let line = series.points.iter().copied();
             let drawn = if series.dashed {
@@ -150,7 +167,7 @@ impl Panel {
                         series
                             .points
                             .iter()
-                            .map(|&p| Circle::new(p, 3, color.filled())),
+                            .map(|&p| Circle::new(p, MARKER_RADIUS, color.filled())),
                     )
                     .map_err(|e| text(&e))?;
             }

@@ -359,6 +359,7 @@ pub fn run(sweep: &Sweep, args: &RunArgs) -> Result<(), String> {
                 .copied()
                 .zip(curve.g.iter().copied())
                 .collect(),
+            line: true,
             dashed: false,
             markers: false,
         });
