@@ -1,12 +1,14 @@
-//! The trends of the paper's figures 2-7, asserted on the analytic formulas and on small seeded
-//! runs of its 2D solvent (sigma = 3, s = 1/2, a from water's compressibility, eq 30).
+//! The trends of the paper's figures 2-7 and 12, asserted on the analytic formulas, on small
+//! seeded runs of its 2D solvent (sigma = 3, s = 1/2, a from water's compressibility, eq 30) and
+//! on the conservative force field of its colloidal discs.
 //!
 //! The simulated tests measure `g` at small separation, the pooled RDF of the pairs closer than
 //! `0.1 rc`, once per sample, and take its mean and the standard error of 16 block means; each
 //! asserts a difference (or its absence) with a margin of several combined standard errors,
 //! derived in the test's comment from runs with three seeds.
 
-use dpd::observe::{RadialDistribution, TimeSeries};
+use dpd::body::BodyShape;
+use dpd::observe::{RadialDistribution, TimeSeries, radial_force_profile};
 use dpd::params::{self, WATER_COMPRESSIBILITY};
 use dpd::prelude::*;
 
@@ -200,5 +202,38 @@ fn repulsion_matches_the_papers_constants() {
         );
         let exact_3d = params::repulsion_from_compressibility::<D3>(n, rc, kt, 15.9835).unwrap();
         assert!((exact_3d * scale * rc - 71.54).abs() <= 0.005);
+    }
+}
+
+/// Figure 12: the conservative force field of the n = 9 discs (a = 57.23 / 9, rc = 1) grows
+/// with the number of constituents, along a rim site and between two, at every r where more
+/// than the nearest sites still reach (r < 0.99; beyond, the curves meet and vanish).
+#[test]
+fn force_field_grows_with_constituents() {
+    let force = SoftRepulsion::new(57.23 / 9.0, 1.0).unwrap();
+    let radii: Vec<f64> = (1..=396).map(|k| k as f64 / 400.0).collect();
+    for between in [false, true] {
+        let fields: Vec<Vec<f64>> = [4, 5, 6]
+            .map(|p| {
+                let shape = BodyShape::<D2>::paper_disc(p, 9.0).unwrap();
+                let turn = if between { 0.5 } else { 0.0 };
+                let angle = turn * std::f64::consts::TAU / (p - 1) as f64;
+                let e = glam::DVec2::from_angle(angle);
+                radial_force_profile(&shape, 0.0, &force, 0, 0, e, &radii)
+                    .unwrap()
+                    .iter()
+                    .map(|f| f.magnitude)
+                    .collect()
+            })
+            .into();
+        for (k, &r) in radii.iter().enumerate() {
+            assert!(
+                fields[0][k] < fields[1][k] && fields[1][k] < fields[2][k],
+                "between={between} r={r}: {} {} {}",
+                fields[0][k],
+                fields[1][k],
+                fields[2][k]
+            );
+        }
     }
 }
