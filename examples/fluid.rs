@@ -49,12 +49,15 @@ use dpd::observe::{PressureTensor, RadialDistribution};
 use dpd::params;
 use dpd::prelude::*;
 use dpd::simulation::Checkpoint;
-use dpd::simulation::{Needs, Observer, every, observe_fn};
-use indicatif::{ProgressBar, ProgressFinish, ProgressState, ProgressStyle};
+use dpd::simulation::{every, observe_fn};
+use runs::{Timed, finish, progress_bar, same_system};
 use std::io::BufWriter;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
+
+#[path = "common/runs.rs"]
+mod runs;
 
 /// The RDF bin width (DPD length units), that of the paper's figures.
 const RDF_BIN_WIDTH: f64 = 0.01;
@@ -205,75 +208,13 @@ fn starting_point<S: Space>(args: &Args, a: f64) -> Result<(Fluid<S>, u64), Stri
         ("time step", checkpoint.time_step != args.system.dt),
         ("seed", checkpoint.seed != args.system.seed),
     ];
-    if let Some((what, _)) = differences.iter().find(|(_, differs)| *differs) {
-        return Err(format!(
-            "{}: the checkpoint's {what} is not the one the flags give; resume with the flags \
-             of the run that wrote it",
-            path.display()
-        ));
-    }
+    same_system(path, &differences)?;
     eprintln!(
         "resuming from step {} of {}",
         checkpoint.step,
         path.display()
     );
     Ok((SimulationBuilder::from_checkpoint(checkpoint), 0))
-}
-
-/// An observer whose time is measured, to leave it out of the throughput.
-struct Timed<O> {
-    observer: O,
-    elapsed: Duration,
-}
-
-impl<O> Timed<O> {
-    fn new(observer: O) -> Self {
-        Self {
-            observer,
-            elapsed: Duration::ZERO,
-        }
-    }
-}
-
-impl<S: Space, F, T, I, O: Observer<S, F, T, I>> Observer<S, F, T, I> for Timed<O> {
-    fn needs(&self, step: u64) -> Needs {
-        self.observer.needs(step)
-    }
-
-    fn observe(
-        &mut self,
-        sim: &Simulation<S, F, T, I>,
-        pressure: Option<&PressureTensor<S>>,
-    ) -> Result<(), Error> {
-        let start = Instant::now();
-        let result = self.observer.observe(sim, pressure);
-        self.elapsed += start.elapsed();
-        result
-    }
-
-    fn flush(&mut self) -> Result<(), Error> {
-        let start = Instant::now();
-        let result = self.observer.flush();
-        self.elapsed += start.elapsed();
-        result
-    }
-}
-
-/// A progress bar over `steps` steps on stderr (drawn only when stderr is a terminal), cleared
-/// when it is dropped, also on an error.
-fn progress_bar(steps: u64) -> ProgressBar {
-    let bar = ProgressBar::new(steps).with_finish(ProgressFinish::AndClear);
-    let style = ProgressStyle::with_template("{msg:13} [{bar:25}] {pos}/{len}, {rate}, {eta} left")
-        .expect("a valid template")
-        .with_key(
-            "rate",
-            |state: &ProgressState, out: &mut dyn std::fmt::Write| {
-                write!(out, "{:.0} steps/s", state.per_sec()).unwrap_or_default()
-            },
-        )
-        .progress_chars("=> ");
-    bar.set_style(style);
-    bar
 }
 
 /// The arguments with the system of `--config` in place of the flags', after writing
@@ -302,16 +243,7 @@ fn main() -> ExitCode {
         3 => run::<D3>(&args),
         dim => Err(format!("dim must be 2 or 3, got {dim}")),
     });
-    match result {
-        Ok(summary) => {
-            println!("{summary}");
-            ExitCode::SUCCESS
-        }
-        Err(message) => {
-            eprintln!("error: {message}");
-            ExitCode::FAILURE
-        }
-    }
+    finish(result)
 }
 
 fn run<S: Space>(args: &Args) -> Result<String, String> {
