@@ -4,10 +4,14 @@
 //! step, time) by exact equality, in 2D and 3D. Exactness is the claim (shortest round-trip
 //! decimals), so there is no tolerance. Also: a truncated or corrupt file is an
 //! `Error::FileFormat` naming the line, and a configuration read back starts a simulation.
+//! A suspension's frames carry the molecule id of every particle (0 for the solvent, `k + 1`
+//! for body `k`: XYZ `molecule:I:1`, LAMMPS `mol`) and read back bit for bit with it, in 2D
+//! and 3D; a solvent-only run writes no such column.
 
 mod common;
 
 use dpd::Error;
+use dpd::body::{BodyShape, Suspension};
 use dpd::io::{Frame, LammpsDumpReader, LammpsDumpWriter, SpeciesNames, XyzReader, XyzWriter};
 use dpd::prelude::*;
 use dpd::simulation::every;
@@ -307,4 +311,247 @@ fn a_truncated_or_foreign_lammps_dump_is_a_file_format_error_naming_the_line() {
         })
     ));
     assert!(matches!(XyzWriter::create(&missing), Err(Error::Io { .. })));
+}
+
+// colloids
+// ---------------------------------------------------------------------------------------------
+
+type Colloids<S> = Simulation<S, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet>;
+
+/// A small suspension at density 3: three 4-site discs in a 6 x 6 box (108 particles) in 2D,
+/// two 7-site octahedra in a 4 x 4 x 4 box (192 particles) in 3D.
+fn suspension<S: Space>(shape: BodyShape<S>, edge: f64, colloids: usize) -> Colloids<S> {
+    let b = PeriodicBox::<S>::cubic(edge).expect("box");
+    let s = Suspension::builder(b, shape, 3.0)
+        .colloids(colloids)
+        .cutoff(1.0)
+        .seed(4)
+        .build()
+        .expect("suspension");
+    Simulation::builder(b)
+        .particles(s.particles)
+        .bodies(s.bodies)
+        .pair_force(SoftRepulsion::new(25.0, 1.0).expect("force"))
+        .thermostat(common::groot_warren_thermostat(0.5))
+        .time_step(0.01)
+        .seed(9)
+        .build()
+        .expect("simulation")
+}
+
+fn discs() -> Colloids<D2> {
+    suspension(BodyShape::paper_disc(4, 3.0).expect("disc"), 6.0, 3)
+}
+
+fn octahedra() -> Colloids<D3> {
+    suspension(
+        BodyShape::octahedron(0.3, true).expect("octahedron"),
+        4.0,
+        2,
+    )
+}
+
+/// Frames every 5 steps over 15 steps with both writers read back exactly, molecule ids
+/// included, and the molecule ids say what `Bodies::body_of` says.
+fn colloid_round_trip<S: Space>(mut sim: Colloids<S>) {
+    let (xyz_path, dump_path) = (
+        temp_path(&format!("colloids-{}d.xyz", S::DIM)),
+        temp_path(&format!("colloids-{}d.dump", S::DIM)),
+    );
+    let mut expected = Vec::new();
+    let mut writers = (
+        every(5, XyzWriter::create(&xyz_path).expect("xyz")).expect("every"),
+        every(5, LammpsDumpWriter::create(&dump_path).expect("dump")).expect("every"),
+    );
+    for _ in 0..3 {
+        sim.run_observed(5, &mut writers).expect("run");
+        expected.push(Frame::of(&sim));
+    }
+    drop(writers);
+    assert!(
+        sim.particles().ids().windows(2).any(|w| w[0] > w[1]),
+        "cell order differs from id order"
+    );
+    let xyz: Vec<Frame<S>> = XyzReader::open(&xyz_path)
+        .expect("open")
+        .collect::<Result<_, _>>()
+        .expect("xyz frames");
+    let dump: Vec<Frame<S>> = LammpsDumpReader::open(&dump_path)
+        .expect("open")
+        .collect::<Result<_, _>>()
+        .expect("dump frames");
+    assert_eq!(xyz, expected, "XYZ round trip with bodies, {}D", S::DIM);
+    assert_eq!(
+        dump,
+        expected,
+        "LAMMPS dump round trip with bodies, {}D",
+        S::DIM
+    );
+    let bodies = sim.bodies();
+    let n = sim.particles().len();
+    let molecules = xyz[2].molecules.as_deref().expect("molecule ids");
+    assert_eq!(molecules.len(), n);
+    for id in 0..n as u32 {
+        assert_eq!(xyz[2].body_of(id), bodies.body_of(id), "particle {id}");
+        let molecule = bodies.body_of(id).map_or(0, |k| k as u32 + 1);
+        assert_eq!(molecules[id as usize], molecule, "particle {id}");
+    }
+    for k in 0..bodies.len() {
+        for &id in bodies.constituents(k) {
+            assert_eq!(molecules[id as usize], k as u32 + 1);
+        }
+    }
+    let constituents: usize = (0..bodies.len())
+        .map(|k| bodies.constituents(k).len())
+        .sum();
+    assert_eq!(
+        molecules.iter().filter(|&&m| m == 0).count(),
+        n - constituents
+    );
+    // Exact: every position and velocity bit pattern agrees.
+    let bits = |f: &Frame<S>| {
+        let p = &f.particles;
+        p.positions
+            .iter()
+            .chain(&p.velocities)
+            .flat_map(|v| (0..S::DIM).map(move |axis| v[axis].to_bits()))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(bits(&xyz[2]), bits(&expected[2]));
+    assert_eq!(bits(&dump[2]), bits(&expected[2]));
+    for path in [xyz_path, dump_path] {
+        std::fs::remove_file(path).ok();
+    }
+}
+
+#[test]
+fn colloid_frames_read_back_bit_for_bit_with_molecule_ids_in_2d() {
+    colloid_round_trip(discs());
+}
+
+#[test]
+fn colloid_frames_read_back_bit_for_bit_with_molecule_ids_in_3d() {
+    colloid_round_trip(octahedra());
+}
+
+#[test]
+fn molecule_columns_are_what_ovito_expects_and_only_with_bodies() {
+    let sim = discs();
+    let mut out = XyzWriter::new(Vec::new(), "memory");
+    out.write_simulation(&sim).expect("write");
+    let text = String::from_utf8(out.into_inner().expect("flush")).expect("utf-8");
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(
+        lines[1],
+        "Lattice=\"6.0 0.0 0.0 0.0 6.0 0.0 0.0 0.0 1.0\" \
+         Properties=species:S:1:pos:R:3:velo:R:3:id:I:1:Z:I:1:molecule:I:1 \
+         Time=0.0 Step=0 pbc=\"T T F\""
+    );
+    // Particle 0 is body 0's centre (molecule 1); particle 107 is solvent (molecule 0).
+    assert!(
+        lines[2].starts_with("A ") && lines[2].ends_with(" 0 1 1"),
+        "{}",
+        lines[2]
+    );
+    assert!(lines[109].ends_with(" 107 1 0"), "{}", lines[109]);
+    // Custom names: no Z column, the molecule column still last.
+    let mut named = XyzWriter::new(Vec::new(), "memory")
+        .with_species_names(SpeciesNames::new(["W"]).expect("names"));
+    named.write_simulation(&sim).expect("write");
+    let named = String::from_utf8(named.into_inner().expect("flush")).expect("utf-8");
+    assert!(named.contains("Properties=species:S:1:pos:R:3:velo:R:3:id:I:1:molecule:I:1 "));
+    assert!(named.lines().nth(6).expect("row").ends_with(" 4 2"));
+
+    let mut out = LammpsDumpWriter::new(Vec::new(), "memory");
+    out.write_simulation(&sim).expect("write");
+    let text = String::from_utf8(out.into_inner().expect("flush")).expect("utf-8");
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[10], "ITEM: ATOMS id mol type x y z vx vy vz");
+    assert!(lines[11].starts_with("1 1 1 "), "{}", lines[11]);
+    assert!(lines[15].starts_with("5 2 1 "), "{}", lines[15]);
+    assert!(lines[118].starts_with("108 0 1 "), "{}", lines[118]);
+
+    // Without bodies: no column, and the frame has no molecule ids.
+    let fluid = fluid::<D2>(6.0);
+    let frame = Frame::of(&fluid);
+    assert_eq!(frame.molecules, None);
+    assert_eq!(frame.body_of(0), None);
+    let mut out = LammpsDumpWriter::new(Vec::new(), "memory");
+    out.write(&frame).expect("write");
+    let text = String::from_utf8(out.into_inner().expect("flush")).expect("utf-8");
+    assert!(text.contains("ITEM: ATOMS id type x y z vx vy vz\n"));
+    let back = LammpsDumpReader::<D2, _>::new(text.as_bytes(), "memory")
+        .read_frame()
+        .expect("read")
+        .expect("a frame");
+    assert_eq!(back, frame);
+}
+
+#[test]
+fn a_frame_with_molecule_ids_writes_them_and_must_have_one_per_particle() {
+    let mut frame = Frame::of(&fluid::<D3>(4.0));
+    let n = frame.particles.len();
+    frame.molecules = Some((0..n as u32).map(|id| id % 3).collect());
+    let mut out = XyzWriter::new(Vec::new(), "memory");
+    out.write(&frame).expect("write");
+    let bytes = out.into_inner().expect("flush");
+    let back = XyzReader::<D3, _>::new(bytes.as_slice(), "memory")
+        .read_frame()
+        .expect("read")
+        .expect("a frame");
+    assert_eq!(back, frame);
+    assert_eq!(
+        (back.body_of(0), back.body_of(1), back.body_of(5)),
+        (None, Some(0), Some(1))
+    );
+    assert_eq!(back.body_of(n as u32), None);
+    frame.molecules = Some(vec![0; n - 1]);
+    for result in [
+        XyzWriter::new(Vec::new(), "memory").write(&frame),
+        LammpsDumpWriter::new(Vec::new(), "memory").write(&frame),
+    ] {
+        assert!(
+            matches!(
+                result,
+                Err(Error::LengthMismatch { got, expected, .. }) if got == n - 1 && expected == n
+            ),
+            "{result:?}"
+        );
+    }
+}
+
+#[test]
+fn foreign_molecule_columns_are_read_in_id_order_and_bad_ones_refused() {
+    // Another program's XYZ: a molecule column before pos, rows out of id order.
+    let text = "2\nLattice=\"4.0 0.0 0.0 0.0 4.0 0.0 0.0 0.0 4.0\" \
+                Properties=id:I:1:molecule:I:1:species:S:1:pos:R:3\n\
+                1 7 A 1.0 1.0 1.0\n0 0 A 2.0 2.0 2.0\n";
+    let frame = XyzReader::<D3, _>::new(text.as_bytes(), "other.xyz")
+        .read_frame()
+        .expect("read")
+        .expect("a frame");
+    assert_eq!(frame.molecules, Some(vec![0, 7]));
+    assert_eq!(frame.body_of(1), Some(6));
+    assert!(
+        xyz_error(&text.replace(" 7 A", " -1 A"))
+            .starts_with("line 3: cannot read a molecule id from '-1'")
+    );
+    assert!(xyz_error(&text.replace("molecule:I:1", "molecule:R:1")).contains("molecule:R:1"));
+    // A LAMMPS dump with mol last, rows out of order.
+    let dump = "ITEM: TIMESTEP\n3\nITEM: NUMBER OF ATOMS\n2\nITEM: BOX BOUNDS pp pp pp\n\
+                0 4\n0 4\n0 4\nITEM: ATOMS id type x y z mol\n2 1 1 1 1 0\n1 1 2 2 2 5\n";
+    let frame = LammpsDumpReader::<D3, _>::new(dump.as_bytes(), "other.dump")
+        .read_frame()
+        .expect("read")
+        .expect("a frame");
+    assert_eq!(frame.molecules, Some(vec![5, 0]));
+    let error = LammpsDumpReader::<D3, _>::new(dump.replace(" 5\n", " x\n").as_bytes(), "m.dump")
+        .read_frame()
+        .unwrap_err();
+    assert!(
+        error
+            .to_string()
+            .contains("line 11: cannot read a molecule id from 'x'"),
+        "{error}"
+    );
 }

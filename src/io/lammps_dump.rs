@@ -21,6 +21,19 @@
 //! species plus one. Rows are in id order. A 2D box is written as LAMMPS writes its 2D boxes:
 //! `z` bounds `-0.5 0.5` and zero `z` and `vz` columns. A sheared box will use the tilted form
 //! `ITEM: BOX BOUNDS xy xz yz pp pp pp` with a tilt factor after each pair of bounds.
+//!
+//! A run with rigid bodies writes, as `dump custom ... id mol type x y z vx vy vz` does, the
+//! molecule id after the id: `mol` is 0 for a solvent particle and `k + 1` for a constituent of
+//! body `k`, the LAMMPS convention, and OVITO reads it as its `Molecule Identifier` property:
+//!
+//! ```text
+//! ITEM: ATOMS id mol type x y z vx vy vz
+//! 1 1 1 1.25 3.5 0.0 -0.6 1.25 0.0
+//! ...
+//! ```
+//!
+//! A run without bodies writes no `mol` column. See [the module docs of `io`](super#colloids)
+//! for an example.
 
 use super::{FrameOutput, FrameText, IdOrderedRows, Lines, Rows, vector};
 use crate::boundary::PeriodicBox;
@@ -119,13 +132,17 @@ impl FrameText for DumpText {
         } else {
             writeln!(out, "{:?} {:?}", SLAB_2D.0, SLAB_2D.1)?;
         }
-        writeln!(out, "ITEM: ATOMS id type x y z vx vy vz")?;
+        let mol = if rows.has_molecules() { " mol" } else { "" };
+        writeln!(out, "ITEM: ATOMS id{mol} type x y z vx vy vz")?;
         for (id, species, r, v) in rows.iter() {
             let z = |u: S::Vector| if S::DIM == 3 { u[2] } else { 0.0 };
+            write!(out, "{}", u64::from(id) + 1)?;
+            if let Some(molecule) = rows.molecule(id) {
+                write!(out, " {molecule}")?;
+            }
             writeln!(
                 out,
-                "{} {} {:?} {:?} {:?} {:?} {:?} {:?}",
-                u64::from(id) + 1,
+                " {} {:?} {:?} {:?} {:?} {:?} {:?}",
                 u64::from(species) + 1,
                 r[0],
                 r[1],
@@ -158,7 +175,8 @@ impl<S: Space, F, T, I, B, W: Write> Observer<S, F, T, I, B> for LammpsDumpWrite
 ///
 /// It reads what [`LammpsDumpWriter`] writes and the `dump custom` files of LAMMPS with
 /// orthogonal periodic boxes (`pp`): the columns `id`, `type`, `x`, `y` (and `z` in 3D) are
-/// required, `vx vy vz` read when present (zero otherwise), other columns skipped, rows in any
+/// required, `vx vy vz` read when present (zero otherwise), `mol` read into
+/// [`Frame::molecules`] when present (`None` otherwise), other columns skipped, rows in any
 /// order; ids must be `1..=N`. `ITEM: TIME` is optional (time 0 without it); `ITEM: UNITS` is
 /// skipped. Positions are taken relative to the lower box bounds. A 2D frame must have zero
 /// `z` and `vz`.
@@ -235,9 +253,10 @@ impl<S: Space, R: BufRead> LammpsDumpReader<S, R> {
             column("z")
         };
         let velocity_at = [column("vx"), column("vy"), column("vz")];
+        let molecule_at = column("mol");
         position_at[2] = z_at.unwrap_or(usize::MAX);
         let width = names.len();
-        let mut rows = IdOrderedRows::<S>::new(count);
+        let mut rows = IdOrderedRows::<S>::new(count, molecule_at.is_some());
         for row in 0..count {
             let line = self
                 .lines
@@ -266,13 +285,19 @@ impl<S: Space, R: BufRead> LammpsDumpReader<S, R> {
             };
             let position = vector::<S>(&line, position, "position")?;
             let velocity = vector::<S>(&line, velocity, "velocity")?;
-            rows.insert(&line, (id, species, position, velocity))?;
+            let molecule = match molecule_at {
+                Some(at) => Some(line.parse(fields[at], "a molecule id")?),
+                None => None,
+            };
+            rows.insert(&line, (id, species, position, velocity), molecule)?;
         }
+        let (particles, molecules) = rows.finish();
         Ok(Some(Frame {
             step,
             time,
             periodic_box,
-            particles: rows.finish(),
+            particles,
+            molecules,
         }))
     }
 

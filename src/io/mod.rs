@@ -6,6 +6,9 @@
 //! | LAMMPS text dump ([`lammps_dump`]; OVITO, VMD) | [`LammpsDumpWriter`] | [`LammpsDumpReader`] |
 //! | thermo log: step, time, `kT`, pressure tensor, energies (CSV) | [`ThermoLog`] | pandas, numpy |
 //!
+//! With rigid bodies, both trajectories also say which body each particle belongs to (see
+//! [Colloids](#colloids)).
+//!
 //! Every writer is also an [`Observer`](crate::simulation::Observer), so that
 //! [`Simulation::run_observed`] writes it on the steps [`every`](crate::simulation::every)
 //! selects. Trajectories are written in particle-id order whatever the engine's internal
@@ -42,6 +45,56 @@
 //! # std::fs::remove_file(&path).ok();
 //! # Ok::<(), dpd::Error>(())
 //! ```
+//!
+//! # Colloids
+//!
+//! For a simulation with rigid bodies ([`crate::body`]), both trajectory formats have one more
+//! per-particle column, the *molecule id*: 0 for a solvent particle, `k + 1` for a constituent
+//! of body `k` (the LAMMPS convention, in which molecule 0 is no molecule). It is the column
+//! `molecule:I:1` at the end of the extended XYZ `Properties` and the column `mol` after `id`
+//! in a LAMMPS dump; OVITO reads both as its `Molecule Identifier` property (colour by it,
+//! select a colloid with `MoleculeIdentifier == 3`), ASE gives the XYZ column as the integer
+//! array `molecule`. A solvent-only run writes neither column, so its files are exactly what
+//! they were before bodies existed. The readers read the column when it is there and give it
+//! back as [`Frame::molecules`] in id order ([`Frame::body_of`] turns it back into body
+//! indices):
+//!
+//! ```
+//! use dpd::body::{BodyShape, Suspension};
+//! use dpd::io::{Frame, LammpsDumpReader, LammpsDumpWriter, XyzReader, XyzWriter};
+//! use dpd::prelude::*;
+//! let b = PeriodicBox::<D2>::cubic(6.0)?;
+//! let disc = BodyShape::<D2>::paper_disc(4, 3.0)?;
+//! let suspension = Suspension::builder(b, disc, 3.0).colloids(3).cutoff(1.0).seed(2).build()?;
+//! let mut sim = Simulation::builder(b)
+//!     .particles(suspension.particles)
+//!     .bodies(suspension.bodies)
+//!     .pair_force(SoftRepulsion::new(25.0, 1.0)?)
+//!     .thermostat(DpdThermostat::from_gamma_and_temperature(4.5, 1.0, 1.0, PowerLaw::new(0.5)?)?)
+//!     .time_step(0.01)
+//!     .build()?;
+//! sim.run(10)?;
+//! let mut xyz = XyzWriter::new(Vec::new(), "memory");
+//! xyz.write_simulation(&sim)?;
+//! let xyz = xyz.into_inner()?;
+//! let text = std::str::from_utf8(&xyz).unwrap();
+//! assert!(text.contains("Properties=species:S:1:pos:R:3:velo:R:3:id:I:1:Z:I:1:molecule:I:1 "));
+//! let mut dump = LammpsDumpWriter::new(Vec::new(), "memory");
+//! dump.write_simulation(&sim)?;
+//! let dump = dump.into_inner()?;
+//! assert!(std::str::from_utf8(&dump).unwrap().contains("ITEM: ATOMS id mol type x y"));
+//!
+//! let frame = XyzReader::<D2, _>::new(xyz.as_slice(), "memory").read_frame()?.unwrap();
+//! assert_eq!(frame, Frame::of(&sim));
+//! let molecules = frame.molecules.as_deref().unwrap();
+//! // Body 1's constituents are particles 4..8 (molecule 2); the solvent follows (molecule 0).
+//! assert_eq!(molecules[..9], [1, 1, 1, 1, 2, 2, 2, 2, 3]);
+//! assert_eq!(molecules[12..], vec![0; 108 - 12]);
+//! assert_eq!(frame.body_of(5), sim.bodies().body_of(5));
+//! let again = LammpsDumpReader::<D2, _>::new(dump.as_slice(), "memory").read_frame()?.unwrap();
+//! assert_eq!(again, frame);
+//! # Ok::<(), dpd::Error>(())
+//! ```
 
 pub mod lammps_dump;
 mod thermo;
@@ -51,6 +104,7 @@ pub use lammps_dump::{LammpsDumpReader, LammpsDumpWriter};
 pub use thermo::ThermoLog;
 pub use xyz::{SpeciesNames, XyzReader, XyzWriter};
 
+use crate::body::Bodies;
 use crate::boundary::PeriodicBox;
 use crate::error::Error;
 use crate::particles::ParticleSet;
@@ -61,8 +115,8 @@ use std::io::{BufRead, BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
-/// One frame of a trajectory: the particles in id order (particle `k` has id `k`), the box and
-/// the time.
+/// One frame of a trajectory: the particles in id order (particle `k` has id `k`), the box, the
+/// time and, for a run with rigid bodies, which body each particle belongs to.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Frame<S: Space> {
     /// The number of steps taken since the start of the run.
@@ -74,10 +128,16 @@ pub struct Frame<S: Space> {
     /// Positions, velocities and species in id order: a simulation built from them starts
     /// where the frame was taken (with the same step count, set separately).
     pub particles: ParticleSet<S>,
+    /// The molecule id of each particle, in id order: 0 for a solvent particle, `k + 1` for a
+    /// constituent of body `k` (the LAMMPS convention; see [`body_of`](Self::body_of)). `None`
+    /// for a run without bodies, and for a file without the column; the writers write the
+    /// column (`molecule` in extended XYZ, `mol` in a LAMMPS dump) exactly when it is `Some`.
+    pub molecules: Option<Vec<u32>>,
 }
 
 impl<S: Space> Frame<S> {
-    /// The state of `sim` now, in particle-id order.
+    /// The state of `sim` now, in particle-id order; [`molecules`](Self::molecules) is `Some`
+    /// when the simulation has bodies.
     pub fn of<F, T, I, B>(sim: &Simulation<S, F, T, I, B>) -> Self {
         let p = sim.particles();
         let by_id =
@@ -96,8 +156,49 @@ impl<S: Space> Frame<S> {
             time: sim.time(),
             periodic_box: *sim.periodic_box(),
             particles,
+            molecules: molecule_ids(sim.bodies(), p.len()),
         }
     }
+
+    /// The body that particle `id` belongs to (`molecule id - 1`), as
+    /// [`Bodies::body_of`] says for the simulation: `None` for a solvent particle (molecule
+    /// id 0), an id outside the frame, or a frame without molecule ids.
+    ///
+    /// ```
+    /// use dpd::io::Frame;
+    /// use dpd::prelude::*;
+    /// let b = PeriodicBox::<D2>::cubic(2.0)?;
+    /// let frame = Frame {
+    ///     step: 0,
+    ///     time: 0.0,
+    ///     periodic_box: b,
+    ///     particles: ParticleSet::random_fluid(&b, 1.0, 1.0, 1)?,
+    ///     molecules: Some(vec![1, 1, 0, 2]),
+    /// };
+    /// assert_eq!(frame.body_of(1), Some(0));
+    /// assert_eq!(frame.body_of(2), None);
+    /// assert_eq!(frame.body_of(3), Some(1));
+    /// # Ok::<(), dpd::Error>(())
+    /// ```
+    pub fn body_of(&self, id: u32) -> Option<usize> {
+        let molecule = *self.molecules.as_ref()?.get(id as usize)?;
+        (molecule > 0).then(|| molecule as usize - 1)
+    }
+}
+
+/// The molecule id of each of `count` particle ids, or `None` without bodies.
+fn molecule_ids<S: Space>(bodies: &Bodies<S>, count: usize) -> Option<Vec<u32>> {
+    (!bodies.is_empty()).then(|| {
+        (0..count as u32)
+            .map(|id| molecule_of(bodies, id))
+            .collect()
+    })
+}
+
+/// The molecule id of particle `id`: 0 for the solvent, `k + 1` for a constituent of body `k`
+/// (at most `u32::MAX` particles, each body with at least one, so `k + 1` fits).
+fn molecule_of<S: Space>(bodies: &Bodies<S>, id: u32) -> u32 {
+    bodies.body_of(id).map_or(0, |k| k as u32 + 1)
 }
 
 /// The text of one trajectory frame in a file format.
@@ -133,6 +234,15 @@ impl<W: Write> FrameOutput<W> {
         frame: &Frame<S>,
         text: &impl FrameText,
     ) -> Result<(), Error> {
+        if let Some(molecules) = &frame.molecules
+            && molecules.len() != frame.particles.len()
+        {
+            return Err(Error::LengthMismatch {
+                name: "frame molecule ids",
+                got: molecules.len(),
+                expected: frame.particles.len(),
+            });
+        }
         let rows = Rows::of_frame(frame);
         let written = text.write_frame(&mut self.out, &rows);
         self.finish(written)
@@ -182,6 +292,14 @@ pub(crate) struct Rows<'a, S: Space> {
     /// The array slot of each id (the simulation's table); `None` when the arrays are in id
     /// order.
     slot_of_id: Option<&'a [u32]>,
+    /// Where the molecule ids come from; `None` writes no molecule column.
+    molecules: Option<Molecules<'a, S>>,
+}
+
+/// The molecule ids of [`Rows`]: a frame's, in id order, or a running simulation's bodies.
+enum Molecules<'a, S: Space> {
+    ById(&'a [u32]),
+    Bodies(&'a Bodies<S>),
 }
 
 /// A row: id, species, position, velocity.
@@ -199,6 +317,7 @@ impl<'a, S: Space> Rows<'a, S> {
             velocities: &p.velocities,
             species: &p.species,
             slot_of_id: None,
+            molecules: frame.molecules.as_deref().map(Molecules::ById),
         }
     }
 
@@ -213,6 +332,20 @@ impl<'a, S: Space> Rows<'a, S> {
             velocities: p.velocities(),
             species: p.species(),
             slot_of_id: Some(p.slot_of_id()),
+            molecules: (!sim.bodies().is_empty()).then_some(Molecules::Bodies(sim.bodies())),
+        }
+    }
+
+    /// Whether the rows have molecule ids (the frame's, or a simulation with bodies).
+    pub(crate) fn has_molecules(&self) -> bool {
+        self.molecules.is_some()
+    }
+
+    /// The molecule id of particle `id` (see [`Frame::molecules`]), if the rows have them.
+    pub(crate) fn molecule(&self, id: u32) -> Option<u32> {
+        match self.molecules.as_ref()? {
+            Molecules::ById(ids) => Some(ids[id as usize]),
+            Molecules::Bodies(bodies) => Some(molecule_of(bodies, id)),
         }
     }
 
@@ -248,23 +381,33 @@ pub(crate) fn cell_vectors<S: Space>(periodic_box: &PeriodicBox<S>) -> [[f64; 3]
 /// Rows read from a file, collected in id order: each id must come exactly once.
 pub(crate) struct IdOrderedRows<S: Space> {
     particles: ParticleSet<S>,
+    /// The molecule ids, when the file has the column.
+    molecules: Option<Vec<u32>>,
     seen: Vec<bool>,
 }
 
 impl<S: Space> IdOrderedRows<S> {
-    pub(crate) fn new(count: usize) -> Self {
+    /// Room for `count` rows, with a molecule id each if `molecules`.
+    pub(crate) fn new(count: usize, molecules: bool) -> Self {
         Self {
             particles: ParticleSet {
                 positions: vec![S::zero(); count],
                 velocities: vec![S::zero(); count],
                 species: vec![0; count],
             },
+            molecules: molecules.then(|| vec![0; count]),
             seen: vec![false; count],
         }
     }
 
-    /// Puts the particle with `id` (counted from 0) in its place.
-    pub(crate) fn insert(&mut self, line: &Line<'_>, row: Row<S>) -> Result<(), Error> {
+    /// Puts the particle with `id` (counted from 0) in its place, with its molecule id (0 when
+    /// the file has none for it).
+    pub(crate) fn insert(
+        &mut self,
+        line: &Line<'_>,
+        row: Row<S>,
+        molecule: Option<u32>,
+    ) -> Result<(), Error> {
         let (id, species, position, velocity) = row;
         let count = self.seen.len();
         let k = id as usize;
@@ -278,13 +421,17 @@ impl<S: Space> IdOrderedRows<S> {
                 self.particles.positions[k] = position;
                 self.particles.velocities[k] = velocity;
                 self.particles.species[k] = species;
+                if let Some(molecules) = &mut self.molecules {
+                    molecules[k] = molecule.unwrap_or(0);
+                }
                 Ok(())
             }
         }
     }
 
-    pub(crate) fn finish(self) -> ParticleSet<S> {
-        self.particles
+    /// The particles and their molecule ids, in id order.
+    pub(crate) fn finish(self) -> (ParticleSet<S>, Option<Vec<u32>>) {
+        (self.particles, self.molecules)
     }
 }
 

@@ -17,6 +17,20 @@
 //! periodic along z. `Time` is in DPD time units, `Step` counts steps since the start, `id` is
 //! the crate's particle id (from 0). `species` is the species' name from [`SpeciesNames`], `Z`
 //! (with the default names only) species + 1 for ASE.
+//!
+//! A run with rigid bodies adds a last column `molecule:I:1`, the molecule id: 0 for a solvent
+//! particle, `k + 1` for a constituent of body `k` (as the `mol` column of the LAMMPS dumps);
+//! OVITO maps the name `molecule` to its `Molecule Identifier` property, ASE reads an integer
+//! array `molecule`. A run without bodies writes no such column. See
+//! [the module docs of `io`](super#colloids) for an example.
+//!
+//! ```text
+//! 108
+//! Lattice="6.0 0.0 0.0 0.0 6.0 0.0 0.0 0.0 1.0" Properties=species:S:1:pos:R:3:velo:R:3:id:I:1:Z:I:1:molecule:I:1 Time=0.1 Step=10 pbc="T T F"
+//! A 1.25 3.5 0.0 -0.6 1.25 0.0 0 1 1
+//! ...
+//! A 4.75 0.5 0.0 0.3 -0.1 0.0 107 1 0
+//! ```
 
 use super::{FrameOutput, FrameText, IdOrderedRows, Lines, Rows, cell_vectors, vector};
 use crate::boundary::PeriodicBox;
@@ -32,6 +46,9 @@ use std::path::{Path, PathBuf};
 
 /// The columns this crate writes.
 const PROPERTIES: &str = "species:S:1:pos:R:3:velo:R:3:id:I:1";
+
+/// The column of the molecule ids, last, written for runs with bodies.
+const MOLECULE_PROPERTY: &str = ":molecule:I:1";
 
 /// The names under which species are written to and read from extended XYZ files: species `k`
 /// is called `names[k]`.
@@ -187,9 +204,14 @@ impl FrameText for SpeciesNames {
         }
         let pbc = if S::DIM == 2 { "T T F" } else { "T T T" };
         let atomic_numbers = if self.atomic_numbers { ":Z:I:1" } else { "" };
+        let molecules = if rows.has_molecules() {
+            MOLECULE_PROPERTY
+        } else {
+            ""
+        };
         writeln!(
             out,
-            "\" Properties={PROPERTIES}{atomic_numbers} Time={:?} Step={} pbc=\"{pbc}\"",
+            "\" Properties={PROPERTIES}{atomic_numbers}{molecules} Time={:?} Step={} pbc=\"{pbc}\"",
             rows.time, rows.step
         )?;
         for (id, species, r, v) in rows.iter() {
@@ -207,6 +229,9 @@ impl FrameText for SpeciesNames {
             )?;
             if self.atomic_numbers {
                 write!(out, " {}", u64::from(species) + 1)?;
+            }
+            if let Some(molecule) = rows.molecule(id) {
+                write!(out, " {molecule}")?;
             }
             writeln!(out)?;
         }
@@ -234,7 +259,9 @@ impl<S: Space, F, T, I, B, W: Write> Observer<S, F, T, I, B> for XyzWriter<W> {
 /// It reads what [`XyzWriter`] writes and the extended XYZ of other programs: `Lattice` and a
 /// `Properties` with `pos` are required; `species` (names from [`SpeciesNames`]; all species 0
 /// without it), `velo` (zero without it) and `id` (the row order without it) are read when
-/// present, other columns skipped; `Step` and `Time` are 0 when absent. Rows may come in any id
+/// present, other columns skipped; `Step` and `Time` are 0 when absent. A `molecule:I:1`
+/// column (molecule ids, 0 for no molecule) is read into [`Frame::molecules`], which is `None`
+/// without it. Rows may come in any id
 /// order. A 2D frame must have a zero z component everywhere and a box without tilt.
 #[derive(Debug)]
 pub struct XyzReader<S: Space, R = BufReader<File>> {
@@ -286,7 +313,7 @@ impl<S: Space, R: BufRead> XyzReader<S, R> {
         };
         let header = self.lines.expect("the comment line")?;
         let header = Header::parse(&header)?;
-        let mut rows = IdOrderedRows::<S>::new(count);
+        let mut rows = IdOrderedRows::<S>::new(count, header.molecule.is_some());
         for row in 0..count {
             let line = self
                 .lines
@@ -319,13 +346,19 @@ impl<S: Space, R: BufRead> XyzReader<S, R> {
                 Some(at) => line.parse(fields[at], "a particle id")?,
                 None => row as u32,
             };
-            rows.insert(&line, (id, species, position, velocity))?;
+            let molecule = match header.molecule {
+                Some(at) => Some(line.parse(fields[at], "a molecule id")?),
+                None => None,
+            };
+            rows.insert(&line, (id, species, position, velocity), molecule)?;
         }
+        let (particles, molecules) = rows.finish();
         Ok(Some(Frame {
             step: header.step,
             time: header.time,
             periodic_box: header.periodic_box,
-            particles: rows.finish(),
+            particles,
+            molecules,
         }))
     }
 }
@@ -350,6 +383,7 @@ struct Header<S: Space> {
     velo: Option<(usize, usize)>,
     species: Option<usize>,
     id: Option<usize>,
+    molecule: Option<usize>,
 }
 
 impl<S: Space> Header<S> {
@@ -397,6 +431,7 @@ impl<S: Space> Header<S> {
             velo: None,
             species: None,
             id: None,
+            molecule: None,
         };
         let mut has_pos = false;
         for property in spec.chunks(3) {
@@ -412,7 +447,8 @@ impl<S: Space> Header<S> {
                 "velo" if vector_ok => header.velo = Some((at, count)),
                 "species" if kind == "S" && count == 1 => header.species = Some(at),
                 "id" if kind == "I" && count == 1 => header.id = Some(at),
-                "pos" | "velo" | "species" | "id" => {
+                "molecule" if kind == "I" && count == 1 => header.molecule = Some(at),
+                "pos" | "velo" | "species" | "id" | "molecule" => {
                     return Err(line.error(format!(
                         "Properties column {name}:{kind}:{count} has an unexpected type or size"
                     )));
