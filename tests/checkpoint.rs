@@ -3,13 +3,20 @@
 //! the DPD thermostat, two species of different mass, and the Verlet list active so that the
 //! restart falls in the middle of a list's life), at any thread count; and every kind of bad
 //! file is refused with `Error::FileFormat` and a reason that names what is wrong.
+//!
+//! With rigid bodies: a suspension's checkpoint resumes bit for bit (2D discs and 3D
+//! octahedra, both couplings) at any thread count; a version 1 file written by the crate
+//! before bodies existed (tests/data/checkpoint-v1-2d.chk) loads as a run without bodies, with
+//! any tether type, and continues to the state hash that crate printed; a checkpoint naming
+//! another tether type is refused, naming the tether.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
+use dpd::body::{BodyShape, Coupling, HarmonicTether, Suspension, Tether};
 use dpd::prelude::*;
 use dpd::simulation::{CHECKPOINT_FORMAT_VERSION, Checkpoint};
-use serde::Serialize;
 use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
 
 type Fluid<S, I> = Simulation<S, SoftRepulsion, DpdThermostat<PowerLaw>, I>;
 
@@ -437,4 +444,320 @@ fn unreadable_or_unwritable_path_is_an_io_error() {
     );
     // A directory is not a checkpoint.
     assert!(matches!(Plain2::load(dir.path()), Err(Error::Io { .. })));
+}
+
+// rigid bodies
+// ---------------------------------------------------------------------------------------------
+
+type Suspended<S, B = HarmonicTether> =
+    Simulation<S, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet, B>;
+
+/// A small suspension at density 3 (2D: five 4-site discs in a 7 x 7 box, 147 particles; 3D:
+/// three 7-site octahedra in a 4 x 4 x 4 box, 192 particles) with a skin of 0.3, so that the
+/// Verlet list lives for several steps. The reaction coupling gets bodies twice as heavy, so
+/// that the stored mass scale matters.
+fn suspended<S: Space, B: Tether>(
+    coupling: Coupling,
+    tether: B,
+    threads: usize,
+) -> Suspended<S, B> {
+    let (edge, colloids, shape) = if S::DIM == 2 {
+        let disc = BodyShape::<D2>::paper_disc(4, 3.0).expect("disc");
+        (7.0, 5, shape_in::<S, D2>(disc))
+    } else {
+        let octahedron = BodyShape::<D3>::octahedron(0.3, true).expect("octahedron");
+        (4.0, 3, shape_in::<S, D3>(octahedron))
+    };
+    let b = PeriodicBox::<S>::cubic(edge).expect("box");
+    let s = Suspension::builder(b, shape, 3.0)
+        .colloids(colloids)
+        .cutoff(1.0)
+        .seed(6)
+        .build()
+        .expect("suspension");
+    let scale = if coupling == Coupling::Reaction {
+        2.0
+    } else {
+        1.0
+    };
+    Simulation::builder(b)
+        .particles(s.particles)
+        .bodies(s.bodies)
+        .tether(tether)
+        .coupling(coupling)
+        .body_mass_scale(scale)
+        .pair_force(SoftRepulsion::new(25.0, 1.0).expect("force"))
+        .thermostat(
+            DpdThermostat::from_gamma_and_temperature(
+                4.5,
+                1.0,
+                1.0,
+                PowerLaw::new(0.5).expect("w"),
+            )
+            .expect("thermostat"),
+        )
+        .neighbor_skin(0.3)
+        .time_step(0.01)
+        .seed(8)
+        .threads(threads)
+        .build()
+        .expect("simulation")
+}
+
+/// `shape` as a shape of `S` (which is `T`): through its sites' components.
+fn shape_in<S: Space, T: Space>(shape: BodyShape<T>) -> BodyShape<S> {
+    let sites = shape
+        .sites()
+        .iter()
+        .map(|&s| {
+            let mut c = [0.0; 3];
+            (0..T::DIM).for_each(|axis| c[axis] = s[axis]);
+            S::from_components(&c)
+        })
+        .collect();
+    BodyShape::from_sites(sites).expect("shape")
+}
+
+/// A run of 2N steps and a run of N steps, saved, loaded and continued for N more with 1 and 3
+/// threads, end bit for bit in the same state (particles and bodies, forces and torques).
+fn suspension_restart_is_bit_identical<S: Space>(coupling: Coupling) {
+    let mut first = suspended::<S, _>(coupling, HarmonicTether::default(), 2);
+    first.run(19).expect("first half");
+    // On to a step that keeps the list, as for the fluid.
+    loop {
+        let builds = first.neighbor_builds();
+        first.step().expect("first half");
+        if first.neighbor_builds() == builds {
+            break;
+        }
+    }
+    let half = first.current_step();
+    let mut whole = suspended::<S, _>(coupling, HarmonicTether::default(), 1);
+    whole.run(2 * half).expect("whole run");
+    assert!(!whole.bodies().is_empty());
+    let dir = tempfile::tempdir().expect("temporary directory");
+    let path = path_in(&dir, "suspension.chk");
+    first.save_checkpoint(&path).expect("save");
+    let bytes = std::fs::read(&path).expect("read");
+    assert_eq!(bytes[8..12], CHECKPOINT_FORMAT_VERSION.to_le_bytes());
+    for threads in [1, 3] {
+        let checkpoint =
+            Checkpoint::<S, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet>::load(&path)
+                .expect("load");
+        assert_eq!(checkpoint, first.checkpoint());
+        assert_eq!(checkpoint.coupling, coupling);
+        assert_eq!(checkpoint.bodies.bodies.len(), first.bodies().len());
+        let mut second = SimulationBuilder::from_checkpoint(checkpoint)
+            .threads(threads)
+            .build()
+            .expect("resume");
+        assert_eq!(second.current_step(), half);
+        assert_eq!(
+            second.state_hash(),
+            first.state_hash(),
+            "right after loading"
+        );
+        assert_eq!(second.bodies().coupling(), coupling);
+        assert_eq!(second.bodies().masses(), first.bodies().masses());
+        second.run(half).expect("second half");
+        assert_eq!(
+            second.state_hash(),
+            whole.state_hash(),
+            "{}D, {coupling:?}, {threads} threads",
+            S::DIM
+        );
+        // Everything else the next step depends on, bit for bit: forces, torques, states.
+        let (a, b) = (second.checkpoint(), whole.checkpoint());
+        assert_eq!(format!("{a:?}"), format!("{b:?}"));
+    }
+}
+
+#[test]
+fn suspension_restart_bit_identical_2d_paper_coupling() {
+    suspension_restart_is_bit_identical::<D2>(Coupling::Paper);
+}
+
+#[test]
+fn suspension_restart_bit_identical_2d_reaction_coupling() {
+    suspension_restart_is_bit_identical::<D2>(Coupling::Reaction);
+}
+
+#[test]
+fn suspension_restart_bit_identical_3d_paper_coupling() {
+    suspension_restart_is_bit_identical::<D3>(Coupling::Paper);
+}
+
+#[test]
+fn suspension_restart_bit_identical_3d_reaction_coupling() {
+    suspension_restart_is_bit_identical::<D3>(Coupling::Reaction);
+}
+
+/// A tether law other than the default, to load checkpoints as.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+struct StiffTether;
+
+impl Tether for StiffTether {
+    fn stiffness(&self, _extension2: f64) -> f64 {
+        3000.0
+    }
+    fn energy(&self, extension2: f64) -> f64 {
+        0.5 * 3000.0 * extension2
+    }
+    fn max_stiffness(&self) -> f64 {
+        3000.0
+    }
+}
+
+/// The version 1 fixture, written by the crate at commit 9fcff79 (before bodies existed) with
+/// a program that built
+///
+/// ```text
+/// let b = PeriodicBox::<D2>::cubic(6.0)?;
+/// Simulation::builder(b)
+///     .particles(ParticleSet::random_fluid(&b, 3.0, 1.0, 1)?)
+///     .pair_force(SoftRepulsion::new(25.0, 1.0)?)
+///     .thermostat(DpdThermostat::from_gamma_and_temperature(4.5, 1.0, 1.0, PowerLaw::new(0.5)?)?)
+///     .time_step(0.02)
+///     .seed(1)
+///     .threads(2)
+///     .build()?
+/// ```
+///
+/// ran it 20 steps, saved it, and printed the state hashes below (at step 20, and at step 40
+/// both continuing and after loading the file back).
+fn version_1_fixture() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/checkpoint-v1-2d.chk")
+}
+
+/// The state hash of the fixture's run at step 20, as the previous crate printed it.
+const V1_HASH_AT_20: u64 = 0xd9d0_1e70_5f65_3fd9;
+/// The state hash at step 40, 20 steps after the fixture, as the previous crate printed it.
+const V1_HASH_AT_40: u64 = 0x0f56_5e8f_93ba_7ac4;
+
+#[test]
+fn version_1_file_of_the_previous_crate_loads_as_a_run_without_bodies_and_continues() {
+    let path = version_1_fixture();
+    let bytes = std::fs::read(&path).expect("fixture");
+    assert_eq!(bytes[8..12], 1u32.to_le_bytes(), "a version 1 file");
+    let checkpoint = Plain2::load(&path).expect("load version 1");
+    assert_eq!(checkpoint.step, 20);
+    assert_eq!(checkpoint.particles.len(), 108);
+    assert!(checkpoint.bodies.bodies.is_empty() && checkpoint.bodies.shapes.is_empty());
+    assert!(checkpoint.body_forces.is_empty() && checkpoint.body_torques.is_empty());
+    assert_eq!(checkpoint.tether, HarmonicTether::default());
+    assert_eq!(checkpoint.coupling, Coupling::Paper);
+    assert_eq!(checkpoint.body_mass_scale, 1.0);
+    for threads in [1, 2, 3] {
+        let mut sim = SimulationBuilder::from_checkpoint(checkpoint.clone())
+            .threads(threads)
+            .build()
+            .expect("resume");
+        assert!(sim.bodies().is_empty());
+        assert_eq!(sim.state_hash(), V1_HASH_AT_20);
+        sim.run(20).expect("continue");
+        assert_eq!(sim.current_step(), 40);
+        assert_eq!(sim.state_hash(), V1_HASH_AT_40, "{threads} threads");
+    }
+    // Saved again, it is a version 2 file that continues the same way.
+    let dir = tempfile::tempdir().expect("dir");
+    let again = path_in(&dir, "v2.chk");
+    checkpoint.save(&again).expect("save");
+    assert_eq!(
+        std::fs::read(&again).expect("read")[8..12],
+        CHECKPOINT_FORMAT_VERSION.to_le_bytes()
+    );
+    let mut sim = SimulationBuilder::from_checkpoint(Plain2::load(&again).expect("load"))
+        .build()
+        .expect("resume");
+    sim.run(20).expect("continue");
+    assert_eq!(sim.state_hash(), V1_HASH_AT_40);
+}
+
+#[test]
+fn version_1_file_loads_with_any_tether_type() {
+    type Stiff =
+        Checkpoint<D2, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet, StiffTether>;
+    let checkpoint = Stiff::load(&version_1_fixture()).expect("no bodies, so any tether");
+    assert_eq!(checkpoint.tether, StiffTether);
+    let mut sim = SimulationBuilder::from_checkpoint(checkpoint)
+        .threads(1)
+        .build()
+        .expect("resume");
+    sim.run(20).expect("continue");
+    assert_eq!(sim.state_hash(), V1_HASH_AT_40);
+    // The physics is still checked.
+    let dir = tempfile::tempdir().expect("dir");
+    let bytes = std::fs::read(version_1_fixture()).expect("fixture");
+    let reason =
+        rejection::<D2, SoftRepulsion, DpdThermostat<PowerLaw>, ExplicitEuler>(&dir, &bytes);
+    assert!(
+        reason.contains("integrator") && reason.contains("ExplicitEuler"),
+        "{reason}"
+    );
+}
+
+#[test]
+fn version_3_header_is_refused_with_a_clear_message() {
+    let dir = tempfile::tempdir().expect("dir");
+    let mut bytes = std::fs::read(version_1_fixture()).expect("fixture");
+    bytes[8..12].copy_from_slice(&3u32.to_le_bytes());
+    let reason = rejection_2d(&dir, &bytes);
+    assert!(
+        reason.starts_with("checkpoint format version 3, written by a newer version of dpd"),
+        "{reason}"
+    );
+}
+
+#[test]
+fn checkpoint_of_another_tether_type_is_refused_naming_the_tether() {
+    let dir = tempfile::tempdir().expect("dir");
+    let mut sim = suspended::<D2, _>(Coupling::Paper, HarmonicTether::default(), 1);
+    sim.run(5).expect("run");
+    let path = path_in(&dir, "harmonic.chk");
+    sim.save_checkpoint(&path).expect("save");
+    let refused = Checkpoint::<
+        D2,
+        SoftRepulsion,
+        DpdThermostat<PowerLaw>,
+        VelocityVerlet,
+        StiffTether,
+    >::load(&path);
+    let Err(Error::FileFormat { reason, .. }) = refused else {
+        panic!("expected FileFormat, got {refused:?}")
+    };
+    assert!(
+        reason.contains("the checkpoint's tether is `dpd::body::")
+            && reason.contains("HarmonicTether`, loaded as `")
+            && reason.contains("StiffTether`"),
+        "{reason}"
+    );
+    // And the other way round: a run with its own tether law is not loaded as the default.
+    let mut stiff = suspended::<D2, _>(Coupling::Paper, StiffTether, 1);
+    stiff.run(5).expect("run");
+    stiff.save_checkpoint(&path).expect("save");
+    let refused =
+        Checkpoint::<D2, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet>::load(&path);
+    let Err(Error::FileFormat { reason, .. }) = refused else {
+        panic!("expected FileFormat, got {refused:?}")
+    };
+    assert!(
+        reason.contains("tether")
+            && reason.contains("StiffTether")
+            && reason.contains("HarmonicTether"),
+        "{reason}"
+    );
+    let loaded = Checkpoint::<
+        D2,
+        SoftRepulsion,
+        DpdThermostat<PowerLaw>,
+        VelocityVerlet,
+        StiffTether,
+    >::load(&path)
+    .expect("the right tether");
+    let mut resumed = SimulationBuilder::from_checkpoint(loaded)
+        .build()
+        .expect("resume");
+    stiff.run(5).expect("run");
+    resumed.run(5).expect("run");
+    assert_eq!(resumed.state_hash(), stiff.state_hash());
 }
