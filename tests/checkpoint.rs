@@ -706,6 +706,11 @@ fn version_3_header_is_refused_with_a_clear_message() {
         reason.starts_with("checkpoint format version 3, written by a newer version of dpd"),
         "{reason}"
     );
+    // It names every version this build reads, the old one too.
+    assert!(
+        reason.ends_with("this one reads versions 1 to 2"),
+        "{reason}"
+    );
 }
 
 #[test]

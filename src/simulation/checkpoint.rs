@@ -80,6 +80,9 @@ use crate::space::Space;
 /// The version of the checkpoint format this build writes and reads.
 pub const CHECKPOINT_FORMAT_VERSION: u32 = 2;
 
+/// The oldest format version this build reads (version 1, from before bodies existed).
+const OLDEST_FORMAT_VERSION: u32 = 1;
+
 /// The first bytes of every checkpoint file.
 const MAGIC: &[u8; 8] = b"DPDCHKPT";
 
@@ -300,7 +303,7 @@ where
         let version = u32::from_le_bytes(field(header, 8));
         let announced = u64::from_le_bytes(field(header, 12));
         let checksum = u32::from_le_bytes(field(header, 20));
-        if version != CHECKPOINT_FORMAT_VERSION && version != 1 {
+        if !(OLDEST_FORMAT_VERSION..=CHECKPOINT_FORMAT_VERSION).contains(&version) {
             let by = if version > CHECKPOINT_FORMAT_VERSION {
                 "a newer"
             } else {
@@ -308,7 +311,7 @@ where
             };
             return Err(format!(
                 "checkpoint format version {version}, written by {by} version of dpd; this one \
-                 reads version {CHECKPOINT_FORMAT_VERSION}"
+                 reads versions {OLDEST_FORMAT_VERSION} to {CHECKPOINT_FORMAT_VERSION}"
             ));
         }
         if (payload.len() as u64) < announced {
