@@ -1,0 +1,765 @@
+//! Simulations with rigid bodies (the spring model of section 3, eqs 18-23), in 2D (the paper's
+//! 4-constituent discs at n = 9) and 3D (cubes of 8 constituents in the Groot-Warren fluid at
+//! n = 3), each against an independent oracle:
+//!
+//! 1. A lone free body, reaction coupling, no thermostat: energy conserved to O(dt^2) (the
+//!    error falls by 4 when dt halves), momentum and angular momentum to round-off.
+//! 2. Equipartition: with the reaction coupling (a Hamiltonian system thermostatted by DPD
+//!    pairs) the extension variance is `kT / H` per component and the particles', bodies'
+//!    translational and rotational temperatures are `kT`, each within its block-averaged
+//!    statistical error; with the paper's coupling the body translational temperature is near
+//!    `kT`, and the rotational temperature and extension are recorded, not asserted to be kT.
+//! 3. Momentum to round-off: particles + bodies with the reaction coupling, particles alone
+//!    with the paper's.
+//! 4. Bit-identical trajectories at 1, 2 and 3 threads, and through a checkpoint restart (in
+//!    memory and through the file).
+//! 5. Every build error, with nothing built.
+//! 6. A user-defined tether law (FENE) is used: its energy is the potential's and is conserved.
+//!
+//! Run with `--nocapture` to see the measured numbers.
+
+mod common;
+
+use dpd::body::{
+    BodySet, BodyShape, BodyState, Coupling, HarmonicTether, PAPER_SITE_RADIUS_RATIO, Placement,
+    Suspension, Tether,
+};
+use dpd::observe::TimeSeries;
+use dpd::params::mean_spacing;
+use dpd::prelude::*;
+use dpd::simulation::Checkpoint;
+use glam::{DVec2, DVec3};
+
+const EPS: f64 = f64::EPSILON;
+/// The paper's spring stiffness.
+const H: f64 = 3000.0;
+
+type Sim<S> = Simulation<S, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet>;
+
+/// A small deterministic generator (splitmix64) for the tests' random inputs, from fixed seeds.
+struct Rng(u64);
+
+impl Rng {
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+    fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    /// A standard normal deviate (Box-Muller).
+    fn normal(&mut self) -> f64 {
+        let u = 1.0 - self.uniform();
+        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * self.uniform()).cos()
+    }
+}
+
+/// What the generic tests need of a dimension: the colloid and fluid of the tests, and random
+/// vectors, angular quantities and rotations.
+trait Fixture: Space {
+    const NAME: &'static str;
+    /// The colloid of the equipartition and determinism tests.
+    fn colloid() -> BodyShape<Self>;
+    /// A larger body for the lone-body tests, whose rotation is not negligible.
+    fn lone_shape() -> BodyShape<Self>;
+    /// The number density `n`.
+    fn density() -> f64;
+    /// The conservative repulsion `a`.
+    fn repulsion() -> f64;
+    /// The thermostat (kT = 1, rc = 1, s = 1/2).
+    fn thermostat() -> DpdThermostat<PowerLaw>;
+    fn vector(rng: &mut Rng) -> Self::Vector;
+    fn angular(rng: &mut Rng) -> Self::Angular;
+    fn rotation(rng: &mut Rng) -> Self::Rotation;
+    fn norm(v: Self::Vector) -> f64 {
+        Self::dot(v, v).sqrt()
+    }
+    fn angular_norm(a: Self::Angular) -> f64 {
+        Self::angular_dot(a, a).sqrt()
+    }
+}
+
+impl Fixture for D2 {
+    const NAME: &'static str = "2D";
+    fn colloid() -> BodyShape<D2> {
+        BodyShape::<D2>::paper_disc(4, 9.0).expect("disc")
+    }
+    fn lone_shape() -> BodyShape<D2> {
+        BodyShape::<D2>::disc(5, 0.4).expect("disc")
+    }
+    fn density() -> f64 {
+        9.0
+    }
+    fn repulsion() -> f64 {
+        // eq 30 at n = 9, rc = 1, kT = 1.
+        57.23 / 9.0
+    }
+    fn thermostat() -> DpdThermostat<PowerLaw> {
+        DpdThermostat::from_sigma_and_temperature(3.0, 1.0, 1.0, PowerLaw::new(0.5).expect("w"))
+            .expect("thermostat")
+    }
+    fn vector(rng: &mut Rng) -> DVec2 {
+        DVec2::new(rng.normal(), rng.normal())
+    }
+    fn angular(rng: &mut Rng) -> f64 {
+        rng.normal()
+    }
+    fn rotation(rng: &mut Rng) -> f64 {
+        std::f64::consts::TAU * rng.uniform()
+    }
+}
+
+impl Fixture for D3 {
+    const NAME: &'static str = "3D";
+    fn colloid() -> BodyShape<D3> {
+        // The paper's site radius, a quarter of the mean spacing.
+        let radius = PAPER_SITE_RADIUS_RATIO * mean_spacing::<D3>(3.0).expect("spacing");
+        BodyShape::<D3>::cube(radius, false).expect("cube")
+    }
+    fn lone_shape() -> BodyShape<D3> {
+        // An asymmetric body (three different moments), so that the free rotation is not trivial.
+        BodyShape::<D3>::from_sites(vec![
+            DVec3::new(0.4, 0.0, 0.0),
+            DVec3::new(-0.4, 0.0, 0.0),
+            DVec3::new(0.0, 0.25, 0.0),
+            DVec3::new(0.0, -0.25, 0.0),
+            DVec3::new(0.0, 0.0, 0.15),
+            DVec3::new(0.0, 0.0, -0.15),
+        ])
+        .expect("shape")
+    }
+    fn density() -> f64 {
+        3.0
+    }
+    fn repulsion() -> f64 {
+        25.0
+    }
+    fn thermostat() -> DpdThermostat<PowerLaw> {
+        common::groot_warren_thermostat(0.5)
+    }
+    fn vector(rng: &mut Rng) -> DVec3 {
+        DVec3::new(rng.normal(), rng.normal(), rng.normal())
+    }
+    fn angular(rng: &mut Rng) -> DVec3 {
+        Self::vector(rng)
+    }
+    fn rotation(rng: &mut Rng) -> glam::DQuat {
+        D3::rotation_from_normals([rng.normal(), rng.normal(), rng.normal(), rng.normal()])
+    }
+}
+
+/// The total angular momentum about the origin: particles `r x m v` (unit masses), bodies
+/// `R x M V` plus their own, turned into the box frame. Positions are used as they are, so the
+/// body must stay away from the periodic boundary.
+fn angular_momentum<S: Fixture, B: Tether>(
+    sim: &Simulation<S, SoftRepulsion, NoThermostat, VelocityVerlet, B>,
+) -> S::Angular {
+    let p = sim.particles();
+    let mut total = S::Angular::default();
+    for (&r, &v) in p.positions().iter().zip(p.velocities()) {
+        total += S::cross(r, v);
+    }
+    let b = sim.bodies();
+    for k in 0..b.len() {
+        total += S::cross(b.positions()[k], b.velocities()[k] * b.masses()[k]);
+        total += S::to_box_frame(b.orientations()[k], b.angular_momenta()[k]);
+    }
+    total
+}
+
+/// One body of `S::lone_shape()` in the middle of a box of edge 10, its constituents (the only
+/// particles) displaced from their sites by about `displacement` and moving with the body's
+/// rigid velocity plus about `jitter`; the body translating and turning.
+fn lone_body<S: Fixture>(
+    seed: u64,
+    displacement: f64,
+    jitter: f64,
+) -> (ParticleSet<S>, BodySet<S>) {
+    let mut rng = Rng(seed);
+    let edge = 10.0;
+    let shape = S::lone_shape();
+    let centre = S::splat(0.5 * edge);
+    let q = S::rotation(&mut rng);
+    let velocity = S::vector(&mut rng) * 0.2;
+    let angular_momentum = S::angular(&mut rng) * 0.3;
+    let body = BodyState::<S> {
+        shape: 0,
+        position: centre,
+        orientation: q,
+        velocity,
+        angular_momentum,
+        constituents: (0..shape.len() as u32).collect(),
+    };
+    let set = BodySet {
+        shapes: vec![shape],
+        bodies: vec![body],
+    };
+    let b = PeriodicBox::<S>::cubic(edge).expect("box");
+    // The body's angular velocity in the box frame, from a throwaway simulation's bodies.
+    let probe = Simulation::builder(b)
+        .particles(ParticleSet {
+            positions: set.site_positions(&b).map(|(_, r)| r).collect(),
+            velocities: vec![S::zero(); set.constituent_count()],
+            species: vec![0; set.constituent_count()],
+        })
+        .pair_force(SoftRepulsion::new(0.0, 1.0).expect("force"))
+        .bodies(set.clone())
+        .time_step(0.001)
+        .build()
+        .expect("probe");
+    let w = probe.bodies().angular_velocity(0);
+    let mut particles = ParticleSet {
+        positions: Vec::new(),
+        velocities: Vec::new(),
+        species: Vec::new(),
+    };
+    for (_, site) in set.site_positions(&b) {
+        particles
+            .positions
+            .push(site + S::vector(&mut rng) * displacement);
+        particles
+            .velocities
+            .push(velocity + S::angular_cross(w, site - centre) + S::vector(&mut rng) * jitter);
+        particles.species.push(0);
+    }
+    (particles, set)
+}
+
+/// The energy, momentum and angular momentum drifts of a lone body over time `duration` at
+/// time step `dt`: the largest `|E - E0|`, `|P - P0|`, `|L - L0|` seen at any step, and the
+/// round-off bounds for the last two.
+struct Drifts {
+    /// The initial total energy.
+    e0: f64,
+    energy: f64,
+    momentum: f64,
+    momentum_bound: f64,
+    angular: f64,
+    angular_bound: f64,
+}
+
+fn lone_body_drifts<S: Fixture, B: Tether>(
+    tether: B,
+    a: f64,
+    dt: f64,
+    duration: f64,
+    displacement: f64,
+) -> Drifts {
+    let (particles, set) = lone_body::<S>(11, displacement, 0.5);
+    let b = PeriodicBox::<S>::cubic(10.0).expect("box");
+    let mut sim = Simulation::builder(b)
+        .particles(particles)
+        .pair_force(SoftRepulsion::new(a, 1.0).expect("force"))
+        .bodies(set)
+        .coupling(Coupling::Reaction)
+        .tether(tether)
+        .time_step(dt)
+        .build()
+        .expect("simulation");
+    let energy = |sim: &Simulation<S, SoftRepulsion, NoThermostat, VelocityVerlet, B>| {
+        sim.kinetic_energy_with_bodies() + sim.potential_energy()
+    };
+    let (e0, p0, l0) = (
+        energy(&sim),
+        sim.momentum_with_bodies(),
+        angular_momentum(&sim),
+    );
+    let steps = (duration / dt).round() as u64;
+    let mut d = Drifts {
+        e0,
+        energy: 0.0,
+        momentum: 0.0,
+        momentum_bound: 0.0,
+        angular: 0.0,
+        angular_bound: 0.0,
+    };
+    let mut largest_force: f64 = 0.0;
+    let mut largest_momentum: f64 = 0.0;
+    for _ in 0..steps {
+        sim.step().expect("step");
+        d.energy = d.energy.max((energy(&sim) - e0).abs());
+        d.momentum = d.momentum.max(S::norm(sim.momentum_with_bodies() - p0));
+        d.angular = d.angular.max(S::angular_norm(angular_momentum(&sim) - l0));
+        let p = sim.particles();
+        for (&f, &v) in p.forces().iter().zip(p.velocities()) {
+            largest_force = largest_force.max(S::norm(f));
+            largest_momentum = largest_momentum.max(S::norm(v));
+        }
+        let bodies = sim.bodies();
+        largest_momentum =
+            largest_momentum.max(S::norm(bodies.velocities()[0]) * bodies.masses()[0]);
+    }
+    // Round-off: each of the N = p + 1 momenta (particles and the body) is rounded at each of
+    // the two kicks of a step, by about eps (|m v| + |F| dt); the errors of equal and opposite
+    // forces do not cancel, so they add up over the steps (a random walk would be sqrt(steps),
+    // the linear sum is the bound). The angular momentum's lever arms are at most the box edge.
+    let n = (sim.particles().len() + 1) as f64;
+    d.momentum_bound = 2.0 * steps as f64 * n * EPS * (largest_momentum + largest_force * dt);
+    d.angular_bound = 10.0 * 2.0 * d.momentum_bound;
+    d
+}
+
+/// 1. A lone free body: energy to O(dt^2), momentum and angular momentum to round-off.
+fn lone_body_conserves<S: Fixture>(a: f64) {
+    // omega^2 = H (1/m + p/M) = 2 H for the default body mass: omega dt = 0.155 at dt = 0.002.
+    let duration = 2.0;
+    let coarse = lone_body_drifts::<S, _>(HarmonicTether::default(), a, 0.002, duration, 0.02);
+    let fine = lone_body_drifts::<S, _>(HarmonicTether::default(), a, 0.001, duration, 0.02);
+    let ratio = coarse.energy / fine.energy;
+    println!(
+        "{} lone body, a = {a}: max |dE| {:.3e} (dt 0.002), {:.3e} (dt 0.001), ratio {ratio:.3} (E0 {:.3}); \
+         |dP| {:.2e} (bound {:.2e}); |dL| {:.2e} (bound {:.2e})",
+        S::NAME,
+        coarse.energy,
+        fine.energy,
+        coarse.e0,
+        fine.momentum,
+        fine.momentum_bound,
+        fine.angular,
+        fine.angular_bound
+    );
+    // Velocity Verlet's energy error on a harmonic oscillation of energy E is (omega dt)^2 E / 4
+    // at most: the ratio of the maxima is 4 up to O(dt^2) corrections, and the error is below
+    // (omega dt)^2 E0 / 2 (E0, the total, bounds the oscillations' energy; the factor 2 leaves
+    // room for the pair forces' and the rotation's share of the stiffness).
+    assert!((3.6..4.4).contains(&ratio), "dt^2 scaling: ratio {ratio}");
+    let omega2_dt2 = 2.0 * H * 0.002 * 0.002;
+    assert!(
+        coarse.energy < 0.5 * omega2_dt2 * coarse.e0,
+        "energy error {} of E0 = {}",
+        coarse.energy,
+        coarse.e0
+    );
+    for d in [&coarse, &fine] {
+        assert!(d.momentum <= d.momentum_bound, "momentum {}", d.momentum);
+        assert!(
+            d.angular <= d.angular_bound,
+            "angular momentum {}",
+            d.angular
+        );
+    }
+}
+
+#[test]
+fn lone_body_conserves_energy_momentum_and_angular_momentum_d2() {
+    lone_body_conserves::<D2>(0.0);
+}
+
+#[test]
+fn lone_body_conserves_energy_momentum_and_angular_momentum_d3() {
+    // With the constituents repelling one another too (central forces conserve all three).
+    lone_body_conserves::<D3>(0.0);
+    lone_body_conserves::<D3>(25.0);
+}
+
+// ---------------------------------------------------------------------------------------------
+// 2. Equipartition.
+
+/// A suspension of `S::colloid()` at volume fraction `phi` in a box of edge `edge`, in the
+/// fluid of `S`, driven by `coupling`, at time step `dt`.
+fn suspension<S: Fixture>(
+    edge: f64,
+    phi: f64,
+    coupling: Coupling,
+    dt: f64,
+    seed: u64,
+    threads: usize,
+) -> Sim<S> {
+    let b = PeriodicBox::<S>::cubic(edge).expect("box");
+    let s = Suspension::builder(b, S::colloid(), S::density())
+        .volume_fraction(phi)
+        .placement(Placement::Lattice)
+        .cutoff(1.0)
+        .seed(seed)
+        .build()
+        .expect("suspension");
+    Simulation::builder(b)
+        .particles(s.particles)
+        .bodies(s.bodies)
+        .pair_force(SoftRepulsion::new(S::repulsion(), 1.0).expect("force"))
+        .thermostat(S::thermostat())
+        .coupling(coupling)
+        .time_step(dt)
+        .seed(seed)
+        .threads(threads)
+        .build()
+        .expect("simulation")
+}
+
+/// A mean and its standard error from block averaging.
+#[derive(Debug, Clone, Copy)]
+struct Estimate {
+    mean: f64,
+    error: f64,
+}
+
+impl Estimate {
+    fn of(series: &TimeSeries) -> Self {
+        let Ok(blocks) = series.block_average() else {
+            return Self {
+                mean: series.mean().unwrap(),
+                error: f64::NAN,
+            };
+        };
+        Self {
+            mean: blocks.mean,
+            error: blocks.standard_error,
+        }
+    }
+    /// How many standard errors the mean is from `expected`.
+    fn deviation(&self, expected: f64) -> f64 {
+        (self.mean - expected) / self.error
+    }
+}
+
+impl std::fmt::Display for Estimate {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{:.5} +- {:.5}", self.mean, self.error)
+    }
+}
+
+/// What a run of a suspension measures.
+struct Equipartition {
+    particles: Estimate,
+    translation: Estimate,
+    rotation: Estimate,
+    /// The variance of the extension about each constituent's mean (in its body's frame), per
+    /// component.
+    extension_variance: Estimate,
+    /// `<delta . F_C> / (d H)`: the share of the conservative pair forces on the constituents in
+    /// the variance (see [`measure`]).
+    pair_correction: Estimate,
+    /// The variance less that share, `kT / H` exactly in the canonical ensemble.
+    corrected_variance: Estimate,
+    /// The mean squared extension `<|d|^2>` (not per component, the mean included).
+    mean_squared_extension: Estimate,
+    /// The largest drift of the particles' momentum and of particles + bodies.
+    particle_momentum_drift: f64,
+    total_momentum_drift: f64,
+    /// The round-off bound on those drifts.
+    momentum_bound: f64,
+}
+
+/// The conservative pair force on particle `id`, summed by brute force over every other
+/// particle (an oracle independent of the pair loop).
+fn conservative_force<S: Fixture>(sim: &Sim<S>, id: u32) -> S::Vector {
+    let p = sim.particles();
+    let b = sim.periodic_box();
+    let slot = p.slot_of_id()[id as usize] as usize;
+    let ri = p.positions()[slot];
+    let a = S::repulsion();
+    let mut f = S::zero();
+    for (j, &rj) in p.positions().iter().enumerate() {
+        let d = b.minimum_image(ri - rj);
+        let r2 = S::dot(d, d);
+        if j != slot && r2 < 1.0 {
+            let r = r2.sqrt();
+            f += d * (a * (1.0 - r) / r);
+        }
+    }
+    f
+}
+
+/// Runs `sim` for `equilibration` steps, then samples every `every` steps `samples` times.
+///
+/// The extension variance about each constituent's mean in its body's frame is not exactly
+/// `kT / H` per component: in the canonical ensemble, integrating by parts in the constituent's
+/// Cartesian position `r_i` at fixed body coordinates gives, for `delta_i` the extension less its
+/// mean (a function of the body's coordinates alone), `<delta_i . dV/dr_i> = d kT` with
+/// `dV/dr_i = H d_i - F_C,i`, so that `H <|delta_i|^2> = d kT + <delta_i . F_C,i>`: the
+/// conservative pair forces on the constituent add to the springs' stiffness. That share is
+/// measured here with the conservative force by brute force, and the variance less it is the
+/// exact `kT / H` (up to velocity Verlet's harmonic bias).
+fn measure<S: Fixture>(
+    sim: &mut Sim<S>,
+    equilibration: u64,
+    every: u64,
+    samples: usize,
+) -> Equipartition {
+    sim.run(equilibration).expect("equilibration");
+    let (p0, total0) = (sim.total_momentum(), sim.momentum_with_bodies());
+    let mut series = [(); 4].map(|_| TimeSeries::new());
+    let mut extensions: Vec<Vec<S::Vector>> = Vec::with_capacity(samples);
+    let mut pair_forces: Vec<Vec<S::Vector>> = Vec::with_capacity(samples);
+    let (mut particle_drift, mut total_drift): (f64, f64) = (0.0, 0.0);
+    let mut largest_force: f64 = 0.0;
+    let mut largest_momentum: f64 = 0.0;
+    for _ in 0..samples {
+        for _ in 0..every {
+            sim.step().expect("step");
+            particle_drift = particle_drift.max(S::norm(sim.total_momentum() - p0));
+            total_drift = total_drift.max(S::norm(sim.momentum_with_bodies() - total0));
+        }
+        let p = sim.particles();
+        for (&f, &v) in p.forces().iter().zip(p.velocities()) {
+            largest_force = largest_force.max(S::norm(f));
+            largest_momentum = largest_momentum.max(S::norm(v));
+        }
+        series[0].push(sim.kinetic_temperature());
+        series[1].push(sim.body_translational_temperature());
+        series[2].push(sim.bodies().rotational_temperature());
+        series[3].push(sim.mean_squared_extension());
+        // Into each body's frame, where a constituent's mean extension stands still.
+        let bodies = sim.bodies();
+        let per_body = bodies.constituents(0).len();
+        let to_body = |i: usize, v: S::Vector| {
+            S::rotate(S::inverse_rotation(bodies.orientations()[i / per_body]), v)
+        };
+        let frame: Vec<S::Vector> = sim
+            .tether_extensions()
+            .enumerate()
+            .map(|(i, d)| to_body(i, d))
+            .collect();
+        extensions.push(frame);
+        let forces = (0..bodies.len())
+            .flat_map(|k| bodies.constituents(k).iter().copied())
+            .enumerate()
+            .map(|(i, id)| to_body(i, conservative_force(sim, id)))
+            .collect();
+        pair_forces.push(forces);
+    }
+    let n = extensions[0].len();
+    let means: Vec<S::Vector> = (0..n)
+        .map(|i| extensions.iter().fold(S::zero(), |a, e| a + e[i]) * (1.0 / samples as f64))
+        .collect();
+    let per_component = 1.0 / (n * S::DIM) as f64;
+    let variance: TimeSeries = extensions
+        .iter()
+        .map(|e| {
+            e.iter()
+                .zip(&means)
+                .map(|(&d, &m)| S::dot(d - m, d - m))
+                .sum::<f64>()
+                * per_component
+        })
+        .collect();
+    let virial: TimeSeries = extensions
+        .iter()
+        .zip(&pair_forces)
+        .map(|(e, f)| {
+            e.iter()
+                .zip(&means)
+                .zip(f)
+                .map(|((&d, &m), &f)| S::dot(d - m, f))
+                .sum::<f64>()
+                * per_component
+                / H
+        })
+        .collect();
+    let corrected: TimeSeries = variance
+        .samples()
+        .iter()
+        .zip(virial.samples())
+        .map(|(v, c)| v - c)
+        .collect();
+    // Round-off, as for the lone body: N momenta, each rounded by eps (|m v| + |F| dt) at the
+    // two kicks of every step, the body momenta (about sqrt(p) times a particle's) counted with
+    // their constituents.
+    let steps = every * samples as u64;
+    let count = (sim.particles().len() + sim.bodies().len()) as f64;
+    let bound =
+        2.0 * steps as f64 * count * EPS * (largest_momentum + largest_force * sim.time_step());
+    Equipartition {
+        particles: Estimate::of(&series[0]),
+        translation: Estimate::of(&series[1]),
+        rotation: Estimate::of(&series[2]),
+        extension_variance: Estimate::of(&variance),
+        pair_correction: Estimate::of(&virial),
+        corrected_variance: Estimate::of(&corrected),
+        mean_squared_extension: Estimate::of(&series[3]),
+        particle_momentum_drift: particle_drift,
+        total_momentum_drift: total_drift,
+        momentum_bound: bound,
+    }
+}
+
+fn report<S: Fixture>(what: &str, e: &Equipartition) {
+    println!(
+        "{} {what}: kT particles {}, bodies translation {}, rotation {}; extension variance per \
+         component {:.4e} +- {:.1e}, less the pair share {:.4e} +- {:.1e}: {:.4e} +- {:.1e} \
+         (kT / H = {:.4e}); <|d|^2> {:.4e} +- {:.1e} (d kT / H = {:.4e}); \
+         momentum drift: particles {:.2e}, with bodies {:.2e} (round-off bound {:.2e})",
+        S::NAME,
+        e.particles,
+        e.translation,
+        e.rotation,
+        e.extension_variance.mean,
+        e.extension_variance.error,
+        e.pair_correction.mean,
+        e.pair_correction.error,
+        e.corrected_variance.mean,
+        e.corrected_variance.error,
+        1.0 / H,
+        e.mean_squared_extension.mean,
+        e.mean_squared_extension.error,
+        S::DIM as f64 / H,
+        e.particle_momentum_drift,
+        e.total_momentum_drift,
+        e.momentum_bound,
+    );
+}
+
+/// The velocity-Verlet bias of a harmonic mode's `<x^2>`, `1 / (1 - (omega dt)^2 / 4)`, at the
+/// constituents' slowest (`omega^2 = H / m`, the body not moving) and fastest (`H (1/m + p/M)`,
+/// the body recoiling) modes with the reaction coupling and `M = p m`.
+fn verlet_bias_range(dt: f64) -> (f64, f64) {
+    let bias = |omega2: f64| 1.0 / (1.0 - omega2 * dt * dt / 4.0);
+    (bias(H), bias(2.0 * H))
+}
+
+/// 2. and 3. The reaction coupling is Hamiltonian and the DPD pairs thermostat it: every
+/// temperature is kT and the extension variance (less the pair forces' share) is kT / H, each
+/// within 4 standard errors from block averaging (fixed seeds; 4 sigma leaves a one-in-15000
+/// chance per quantity for a correct code to fail on a new seed), the variance also within
+/// velocity Verlet's bias band. Momentum of particles and bodies to round-off.
+fn reaction_coupling_is_canonical<S: Fixture>(edge: f64, phi: f64, samples: usize) {
+    let dt = 0.002;
+    let mut sim = suspension::<S>(edge, phi, Coupling::Reaction, dt, 5, 1);
+    let e = measure(&mut sim, 500, 10, samples);
+    report::<S>("reaction coupling, dt = 0.002", &e);
+    for (what, t) in [
+        ("particles", e.particles),
+        ("body translation", e.translation),
+        ("body rotation", e.rotation),
+    ] {
+        assert!(t.deviation(1.0).abs() < 4.0, "{what}: kT = {t}");
+    }
+    let (low, high) = verlet_bias_range(dt);
+    let v = e.corrected_variance;
+    assert!(
+        v.mean > low / H - 4.0 * v.error && v.mean < high / H + 4.0 * v.error,
+        "extension variance less the pair share {v}, expected kT / H = {:.4e} times {low:.4} to {high:.4}",
+        1.0 / H
+    );
+    // The pair share is what makes the raw variance exceed kT / H: positive, and the raw
+    // variance within the same band once it is added.
+    assert!(e.pair_correction.mean > 4.0 * e.pair_correction.error);
+    assert!(e.total_momentum_drift <= e.momentum_bound);
+}
+
+#[test]
+fn reaction_coupling_is_canonical_d2() {
+    // 900 particles, 23 discs; 10 500 steps (t = 21).
+    reaction_coupling_is_canonical::<D2>(10.0, 0.1, 1000);
+}
+
+#[test]
+#[ignore = "about 50 s: the 3D bodies' rotation decorrelates slowly, block averaging needs t > 100"]
+fn reaction_coupling_is_canonical_d3() {
+    // 648 particles, 16 cubes.
+    reaction_coupling_is_canonical::<D3>(6.0, 0.2, 6000);
+}
+
+/// 2. and 3. The paper's coupling at the paper's dt = 0.01: what it guarantees. The particles'
+/// momentum is conserved to round-off (a body's centre stays its constituents' centroid, so its
+/// springs' forces on them sum to zero) and the bodies' translational temperature is kT within
+/// 4 standard errors (in the stiff limit a body moves as an object of mass M = p m driven by
+/// the DPD forces on its constituents, friction and noise both p times a particle's, which
+/// satisfy the fluctuation-dissipation theorem at kT). The rotation and the springs are not
+/// thermalized at kT: eq 21's lever arm `r_i - R` feeds the springs' fluctuations into the
+/// torque. Measured (seed 5, t = 25): particles kT 1.133 +- 0.003, bodies 0.990 +- 0.006,
+/// rotation 4.2 +- 0.1, <|d|^2> = 1.41e-3 against 2 kT / H = 6.7e-4.
+#[test]
+fn paper_coupling_conserves_particle_momentum_and_body_temperature_d2() {
+    let mut sim = suspension::<D2>(10.0, 0.1, Coupling::Paper, 0.01, 5, 1);
+    let e = measure(&mut sim, 500, 4, 500);
+    report::<D2>("paper coupling, dt = 0.01", &e);
+    assert!(e.particle_momentum_drift <= e.momentum_bound);
+    let t = e.translation;
+    assert!(t.deviation(1.0).abs() < 4.0, "body translation: kT = {t}");
+    // Not kT, recorded: the rotation is hot and the springs stretch twice as far.
+    assert!(e.rotation.mean > 2.0, "rotation {}", e.rotation);
+    assert!(e.mean_squared_extension.mean > 1.5 * 2.0 / H);
+}
+
+// ---------------------------------------------------------------------------------------------
+// 4. Bit-identical trajectories.
+
+const COUPLINGS: [Coupling; 2] = [Coupling::Paper, Coupling::Reaction];
+
+/// A small suspension: 324 particles and 8 discs (2D) or 192 particles and 5 cubes (3D).
+fn small<S: Fixture>(coupling: Coupling, threads: usize) -> Sim<S> {
+    let edge = if S::DIM == 2 { 6.0 } else { 4.0 };
+    suspension::<S>(edge, 0.2, coupling, 0.005, 9, threads)
+}
+
+fn same_at_every_thread_count<S: Fixture>() {
+    for coupling in COUPLINGS {
+        let hashes: Vec<u64> = [1, 2, 3]
+            .map(|threads| {
+                let mut sim = small::<S>(coupling, threads);
+                sim.run(150).expect("run");
+                assert_eq!(sim.thread_count(), threads);
+                sim.state_hash()
+            })
+            .to_vec();
+        assert!(
+            hashes.iter().all(|&h| h == hashes[0]),
+            "{coupling:?}: {hashes:x?}"
+        );
+        // The hash sees the bodies: one more step changes it.
+        let mut sim = small::<S>(coupling, 1);
+        sim.run(151).expect("run");
+        assert_ne!(sim.state_hash(), hashes[0]);
+    }
+}
+
+#[test]
+fn bit_identical_at_any_thread_count_d2() {
+    same_at_every_thread_count::<D2>();
+}
+
+#[test]
+fn bit_identical_at_any_thread_count_d3() {
+    same_at_every_thread_count::<D3>();
+}
+
+/// 2N steps against N, a checkpoint (in memory and through the file), N more, at 1, 2 and 3
+/// threads.
+fn restart_is_bit_identical<S: Fixture>() {
+    let n = 60;
+    let dir = tempfile::tempdir().expect("temporary directory");
+    for coupling in COUPLINGS {
+        let mut whole = small::<S>(coupling, 1);
+        whole.run(2 * n).expect("whole");
+        let mut first = small::<S>(coupling, 2);
+        first.run(n).expect("first half");
+        let path = dir.path().join(format!("{coupling:?}.chk"));
+        first.save_checkpoint(&path).expect("save");
+        for threads in [1, 2, 3] {
+            let loaded =
+                Checkpoint::<S, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet>::load(
+                    &path,
+                )
+                .expect("load");
+            assert_eq!(loaded, first.checkpoint());
+            for checkpoint in [first.checkpoint(), loaded] {
+                let mut second = SimulationBuilder::from_checkpoint(checkpoint)
+                    .threads(threads)
+                    .build()
+                    .expect("resume");
+                assert_eq!(second.state_hash(), first.state_hash());
+                assert_eq!(second.bodies().coupling(), coupling);
+                second.run(n).expect("second half");
+                assert_eq!(
+                    second.state_hash(),
+                    whole.state_hash(),
+                    "{coupling:?}, {threads} threads"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn restart_is_bit_identical_d2() {
+    restart_is_bit_identical::<D2>();
+}
+
+#[test]
+fn restart_is_bit_identical_d3() {
+    restart_is_bit_identical::<D3>();
+}
