@@ -302,7 +302,7 @@ fn lone_body_drifts<S: Fixture, B: Tether>(
     d
 }
 
-/// 1. A lone free body: energy to O(dt^2), momentum and angular momentum to round-off.
+/// (Item 1.) A lone free body: energy to O(dt^2), momentum and angular momentum to round-off.
 fn lone_body_conserves<S: Fixture>(a: f64) {
     // omega^2 = H (1/m + p/M) = 2 H for the default body mass: omega dt = 0.155 at dt = 0.002.
     let duration = 2.0;
@@ -610,7 +610,7 @@ fn verlet_bias_range(dt: f64) -> (f64, f64) {
     (bias(H), bias(2.0 * H))
 }
 
-/// 2. and 3. The reaction coupling is Hamiltonian and the DPD pairs thermostat it: every
+/// (Items 2 and 3.) The reaction coupling is Hamiltonian and the DPD pairs thermostat it: every
 /// temperature is kT and the extension variance (less the pair forces' share) is kT / H, each
 /// within 4 standard errors from block averaging (fixed seeds; 4 sigma leaves a one-in-15000
 /// chance per quantity for a correct code to fail on a new seed), the variance also within
@@ -653,7 +653,7 @@ fn reaction_coupling_is_canonical_d3() {
     reaction_coupling_is_canonical::<D3>(6.0, 0.2, 6000);
 }
 
-/// 2. and 3. The paper's coupling at the paper's dt = 0.01: what it guarantees. The particles'
+/// (Items 2 and 3.) The paper's coupling at the paper's dt = 0.01: what it guarantees. The particles'
 /// momentum is conserved to round-off (a body's centre stays its constituents' centroid, so its
 /// springs' forces on them sum to zero) and the bodies' translational temperature is kT within
 /// 4 standard errors (in the stiff limit a body moves as an object of mass M = p m driven by
@@ -762,4 +762,299 @@ fn restart_is_bit_identical_d2() {
 #[test]
 fn restart_is_bit_identical_d3() {
     restart_is_bit_identical::<D3>();
+}
+
+// ---------------------------------------------------------------------------------------------
+// 5. Errors: typed, nothing built.
+
+/// Two discs of radius 0.5 at `centres` in a 2D box of edge 10, with 8 constituents at their
+/// sites and 10 solvent particles; `edit` changes the set before the build.
+fn two_discs(
+    centres: [DVec2; 2],
+    coupling: Coupling,
+    dt: f64,
+    mass_scale: f64,
+    edit: impl FnOnce(&mut BodySet<D2>),
+) -> Result<Sim<D2>, Error> {
+    let b = PeriodicBox::<D2>::cubic(10.0)?;
+    let disc = BodyShape::<D2>::disc(4, 0.5)?;
+    let body = |k: u32| BodyState::<D2> {
+        shape: 0,
+        position: centres[k as usize],
+        orientation: 0.0,
+        velocity: DVec2::ZERO,
+        angular_momentum: 0.0,
+        constituents: (4 * k..4 * k + 4).collect(),
+    };
+    let mut set = BodySet {
+        shapes: vec![disc],
+        bodies: vec![body(0), body(1)],
+    };
+    let mut positions: Vec<DVec2> = set.site_positions(&b).map(|(_, r)| r).collect();
+    positions.extend((0..10).map(|k| DVec2::new(0.5 + k as f64, 9.0)));
+    edit(&mut set);
+    let n = positions.len();
+    Simulation::builder(b)
+        .particles(ParticleSet {
+            positions,
+            velocities: vec![DVec2::ZERO; n],
+            species: vec![0; n],
+        })
+        .bodies(set)
+        .pair_force(SoftRepulsion::new(D2::repulsion(), 1.0)?)
+        .thermostat(D2::thermostat())
+        .coupling(coupling)
+        .body_mass_scale(mass_scale)
+        .time_step(dt)
+        .build()
+}
+
+const APART: [DVec2; 2] = [DVec2::new(3.0, 3.0), DVec2::new(7.0, 7.0)];
+
+#[test]
+fn well_formed_bodies_build() {
+    assert!(two_discs(APART, Coupling::Paper, 0.01, 1.0, |_| ()).is_ok());
+}
+
+#[test]
+fn overlapping_colloids_are_refused() {
+    let close = [DVec2::new(3.0, 3.0), DVec2::new(3.6, 3.0)];
+    let Err(Error::Overlap {
+        first: 0,
+        second: 1,
+        distance,
+        minimum,
+    }) = two_discs(close, Coupling::Paper, 0.01, 1.0, |_| ())
+    else {
+        panic!("expected Error::Overlap")
+    };
+    assert!(
+        (distance - 0.6).abs() < 1e-12 && minimum == 1.0,
+        "{distance} {minimum}"
+    );
+}
+
+#[test]
+fn a_colloid_too_large_for_the_box_is_refused() {
+    // Diameter 2 * 2.2 plus the cutoff 1 exceeds half the edge, 5.
+    let result = two_discs(APART, Coupling::Paper, 0.01, 1.0, |set| {
+        set.shapes[0] = BodyShape::<D2>::disc(4, 2.2).expect("disc");
+        set.bodies.truncate(1);
+    });
+    let Err(Error::ColloidTooLarge {
+        diameter,
+        cutoff,
+        edge,
+        ..
+    }) = result
+    else {
+        panic!("expected Error::ColloidTooLarge, got {:?}", result.err())
+    };
+    assert!((diameter - 4.4).abs() < 1e-12 && cutoff == 1.0 && edge == 10.0);
+}
+
+#[test]
+fn a_time_step_beyond_the_springs_stability_is_refused() {
+    // omega dt < 2 with omega^2 = H / m (paper) or H (1/m + p/M) = H (1 + 1/scale) / m
+    // (reaction): the limits are 2 / sqrt(3000) = 0.036515, 2 / sqrt(6000) = 0.025820 and, at
+    // mass scale 3, 2 / sqrt(4000) = 0.031623.
+    for (coupling, scale, omega2) in [
+        (Coupling::Paper, 1.0, H),
+        (Coupling::Reaction, 1.0, 2.0 * H),
+        (Coupling::Reaction, 3.0, H * 4.0 / 3.0),
+    ] {
+        let limit = 2.0 / omega2.sqrt();
+        assert!(two_discs(APART, coupling, limit * 0.999, scale, |_| ()).is_ok());
+        let result = two_discs(APART, coupling, limit * 1.001, scale, |_| ());
+        let Err(Error::TimeStepTooLarge {
+            omega, omega_dt, ..
+        }) = result
+        else {
+            panic!("{coupling:?}: expected Error::TimeStepTooLarge")
+        };
+        assert!((omega - omega2.sqrt()).abs() < 1e-9 * omega, "{omega}");
+        assert!((omega_dt - 2.002).abs() < 1e-9, "{omega_dt}");
+    }
+    // The paper's H = 3000: dt = 0.0366 is refused for the paper coupling, 0.026 for the reaction's.
+    assert!(matches!(
+        two_discs(APART, Coupling::Paper, 0.0366, 1.0, |_| ()),
+        Err(Error::TimeStepTooLarge { .. })
+    ));
+    assert!(two_discs(APART, Coupling::Paper, 0.026, 1.0, |_| ()).is_ok());
+    assert!(matches!(
+        two_discs(APART, Coupling::Reaction, 0.026, 1.0, |_| ()),
+        Err(Error::TimeStepTooLarge { .. })
+    ));
+}
+
+/// A change to a body set.
+type Edit = Box<dyn FnOnce(&mut BodySet<D2>)>;
+
+#[test]
+fn bodies_that_do_not_fit_the_particles_are_refused() {
+    let cases: [(&str, Edit); 4] = [
+        (
+            "id out of range",
+            Box::new(|set| set.bodies[1].constituents[3] = 18),
+        ),
+        ("shared", Box::new(|set| set.bodies[1].constituents[0] = 2)),
+        (
+            "site count",
+            Box::new(|set| set.bodies[1].constituents.truncate(3)),
+        ),
+        ("unknown shape", Box::new(|set| set.bodies[1].shape = 1)),
+    ];
+    for (what, edit) in cases {
+        let result = two_discs(APART, Coupling::Paper, 0.01, 1.0, edit);
+        assert!(
+            matches!(result, Err(Error::Bodies(_))),
+            "{what}: {:?}",
+            result.err()
+        );
+    }
+}
+
+#[test]
+fn bad_stiffness_and_mass_scale_are_refused() {
+    for h in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        assert!(
+            matches!(HarmonicTether::new(h), Err(Error::NotPositive { .. })),
+            "H = {h}"
+        );
+    }
+    for scale in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        let result = two_discs(APART, Coupling::Reaction, 0.01, scale, |_| ());
+        let Err(Error::NotPositive { value, .. }) = result else {
+            panic!("scale {scale}: {:?}", result.err())
+        };
+        assert!(value == scale || value.is_nan() && scale.is_nan());
+    }
+    // A user's law with no stiffness at rest cannot set the time step.
+    let b = PeriodicBox::<D2>::cubic(10.0).expect("box");
+    let s = Suspension::builder(b, D2::colloid(), 9.0)
+        .colloids(2)
+        .build()
+        .expect("suspension");
+    let result = Simulation::builder(b)
+        .particles(s.particles)
+        .bodies(s.bodies)
+        .pair_force(SoftRepulsion::new(1.0, 1.0).expect("force"))
+        .tether(Fene { k: 0.0, r0: 0.1 })
+        .time_step(0.01)
+        .build();
+    assert!(matches!(result, Err(Error::NotPositive { .. })));
+}
+
+#[test]
+fn empty_or_non_finite_shapes_are_refused() {
+    assert!(matches!(
+        BodyShape::<D2>::from_sites(vec![]),
+        Err(Error::BodyShape(_))
+    ));
+    assert!(matches!(
+        BodyShape::<D3>::from_sites(vec![]),
+        Err(Error::BodyShape(_))
+    ));
+    let bad = vec![DVec2::new(0.1, 0.0), DVec2::new(f64::NAN, 0.0)];
+    assert!(matches!(
+        BodyShape::<D2>::from_sites(bad),
+        Err(Error::BodyShape(_))
+    ));
+    let bad = vec![DVec3::X, DVec3::Y, DVec3::new(0.0, f64::INFINITY, 0.0)];
+    assert!(matches!(
+        BodyShape::<D3>::from_sites(bad),
+        Err(Error::BodyShape(_))
+    ));
+}
+
+#[test]
+fn an_unreachable_volume_fraction_is_refused() {
+    let b = PeriodicBox::<D2>::cubic(10.0).expect("box");
+    // 900 particles: phi = 1 leaves no solvent, 1e-3 rounds to no colloid, -0.1 is no fraction.
+    for phi in [1.0, 1.5, 1e-3, -0.1, f64::NAN] {
+        let result = Suspension::builder(b, D2::colloid(), 9.0)
+            .volume_fraction(phi)
+            .build();
+        assert!(
+            matches!(result, Err(Error::Suspension(_))),
+            "phi {phi}: {:?}",
+            result.err()
+        );
+    }
+    assert!(
+        Suspension::builder(b, D2::colloid(), 9.0)
+            .volume_fraction(0.5)
+            .build()
+            .is_ok()
+    );
+}
+
+// ---------------------------------------------------------------------------------------------
+// 6. A user-defined tether law.
+
+/// A FENE spring, `U = -k r0^2 / 2 ln(1 - d^2 / r0^2)`, `F = -k d / (1 - d^2 / r0^2)`.
+#[derive(Debug, Clone)]
+struct Fene {
+    k: f64,
+    r0: f64,
+}
+
+impl Tether for Fene {
+    fn stiffness(&self, d2: f64) -> f64 {
+        self.k / (1.0 - d2 / (self.r0 * self.r0))
+    }
+    fn energy(&self, d2: f64) -> f64 {
+        -0.5 * self.k * self.r0 * self.r0 * (1.0 - d2 / (self.r0 * self.r0)).ln()
+    }
+    fn max_stiffness(&self) -> f64 {
+        self.k
+    }
+}
+
+/// The FENE law drives the lone body: the potential energy is the FENE energy of the
+/// extensions, not the harmonic one, and the total with it is conserved to O(dt^2) (a force
+/// that were not the FENE law's gradient would leave an O(1) drift).
+fn user_tether_is_used<S: Fixture>() {
+    let fene = Fene { k: H, r0: 0.1 };
+    let (particles, set) = lone_body::<S>(11, 0.02, 0.5);
+    let b = PeriodicBox::<S>::cubic(10.0).expect("box");
+    let sim = Simulation::builder(b)
+        .particles(particles)
+        .pair_force(SoftRepulsion::new(0.0, 1.0).expect("force"))
+        .bodies(set)
+        .coupling(Coupling::Reaction)
+        .tether(fene.clone())
+        .time_step(0.001)
+        .build()
+        .expect("simulation");
+    let (mut fene_energy, mut harmonic) = (0.0, 0.0);
+    for d in sim.tether_extensions() {
+        fene_energy += fene.energy(S::dot(d, d));
+        harmonic += 0.5 * H * S::dot(d, d);
+    }
+    assert!((sim.potential_energy() - fene_energy).abs() < 1e-12 * fene_energy);
+    assert!(fene_energy > 1.03 * harmonic, "{fene_energy} {harmonic}");
+    // The springs stiffen as they stretch: dt 0.001 and 0.0005 keep omega dt below 0.3.
+    let coarse = lone_body_drifts::<S, _>(fene.clone(), 0.0, 0.001, 1.0, 0.02);
+    let fine = lone_body_drifts::<S, _>(fene, 0.0, 0.0005, 1.0, 0.02);
+    let ratio = coarse.energy / fine.energy;
+    println!(
+        "{} FENE lone body: potential {fene_energy:.4} (harmonic would be {harmonic:.4}); max |dE| \
+         {:.3e}, {:.3e}, ratio {ratio:.3}",
+        S::NAME,
+        coarse.energy,
+        fine.energy
+    );
+    assert!((3.5..4.5).contains(&ratio), "dt^2 scaling: ratio {ratio}");
+    assert!(coarse.energy < 1e-2 * coarse.e0);
+}
+
+#[test]
+fn user_tether_is_used_d2() {
+    user_tether_is_used::<D2>();
+}
+
+#[test]
+fn user_tether_is_used_d3() {
+    user_tether_is_used::<D3>();
 }
