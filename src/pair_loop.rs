@@ -274,7 +274,7 @@ fn evaluate_segment<S, F, T, const VIRIAL: bool>(
                     thermal,
                     fij,
                     total,
-                } = pair_terms(
+                } = pair_terms::<S, F, T>(
                     separation,
                     vi - velocities[j],
                     (species_i, species[j]),

@@ -1058,3 +1058,50 @@ fn user_tether_is_used_d2() {
 fn user_tether_is_used_d3() {
     user_tether_is_used::<D3>();
 }
+
+/// Leaving out the pairs within a body is exact: with one body whose constituents are their own
+/// species, a table that gives their pairs no repulsion yields the same trajectory, bit for
+/// bit, as the full repulsion with `interactions_within_bodies(false)` (no thermostat, whose
+/// forces the species cannot switch off).
+#[test]
+fn leaving_out_pairs_within_a_body_is_exact() {
+    use dpd::body::{BodySet, BodyShape, BodyState};
+    use dpd::force::SpeciesPairTable;
+    let b = PeriodicBox::<D2>::cubic(6.0).unwrap();
+    let shape = BodyShape::<D2>::disc(5, 0.3).unwrap();
+    let body = BodyState::<D2> {
+        shape: 0,
+        position: glam::DVec2::new(3.0, 3.0),
+        orientation: 0.3,
+        velocity: glam::DVec2::new(0.2, -0.1),
+        angular_momentum: 0.05,
+        constituents: (0..5).collect(),
+    };
+    let set = BodySet { shapes: vec![shape], bodies: vec![body] };
+    let mut fluid = ParticleSet::random_fluid(&b, 3.0, 1.0, 4).unwrap();
+    for (id, site) in set.site_positions(&b) {
+        fluid.positions[id as usize] = site;
+        fluid.species[id as usize] = 1;
+    }
+    let run = |table: Vec<Vec<f64>>, within: bool| {
+        let force = SoftRepulsion::per_species(SpeciesPairTable::from_rows(table).unwrap(), 1.0)
+            .unwrap();
+        let mut sim = Simulation::builder(b)
+            .particles(fluid.clone())
+            .bodies(set.clone())
+            .interactions_within_bodies(within)
+            .pair_force(force)
+            .time_step(0.005)
+            .build()
+            .unwrap();
+        let energy = sim.pair_energy();
+        sim.run(200).unwrap();
+        (sim.state_hash(), energy)
+    };
+    let (excluded, excluded_energy) = run(vec![vec![25.0, 25.0], vec![25.0, 25.0]], false);
+    let (zero_table, zero_energy) = run(vec![vec![25.0, 25.0], vec![25.0, 0.0]], true);
+    let (included, _) = run(vec![vec![25.0, 25.0], vec![25.0, 25.0]], true);
+    assert_eq!(excluded, zero_table);
+    assert_ne!(excluded, included, "the constituents' own pairs must matter here");
+    assert!((excluded_energy - zero_energy).abs() <= 1e-12 * zero_energy.abs());
+}
