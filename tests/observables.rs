@@ -3,7 +3,8 @@
 //! the estimator (see the comment at each check); the random inputs are seeded, so the tests
 //! are deterministic.
 
-use dpd::observe::{MeanSquaredDisplacement, RadialDistribution, TimeSeries};
+use dpd::body::{BodyShape, Suspension};
+use dpd::observe::{ColloidPair, MeanSquaredDisplacement, RadialDistribution, TimeSeries};
 use dpd::prelude::*;
 use rand::SeedableRng;
 use rand::distr::{Distribution, StandardUniform};
@@ -389,6 +390,191 @@ fn rdf_errors_2d() {
 #[test]
 fn rdf_errors_3d() {
     rdf_errors::<D3>();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Radial distribution function around colloids
+// ---------------------------------------------------------------------------------------------
+
+/// An ideal arrangement, no simulation: `k` centres and the solvent at uniform independent
+/// positions. Centre-solvent `g` has `P = K N_s` pairs per sample, centre-centre
+/// `K (K - 1) / 2`, each falling in bin `k` with probability `shell_k / V`: `g = 1` within the
+/// binomial error of [`check_unit_rdf`]. The centre-solvent RDF is also exactly the species RDF
+/// `g_01` of the centres labelled 0 and the solvent 1 (one normalisation and one binning).
+fn ideal_colloid_rdf<S: Space>(edge: f64, density: f64, centres: usize, q_max: f64, configs: u64) {
+    let b = PeriodicBox::<S>::cubic(edge).unwrap();
+    let dq = 0.05;
+    let mut around = RadialDistribution::new(&b, q_max, dq)
+        .unwrap()
+        .around_colloids(ColloidPair::CentreSolvent);
+    let mut among = RadialDistribution::new(&b, q_max, dq)
+        .unwrap()
+        .around_colloids(ColloidPair::CentreCentre);
+    let mut species = RadialDistribution::new(&b, q_max, dq)
+        .unwrap()
+        .between(0, 1);
+    let mut n = 0;
+    for seed in 0..configs {
+        let set = ParticleSet::random_fluid(&b, density, 1.0, 3000 + seed).unwrap();
+        n = set.len();
+        let (c, s) = set.positions.split_at(centres);
+        around.sample_colloid_positions(c, s).unwrap();
+        among.sample_colloid_positions(c, s).unwrap();
+        let labels: Vec<u32> = (0..n).map(|i| u32::from(i >= centres)).collect();
+        species.sample_positions(&set.positions, &labels).unwrap();
+    }
+    assert_eq!(around.colloid_pair(), Some(ColloidPair::CentreSolvent));
+    assert_eq!(around.pair(), None);
+    let k = centres as f64;
+    let what = format!("ideal colloids {}D, centre-solvent", S::DIM);
+    check_unit_rdf(&around, b.volume(), k * (n - centres) as f64, &what);
+    let what = format!("ideal colloids {}D, centre-centre", S::DIM);
+    check_unit_rdf(&among, b.volume(), k * (k - 1.0) / 2.0, &what);
+    assert_eq!(around.pair_counts(), species.pair_counts());
+    assert_eq!(around.g().unwrap(), species.g().unwrap());
+}
+
+#[test]
+fn colloid_rdf_of_ideal_arrangement_is_one_2d() {
+    // 40 centres among 360 solvent particles, 150 configurations: 2.2e6 centre-solvent and
+    // 1.2e5 centre-centre pairs, at least 35 expected in the first centre-centre bin.
+    ideal_colloid_rdf::<D2>(10.0, 4.0, 40, 5.0, 150);
+}
+
+#[test]
+fn colloid_rdf_of_ideal_arrangement_is_one_3d() {
+    ideal_colloid_rdf::<D3>(6.0, 3.0, 40, 3.0, 150);
+}
+
+/// The histogram of minimum-image distances from each of `from` to each of `to` (ordered
+/// pairs, `skip_self` leaving out equal indices), in bins of `dq` below `q_max`.
+fn brute_histogram<S: Space>(
+    b: &PeriodicBox<S>,
+    from: &[S::Vector],
+    to: &[S::Vector],
+    skip_self: bool,
+    dq: f64,
+    bins: usize,
+) -> Vec<u64> {
+    let mut h = vec![0; bins];
+    for (i, &a) in from.iter().enumerate() {
+        for (j, &c) in to.iter().enumerate() {
+            if skip_self && i == j {
+                continue;
+            }
+            let d = b.minimum_image(c - a);
+            let bin = (S::dot(d, d).sqrt() / dq) as usize;
+            if bin < bins {
+                h[bin] += 1;
+            }
+        }
+    }
+    h
+}
+
+/// A colloid's own constituents, and every other colloid's, are not its solvent: the
+/// centre-solvent histogram of a built simulation is exactly the brute-force one over the
+/// particles of no body, and differs from the one over all particles by the constituents
+/// (every constituent sits within the site radius of its centre).
+fn colloid_rdf_excludes_constituents<S: Space>(shape: BodyShape<S>, edge: f64, density: f64) {
+    let b = PeriodicBox::<S>::cubic(edge).unwrap();
+    let p = shape.len();
+    let radius = shape.radius();
+    let s = Suspension::builder(b, shape, density)
+        .colloids(6)
+        .cutoff(1.0)
+        .seed(5)
+        .build()
+        .unwrap();
+    let sim = Simulation::builder(b)
+        .particles(s.particles.clone())
+        .bodies(s.bodies.clone())
+        .pair_force(SoftRepulsion::new(25.0, 1.0).unwrap())
+        .time_step(0.001)
+        .build()
+        .unwrap();
+    let (q_max, dq) = (1.0, 0.01);
+    let bins = 100;
+    let mut around = RadialDistribution::new(&b, q_max, dq)
+        .unwrap()
+        .around_colloids(ColloidPair::CentreSolvent);
+    let mut among = RadialDistribution::new(&b, q_max, dq)
+        .unwrap()
+        .around_colloids(ColloidPair::CentreCentre);
+    around.sample(&sim).unwrap();
+    among.sample(&sim).unwrap();
+    let centres = sim.bodies().positions();
+    let solvent = &s.particles.positions[6 * p..];
+    let h = brute_histogram(&b, centres, solvent, false, dq, bins);
+    assert_eq!(around.pair_counts(), &h[..]);
+    let all = brute_histogram(&b, centres, &s.particles.positions, false, dq, bins);
+    let inside = ((radius / dq) as usize) + 1;
+    let extra: u64 = (0..inside).map(|k| all[k] - h[k]).sum();
+    assert_eq!(
+        extra,
+        6 * p as u64,
+        "every constituent is within its site radius"
+    );
+    assert_eq!(
+        among.pair_counts(),
+        &brute_histogram(&b, centres, centres, true, dq, bins)[..]
+    );
+    // The normalisation counts the solvent only: 6 N_s / V per sample.
+    let ns = (s.particles.len() - 6 * p) as f64;
+    let k = 20;
+    let shell = S::shell_volume(k as f64 * dq, (k + 1) as f64 * dq);
+    let want = h[k] as f64 / (6.0 * ns / b.volume() * shell);
+    assert_close(around.g().unwrap()[k], want, 1e-12, "normalisation");
+    let mut csv = Vec::new();
+    around.write_csv(&mut csv).unwrap();
+    let csv = String::from_utf8(csv).unwrap();
+    assert!(csv.contains(" pair=centre-solvent "), "{csv}");
+}
+
+#[test]
+fn colloid_rdf_excludes_constituents_2d() {
+    colloid_rdf_excludes_constituents(BodyShape::<D2>::paper_disc(5, 9.0).unwrap(), 8.0, 9.0);
+}
+
+#[test]
+fn colloid_rdf_excludes_constituents_3d() {
+    colloid_rdf_excludes_constituents(BodyShape::<D3>::octahedron(0.3, true).unwrap(), 6.0, 3.0);
+}
+
+/// Sampling the wrong way is an error, not a silent mixture.
+#[test]
+fn colloid_rdf_errors() {
+    let b = PeriodicBox::<D2>::cubic(6.0).unwrap();
+    let set = ParticleSet::random_fluid(&b, 3.0, 1.0, 1).unwrap();
+    let mut colloid = RadialDistribution::new(&b, 2.0, 0.1)
+        .unwrap()
+        .around_colloids(ColloidPair::CentreSolvent);
+    assert!(matches!(
+        colloid.sample_positions(&set.positions, &set.species),
+        Err(Error::Observable(_))
+    ));
+    let mut plain = RadialDistribution::new(&b, 2.0, 0.1).unwrap();
+    assert!(matches!(
+        plain.sample_colloid_positions(&set.positions[..2], &set.positions[2..]),
+        Err(Error::Observable(_))
+    ));
+    let outside = [glam::DVec2::new(7.0, 1.0)];
+    assert!(matches!(
+        colloid.sample_colloid_positions(&set.positions[..2], &outside),
+        Err(Error::PositionOutsideBox { index: 2, .. })
+    ));
+    // No colloid in any sample: g has nothing to normalise by.
+    colloid
+        .sample_colloid_positions(&[], &set.positions)
+        .unwrap();
+    assert!(matches!(colloid.g(), Err(Error::Observable(_))));
+    // A species selection replaces the colloid one, and back.
+    let species = colloid.clone().between(0, 0);
+    assert_eq!(
+        (species.pair(), species.colloid_pair()),
+        (Some((0, 0)), None)
+    );
+    assert_eq!(species.samples(), 0);
 }
 
 // ---------------------------------------------------------------------------------------------

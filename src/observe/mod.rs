@@ -5,7 +5,7 @@
 //! | observable | type |
 //! |---|---|
 //! | pressure tensor (eq 17) | [`PressureTensor`] |
-//! | radial distribution function `g(q)` (eq 39) | [`RadialDistribution`] |
+//! | radial distribution function `g(q)` (eq 39), also around colloids | [`RadialDistribution`], [`ColloidPair`] |
 //! | mean squared displacement, self-diffusion | [`MeanSquaredDisplacement`] |
 //! | mean and block-averaged standard error of a time series | [`TimeSeries`], [`BlockAverage`] |
 
@@ -15,7 +15,7 @@ mod stats;
 mod stress;
 
 pub use msd::MeanSquaredDisplacement;
-pub use rdf::RadialDistribution;
+pub use rdf::{ColloidPair, RadialDistribution};
 pub use stats::{BlockAverage, BlockLevel, MIN_BLOCKS, TimeSeries};
 pub use stress::PressureTensor;
 

@@ -10,6 +10,39 @@ use crate::space::Space;
 use crate::thermostat::PairThermostat;
 use std::io::Write;
 
+/// The pairs of a colloid RDF ([`RadialDistribution::around_colloids`]).
+///
+/// A colloid is represented by its centre (the body's centre of mass,
+/// [`Bodies::positions`](crate::body::Bodies::positions)); the *solvent* is every particle that
+/// belongs to no body, so a colloid's own constituents, and every other colloid's, are never
+/// counted as its neighbours.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ColloidPair {
+    /// Solvent particles around colloid centres: the colloid's exclusion zone (the paper's
+    /// figures 9, 13 and 16). `N_A` is the number of colloids, `N_B` of solvent particles.
+    CentreSolvent,
+    /// Colloid centres around colloid centres (`N_A = N_B` = the number of colloids).
+    CentreCentre,
+}
+
+impl ColloidPair {
+    /// The name in the CSV comment line: `centre-solvent` or `centre-centre`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ColloidPair::CentreSolvent => "centre-solvent",
+            ColloidPair::CentreCentre => "centre-centre",
+        }
+    }
+}
+
+/// What a [`RadialDistribution`] counts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Selection {
+    All,
+    Species(u32, u32),
+    Colloids(ColloidPair),
+}
+
 /// The radial distribution function `g(q)` (eq 39), time-averaged over samples, for all
 /// particles or for one pair of species.
 ///
@@ -31,11 +64,19 @@ use std::io::Write;
 /// reference particles of species `A`; it is symmetric, `g_AB = g_BA`. Without it, every
 /// particle is both a reference and a partner.
 ///
+/// Colloid selection ([`around_colloids`](Self::around_colloids), [`ColloidPair`]): the
+/// references are the colloids' centres and the partners either the solvent particles (those
+/// of no body; `N_A` colloids, `N_B` solvent particles, `delta_AB = 0`) or the other centres.
+/// The normalisation is the same, so an ideal arrangement (centres and solvent at uniform
+/// independent positions) again has `g = 1`, and `g = 0` near the centre is a colloid's
+/// exclusion zone (the paper's figures 9, 13 and 16).
+///
 /// The largest distance `q_max` may be at most half the smallest box edge, so that each pair
 /// is counted through one periodic image only and every shell lies inside the box's
 /// minimum-image cell (which is what makes the ideal-gas normalisation exact). Pairs are found
 /// with a [`CellList`] of cutoff `q_max`, in O(N) per sample for `q_max` well below the box
-/// edge; after the first sample, sampling allocates nothing.
+/// edge (for a colloid RDF, N counts the centres and the solvent); after the first sample,
+/// sampling allocates nothing.
 ///
 /// The paper's 2D solvent (figure 5 at `n = 9`, in a small box): `a` from water's
 /// compressibility (eq 30), `sigma = 3`, `s = 1/2`, `kT = 1`, `rc = 1`.
@@ -78,13 +119,18 @@ use std::io::Write;
 pub struct RadialDistribution<S: Space> {
     periodic_box: PeriodicBox<S>,
     dq: f64,
-    pair: Option<(u32, u32)>,
+    selection: Selection,
     /// `h_k`: ordered pair counts per bin, summed over the samples.
     counts: Vec<u64>,
     /// `sum_samples N_A (N_B - delta_AB) / V`.
     partner_density_sum: f64,
     samples: u64,
     cells: CellList<S>,
+    /// A colloid sample's positions (centres, then solvent) and labels (0 centre, 1 solvent).
+    scratch_positions: Vec<S::Vector>,
+    scratch_labels: Vec<u32>,
+    /// The solvent positions of a simulation's sample.
+    scratch_solvent: Vec<S::Vector>,
 }
 
 impl<S: Space> RadialDistribution<S> {
@@ -132,11 +178,14 @@ impl<S: Space> RadialDistribution<S> {
         Ok(Self {
             periodic_box: *periodic_box,
             dq,
-            pair: None,
+            selection: Selection::All,
             counts: vec![0; bins as usize],
             partner_density_sum: 0.0,
             samples: 0,
             cells: CellList::new(periodic_box, q_max)?,
+            scratch_positions: Vec::new(),
+            scratch_labels: Vec::new(),
+            scratch_solvent: Vec::new(),
         })
     }
 
@@ -145,14 +194,74 @@ impl<S: Space> RadialDistribution<S> {
     /// samples taken so far.
     #[must_use]
     pub fn between(mut self, a: u32, b: u32) -> Self {
-        self.pair = Some((a, b));
+        self.selection = Selection::Species(a, b);
         self.clear();
         self
     }
 
-    /// The species pair `(reference, partner)`, or `None` for all particles.
+    /// Makes this the RDF of `pair` around colloid centres: solvent particles (those of no
+    /// body) or other centres. Sample it with [`sample`](Self::sample) or
+    /// [`sample_colloid_positions`](Self::sample_colloid_positions). Discards any samples
+    /// taken so far.
+    ///
+    /// The exclusion zone of the paper's 2D colloid (figure 9 at `n = 9`, one 4-constituent
+    /// disc in a small box):
+    ///
+    /// ```
+    /// use dpd::body::{BodyShape, Suspension};
+    /// use dpd::observe::{ColloidPair, RadialDistribution};
+    /// use dpd::params::{WATER_COMPRESSIBILITY, repulsion_from_compressibility};
+    /// use dpd::prelude::*;
+    /// let a = repulsion_from_compressibility::<D2>(9.0, 1.0, 1.0, WATER_COMPRESSIBILITY)?;
+    /// let b = PeriodicBox::<D2>::cubic(6.0)?;
+    /// let s = Suspension::builder(b, BodyShape::<D2>::paper_disc(4, 9.0)?, 9.0)
+    ///     .colloids(1)
+    ///     .cutoff(1.0)
+    ///     .seed(1)
+    ///     .build()?;
+    /// let mut sim = Simulation::builder(b)
+    ///     .particles(s.particles)
+    ///     .bodies(s.bodies)
+    ///     .pair_force(SoftRepulsion::new(a, 1.0)?)
+    ///     .thermostat(DpdThermostat::from_sigma_and_temperature(3.0, 1.0, 1.0, PowerLaw::new(0.5)?)?)
+    ///     .time_step(0.01)
+    ///     .seed(1)
+    ///     .build()?;
+    /// sim.run(200)?;
+    /// let mut rdf = RadialDistribution::new(sim.periodic_box(), 3.0, 0.1)?
+    ///     .around_colloids(ColloidPair::CentreSolvent);
+    /// for _ in 0..20 {
+    ///     sim.run(20)?;
+    ///     rdf.sample(&sim)?;
+    /// }
+    /// let g = rdf.g()?;
+    /// assert!(g[0] < 0.1); // no solvent at the centre
+    /// let tail: f64 = g[20..].iter().sum::<f64>() / 10.0; // q in [2, 3)
+    /// assert!((tail - 1.0).abs() < 0.15);
+    /// # Ok::<(), dpd::Error>(())
+    /// ```
+    #[must_use]
+    pub fn around_colloids(mut self, pair: ColloidPair) -> Self {
+        self.selection = Selection::Colloids(pair);
+        self.clear();
+        self
+    }
+
+    /// The species pair `(reference, partner)`, or `None` for all particles or a colloid RDF.
     pub fn pair(&self) -> Option<(u32, u32)> {
-        self.pair
+        match self.selection {
+            Selection::Species(a, b) => Some((a, b)),
+            _ => None,
+        }
+    }
+
+    /// The colloid pair of an RDF made by [`around_colloids`](Self::around_colloids), else
+    /// `None`.
+    pub fn colloid_pair(&self) -> Option<ColloidPair> {
+        match self.selection {
+            Selection::Colloids(pair) => Some(pair),
+            _ => None,
+        }
     }
 
     /// Discards every sample, keeping the settings.
@@ -189,7 +298,8 @@ impl<S: Space> RadialDistribution<S> {
         &self.counts
     }
 
-    /// Adds one sample: the simulation's current configuration.
+    /// Adds one sample: the simulation's current configuration (for a colloid RDF, the
+    /// bodies' centres and the particles of no body).
     ///
     /// # Errors
     /// [`Error::Observable`] if the simulation's box is not the one the RDF was made for.
@@ -205,7 +315,76 @@ impl<S: Space> RadialDistribution<S> {
             "the simulation's box is not the box the RDF was made for",
         )?;
         let p = sim.particles();
-        self.sample_positions(p.positions(), p.species())
+        if self.colloid_pair().is_none() {
+            return self.sample_positions(p.positions(), p.species());
+        }
+        let bodies = sim.bodies();
+        let mut solvent = std::mem::take(&mut self.scratch_solvent);
+        solvent.clear();
+        solvent.extend(
+            p.positions()
+                .iter()
+                .zip(p.ids())
+                .filter(|&(_, &id)| bodies.body_of(id).is_none())
+                .map(|(&r, _)| r),
+        );
+        let result = self.sample_colloid_positions(bodies.positions(), &solvent);
+        self.scratch_solvent = solvent;
+        result
+    }
+
+    /// Adds one sample of a colloid RDF from the colloids' centres and the solvent particles'
+    /// positions (all inside the box); [`ColloidPair::CentreCentre`] reads only the centres.
+    ///
+    /// # Errors
+    /// [`Error::Observable`] if the RDF is not a colloid RDF
+    /// ([`around_colloids`](Self::around_colloids)); [`Error::PositionOutsideBox`] for a
+    /// position outside `[0, L)` or not finite, its index counting the centres first, then the
+    /// solvent.
+    pub fn sample_colloid_positions(
+        &mut self,
+        centres: &[S::Vector],
+        solvent: &[S::Vector],
+    ) -> Result<(), Error> {
+        let Some(pair) = self.colloid_pair() else {
+            return Err(Error::Observable(
+                "centres and solvent are sampled by a colloid RDF (around_colloids)",
+            ));
+        };
+        self.check_inside(centres.iter().chain(solvent))?;
+        match pair {
+            ColloidPair::CentreCentre => self.accumulate(centres, &[], Selection::All),
+            ColloidPair::CentreSolvent => {
+                let mut positions = std::mem::take(&mut self.scratch_positions);
+                let mut labels = std::mem::take(&mut self.scratch_labels);
+                positions.clear();
+                positions.extend_from_slice(centres);
+                positions.extend_from_slice(solvent);
+                labels.clear();
+                labels.resize(centres.len(), 0);
+                labels.resize(positions.len(), 1);
+                self.accumulate(&positions, &labels, Selection::Species(0, 1));
+                self.scratch_positions = positions;
+                self.scratch_labels = labels;
+            }
+        }
+        Ok(())
+    }
+
+    /// [`Error::PositionOutsideBox`] for the first position outside the box.
+    fn check_inside<'a>(
+        &self,
+        positions: impl Iterator<Item = &'a S::Vector>,
+    ) -> Result<(), Error> {
+        for (index, &p) in positions.enumerate() {
+            if !self.periodic_box.contains(p) {
+                return Err(Error::PositionOutsideBox {
+                    index,
+                    position: format!("{p:?}"),
+                });
+            }
+        }
+        Ok(())
     }
 
     /// Adds one sample from positions (inside the box) and the matching species (read only when
@@ -213,7 +392,9 @@ impl<S: Space> RadialDistribution<S> {
     ///
     /// # Errors
     /// [`Error::LengthMismatch`] if `species` and `positions` differ in length;
-    /// [`Error::PositionOutsideBox`] for a position outside `[0, L)` or not finite.
+    /// [`Error::PositionOutsideBox`] for a position outside `[0, L)` or not finite;
+    /// [`Error::Observable`] for a colloid RDF, which needs to know the centres
+    /// ([`sample_colloid_positions`](Self::sample_colloid_positions)).
     pub fn sample_positions(
         &mut self,
         positions: &[S::Vector],
@@ -226,18 +407,22 @@ impl<S: Space> RadialDistribution<S> {
                 expected: positions.len(),
             });
         }
-        if let Some(index) = positions
-            .iter()
-            .position(|&p| !self.periodic_box.contains(p))
-        {
-            return Err(Error::PositionOutsideBox {
-                index,
-                position: format!("{:?}", positions[index]),
-            });
+        if self.colloid_pair().is_some() {
+            return Err(Error::Observable(
+                "a colloid RDF is sampled from centres and solvent (sample_colloid_positions)",
+            ));
         }
-        let (references, partners, same) = match self.pair {
-            None => (positions.len(), positions.len(), true),
-            Some((a, b)) => {
+        self.check_inside(positions.iter())?;
+        self.accumulate(positions, species, self.selection);
+        Ok(())
+    }
+
+    /// Adds the pairs of one checked sample to the histogram and its normalisation: all pairs
+    /// (`Selection::All`) or those of one pair of labels (`Selection::Species`).
+    fn accumulate(&mut self, positions: &[S::Vector], species: &[u32], selection: Selection) {
+        let (references, partners, same) = match selection {
+            Selection::All | Selection::Colloids(_) => (positions.len(), positions.len(), true),
+            Selection::Species(a, b) => {
                 let count = |s: u32| species.iter().filter(|&&x| x == s).count();
                 (count(a), count(b), a == b)
             }
@@ -256,11 +441,12 @@ impl<S: Space> RadialDistribution<S> {
                 *count += weight;
             }
         };
-        match self.pair {
-            None => self
-                .cells
-                .for_each_pair(&self.periodic_box, positions, |_, _, _, r2| add(r2, 2)),
-            Some((a, b)) => {
+        match selection {
+            Selection::All | Selection::Colloids(_) => {
+                self.cells
+                    .for_each_pair(&self.periodic_box, positions, |_, _, _, r2| add(r2, 2))
+            }
+            Selection::Species(a, b) => {
                 self.cells
                     .for_each_pair(&self.periodic_box, positions, |i, j, _, r2| {
                         let (si, sj) = (species[i], species[j]);
@@ -271,7 +457,6 @@ impl<S: Space> RadialDistribution<S> {
                     });
             }
         }
-        Ok(())
     }
 
     /// The distance `q` at the centre of each bin, `(k + 1/2) dq`, rounded to a multiple of
@@ -319,7 +504,8 @@ impl<S: Space> RadialDistribution<S> {
 
     /// Writes the RDF as CSV: a comment line naming what it is of, as
     /// `# dpd radial distribution function: dimension=2 pair=all dq=0.01 q_max=3 samples=500`
-    /// (`pair=0-1` for [`between`](Self::between)`(0, 1)`), the header `q,g`, then one row per
+    /// (`pair=0-1` for [`between`](Self::between)`(0, 1)`, `pair=centre-solvent` or
+    /// `pair=centre-centre` for [`around_colloids`](Self::around_colloids)), the header `q,g`, then one row per
     /// bin (`q` at the bin centre, DPD length units). Read it with
     /// `pandas.read_csv(path, comment="#")` or `numpy.loadtxt(path, delimiter=",", skiprows=2)`,
     /// as the [`ThermoLog`](crate::io::ThermoLog).
@@ -329,9 +515,10 @@ impl<S: Space> RadialDistribution<S> {
     /// `Other` wrapping the [`Error::Observable`] of [`g`](Self::g).
     pub fn write_csv<W: Write>(&self, mut writer: W) -> std::io::Result<()> {
         let bins = self.bins().map_err(std::io::Error::other)?;
-        let pair = match self.pair {
-            Some((a, b)) => format!("{a}-{b}"),
-            None => "all".to_string(),
+        let pair = match self.selection {
+            Selection::Species(a, b) => format!("{a}-{b}"),
+            Selection::All => "all".to_string(),
+            Selection::Colloids(pair) => pair.name().to_string(),
         };
         writeln!(
             writer,
