@@ -1,4 +1,4 @@
-//! The trends of the paper's figures 2-7, asserted on the analytic formulas and on small seeded
+//! The trends of the paper's figures 2-7, 9 and 13, asserted on the analytic formulas and on small seeded
 //! runs of its 2D solvent (sigma = 3, s = 1/2, a from water's compressibility, eq 30).
 //!
 //! The simulated tests measure `g` at small separation, the pooled RDF of the pairs closer than
@@ -201,4 +201,97 @@ fn repulsion_matches_the_papers_constants() {
         let exact_3d = params::repulsion_from_compressibility::<D3>(n, rc, kt, 15.9835).unwrap();
         assert!((exact_3d * scale * rc - 71.54).abs() <= 0.005);
     }
+}
+
+/// The exclusion radius of the solvent around colloid centres (the first `q` where the
+/// centre-solvent `g` reaches 1/2, as in the figure examples) for the paper's 4- to
+/// 6-constituent discs at number density `n` (rc = 1, kT = 1), in a small box: (mean, standard
+/// error of 8 block values).
+///
+/// A 6 x 6 box at phi ~ 0.05 (3 to 5 discs; 3 at n = 3), random solvent, `dt = 0.01`,
+/// equilibration of 2 time units, then 8 blocks of 25 samples 10 steps apart, each block with
+/// its own RDF (`dq = 0.02`, `q_max = 1.5`).
+fn colloid_exclusion_radius(density: f64, constituents: usize, seed: u64) -> (f64, f64) {
+    use dpd::body::{BodyShape, Suspension};
+    use dpd::observe::ColloidPair;
+    let b = PeriodicBox::<D2>::cubic(EDGE).unwrap();
+    let a = params::repulsion_from_compressibility::<D2>(density, 1.0, 1.0, WATER_COMPRESSIBILITY)
+        .unwrap();
+    let shape = BodyShape::<D2>::paper_disc(constituents, density).unwrap();
+    let s = Suspension::builder(b, shape, density)
+        .volume_fraction(0.05)
+        .cutoff(1.0)
+        .seed(seed)
+        .build()
+        .unwrap();
+    let mut sim = Simulation::builder(b)
+        .particles(s.particles)
+        .bodies(s.bodies)
+        .pair_force(SoftRepulsion::new(a, 1.0).unwrap())
+        .thermostat(
+            DpdThermostat::from_sigma_and_temperature(SIGMA, 1.0, 1.0, PowerLaw::new(S).unwrap())
+                .unwrap(),
+        )
+        .time_step(0.01)
+        .seed(seed)
+        .build()
+        .unwrap();
+    sim.run(200).unwrap();
+    let mut rdf = RadialDistribution::new(&b, 1.5, 0.02)
+        .unwrap()
+        .around_colloids(ColloidPair::CentreSolvent);
+    let q = rdf.q();
+    let mut radii = TimeSeries::new();
+    for _ in 0..8 {
+        rdf.clear();
+        for _ in 0..25 {
+            sim.run(10).unwrap();
+            rdf.sample(&sim).unwrap();
+        }
+        let g = rdf.g().unwrap();
+        // The first crossing of 1/2, linear between bin centres (figure examples' definition).
+        let k = g.iter().position(|&x| x >= 0.5).unwrap();
+        let r = q[k - 1] + (q[k] - q[k - 1]) * (0.5 - g[k - 1]) / (g[k] - g[k - 1]);
+        radii.push(r);
+    }
+    let (mean, error) = (
+        radii.mean().unwrap(),
+        (radii.variance().unwrap() / 8.0).sqrt(),
+    );
+    eprintln!(
+        "n={density} constituents={constituents} seed={seed}: exclusion radius {mean:.4} +- {error:.4}"
+    );
+    (mean, error)
+}
+
+/// Figure 9: the colloid's exclusion zone shrinks as n grows (4 constituents).
+#[test]
+fn colloid_exclusion_zone_shrinks_with_density() {
+    // Measured with seed 1: 0.629, 0.470, 0.325, each +- 0.011-0.015 (the 20 x 20 default
+    // run of fig09 gives 0.669, 0.476, 0.371), so successive differences are 10 and 8 combined
+    // standard errors. The errors have 7 degrees of freedom; asserting 4 still fails if the
+    // trend were half as strong.
+    let r: Vec<_> = [3.0, 6.0, 9.0]
+        .map(|n| colloid_exclusion_radius(n, 4, 1))
+        .into();
+    for pair in r.windows(2) {
+        let z = separation(pair[1], pair[0]);
+        assert!(
+            z > 4.0,
+            "the radius must shrink with n: {pair:?}, {z:.1} SE"
+        );
+    }
+}
+
+/// Figure 13: the exclusion zone grows with the number of constituents (n = 9).
+#[test]
+fn colloid_exclusion_zone_grows_with_constituents() {
+    // Measured with seed 1: 0.325 +- 0.015 with 4 constituents, 0.455 +- 0.012 with 6, 6.8
+    // combined standard errors apart; asserting 4 as above.
+    let r: Vec<_> = [4, 6].map(|p| colloid_exclusion_radius(9.0, p, 1)).into();
+    let z = separation(r[0], r[1]);
+    assert!(
+        z > 4.0,
+        "the radius must grow with constituents: {r:?}, {z:.1} SE"
+    );
 }

@@ -22,30 +22,31 @@ use dpd::params;
 use dpd::prelude::*;
 use indicatif::{ProgressBar, ProgressStyle};
 use plotters::prelude::SeriesLabelPosition;
+use std::path::Path;
 
 /// Box edge, noise amplitude and dissipative weight exponent of the paper's solvent.
-const EDGE: f64 = 20.0;
-const SIGMA: f64 = 3.0;
-const S: f64 = 0.5;
+pub const EDGE: f64 = 20.0;
+pub const SIGMA: f64 = 3.0;
+pub const S: f64 = 0.5;
 /// The largest default time step, and the largest `zeta dt` (see the module docs).
 const MAX_TIME_STEP: f64 = 0.01;
 const MAX_FRICTION_STEP: f64 = 0.34;
 /// Default: particle-steps per curve (sampled part), in units of the reference solvent's cost
 /// per particle; equilibration is a quarter of that, and at least this much time.
 const DEFAULT_BUDGET: f64 = 1.5e7;
-const MIN_EQUILIBRATION_TIME: f64 = 5.0;
+pub const MIN_EQUILIBRATION_TIME: f64 = 5.0;
 /// `--full`: the paper's time step, and the steps of each curve.
 const FULL_TIME_STEP: f64 = 0.001;
-const FULL_EQUILIBRATION_STEPS: u64 = 20_000;
-const FULL_SAMPLED_STEPS: u64 = 300_000;
+pub const FULL_EQUILIBRATION_STEPS: u64 = 20_000;
+pub const FULL_SAMPLED_STEPS: u64 = 300_000;
 /// Time between two samples (DPD time units): several velocity relaxation times (`1 / zeta`
 /// is 0.03 at `n = 9`), so that successive samples differ. The structure decorrelates more
 /// slowly still; the block error of [`Curve::estimate`] allows for that.
-const SAMPLE_INTERVAL_TIME: f64 = 0.2;
+pub const SAMPLE_INTERVAL_TIME: f64 = 0.2;
 /// `g` at small `q` is the pooled `g` of the pairs closer than this (DPD length units).
 const SMALL_Q: f64 = 0.05;
 /// Blocks for the error of a time average.
-const BLOCKS: usize = 16;
+pub const BLOCKS: usize = 16;
 /// The `g` whose first crossing is reported as the exclusion radius.
 const HALF: f64 = 0.5;
 
@@ -113,12 +114,7 @@ impl Schedule {
         let dt = if full {
             FULL_TIME_STEP
         } else {
-            // zeta = kT / (m D) with the kinetic-theory D of the 2D fluid.
-            let gamma = params::gamma_from_sigma(SIGMA, point.kt)?;
-            let diffusivity =
-                params::kinetic_diffusivity::<D2>(point.density, point.rc, point.kt, gamma, S)?;
-            let zeta = point.kt / diffusivity;
-            MAX_TIME_STEP.min(MAX_FRICTION_STEP / zeta)
+            default_time_step(point)?
         };
         let interval = ((SAMPLE_INTERVAL_TIME / dt).round() as u64).max(1);
         let (equilibration, sampled) = if full {
@@ -142,6 +138,129 @@ impl Schedule {
     }
 }
 
+/// The default time step at `point`, `min(0.01, 0.34 / zeta)` (see the module docs).
+pub fn default_time_step(point: &StatePoint) -> Result<f64, Error> {
+    // zeta = kT / (m D) with the kinetic-theory D of the 2D fluid.
+    let gamma = params::gamma_from_sigma(SIGMA, point.kt)?;
+    let diffusivity =
+        params::kinetic_diffusivity::<D2>(point.density, point.rc, point.kt, gamma, S)?;
+    let zeta = point.kt / diffusivity;
+    Ok(MAX_TIME_STEP.min(MAX_FRICTION_STEP / zeta))
+}
+
+/// The paper's solvent at `point` (section 5): `a` from eq 30 at water's compressibility, the
+/// DPD thermostat with `sigma = 3`, `w_D = (1 - r/rc)^(1/2)`, velocity Verlet; returns the
+/// builder (particles, bodies, time step and seed still to set) and `a`.
+#[allow(clippy::type_complexity)]
+pub fn solvent_builder(
+    periodic_box: PeriodicBox<D2>,
+    point: &StatePoint,
+) -> Result<
+    (
+        SimulationBuilder<D2, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet>,
+        f64,
+    ),
+    Error,
+> {
+    let repulsion = params::repulsion_from_compressibility::<D2>(
+        point.density,
+        point.rc,
+        point.kt,
+        params::WATER_COMPRESSIBILITY,
+    )?;
+    let builder = Simulation::builder(periodic_box)
+        .pair_force(SoftRepulsion::new(repulsion, point.rc)?)
+        .thermostat(DpdThermostat::from_sigma_and_temperature(
+            SIGMA,
+            point.kt,
+            point.rc,
+            PowerLaw::new(S)?,
+        )?)
+        .integrator(VelocityVerlet::new());
+    Ok((builder, repulsion))
+}
+
+/// The progress bar of the figures, of `total` steps.
+pub fn progress_bar(total: u64) -> Result<ProgressBar, String> {
+    Ok(ProgressBar::new(total).with_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {percent}% eta {eta}")
+            .map_err(|e| e.to_string())?
+            .progress_chars("=> "),
+    ))
+}
+
+/// Prints `line` above the progress bar while it shows, plainly when it is hidden.
+pub fn say(bar: &ProgressBar, line: &str) {
+    if bar.is_hidden() {
+        println!("{line}");
+    } else {
+        bar.println(line);
+    }
+}
+
+/// The exclusion radius of an RDF: the first `q` where `g` reaches 1/2 (linear between bin
+/// centres; 0 when the first bin is already there, NaN when no bin is).
+pub fn exclusion_radius(q: &[f64], g: &[f64]) -> f64 {
+    q.windows(2)
+        .zip(g.windows(2))
+        .find(|(_, g)| g[1] >= HALF)
+        .map_or(f64::NAN, |(q, g)| {
+            if g[0] >= HALF {
+                0.0
+            } else {
+                q[0] + (q[1] - q[0]) * (HALF - g[0]) / (g[1] - g[0])
+            }
+        })
+}
+
+/// The first maximum `(q, g)` of an RDF: the largest `g` at `q <= q_limit`.
+pub fn first_peak(q: &[f64], g: &[f64], q_limit: f64) -> (f64, f64) {
+    q.iter()
+        .zip(g)
+        .filter(|(q, _)| **q <= q_limit)
+        .fold(
+            (0.0, 0.0),
+            |best, (&q, &g)| if g > best.1 { (q, g) } else { best },
+        )
+}
+
+/// `mean +- standard error` of a series, the error from [`BLOCKS`] contiguous block means:
+/// blocks as long as the correlation time or longer give an honest error with `BLOCKS - 1`
+/// degrees of freedom, where a full blocking analysis would refuse a short default run. A
+/// series of `BLOCKS` values is taken as the block means themselves.
+pub fn block_estimate(series: &TimeSeries) -> Result<(f64, f64), Error> {
+    let block = (series.len() / BLOCKS).max(1);
+    let means: TimeSeries = series
+        .samples()
+        .chunks_exact(block)
+        .map(|b| b.iter().sum::<f64>() / block as f64)
+        .collect();
+    let error = (means.variance()? / means.len() as f64).sqrt();
+    Ok((means.mean()?, error))
+}
+
+/// Draws the RDF curves `series` (q up to `q_max`) into one panel at `path`.
+pub fn draw_rdf(title: &str, q_max: f64, series: Vec<Series>, path: &Path) -> Result<(), String> {
+    let g_max = series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.1))
+        .fold(1.0, f64::max);
+    Figure {
+        title: title.to_string(),
+        size: (800, 560),
+        panels: vec![Panel {
+            x_label: "pair separation q (DPD length units)".to_string(),
+            y_label: "radial distribution function g(q)".to_string(),
+            x_range: 0.0..q_max,
+            y_range: 0.0..(g_max * 1.1),
+            log_x: false,
+            legend_position: SeriesLabelPosition::LowerRight,
+            series,
+        }],
+    }
+    .draw(path)
+}
+
 /// Builds, equilibrates and samples one state point.
 fn run_curve(
     point: StatePoint,
@@ -151,28 +270,15 @@ fn run_curve(
     seed: u64,
     bar: &ProgressBar,
 ) -> Result<Curve, Error> {
-    let repulsion = params::repulsion_from_compressibility::<D2>(
-        point.density,
-        point.rc,
-        point.kt,
-        params::WATER_COMPRESSIBILITY,
-    )?;
     let periodic_box = PeriodicBox::<D2>::cubic(EDGE)?;
-    let builder = Simulation::builder(periodic_box)
+    let (builder, repulsion) = solvent_builder(periodic_box, &point)?;
+    let builder = builder
         .particles(ParticleSet::random_fluid(
             &periodic_box,
             point.density,
             point.kt,
             seed,
         )?)
-        .pair_force(SoftRepulsion::new(repulsion, point.rc)?)
-        .thermostat(DpdThermostat::from_sigma_and_temperature(
-            SIGMA,
-            point.kt,
-            point.rc,
-            PowerLaw::new(S)?,
-        )?)
-        .integrator(VelocityVerlet::new())
         .time_step(schedule.dt)
         .seed(seed);
     let mut sim = match args.threads {
@@ -214,53 +320,18 @@ fn run_curve(
 }
 
 impl Curve {
-    /// The exclusion radius, the first `q` where `g` reaches 1/2 (linear between bin
-    /// centres; 0 when the first bin is already there, NaN when no bin is), and the first
-    /// maximum `(q, g)` (the largest `g` below `1.5 rc`, where the first shell of neighbours
-    /// lies).
+    /// The exclusion radius ([`exclusion_radius`]) and the first maximum `(q, g)` (the
+    /// largest `g` below `1.5 rc`, where the first shell of neighbours lies).
     fn landmarks(&self) -> (f64, (f64, f64)) {
-        let half = self
-            .q
-            .windows(2)
-            .zip(self.g.windows(2))
-            .find(|(_, g)| g[1] >= HALF)
-            .map_or(f64::NAN, |(q, g)| {
-                if g[0] >= HALF {
-                    0.0
-                } else {
-                    q[0] + (q[1] - q[0]) * (HALF - g[0]) / (g[1] - g[0])
-                }
-            });
-        let peak = self
-            .q
-            .iter()
-            .zip(&self.g)
-            .filter(|(q, _)| **q <= 1.5 * self.point.rc)
-            .fold(
-                (0.0, 0.0),
-                |best, (&q, &g)| if g > best.1 { (q, g) } else { best },
-            );
-        (half, peak)
-    }
-
-    /// `mean +- standard error` of a series, the error from [`BLOCKS`] contiguous block
-    /// means: blocks as long as the correlation time or longer give an honest error with
-    /// `BLOCKS - 1` degrees of freedom, where a full blocking analysis would refuse a short
-    /// default run.
-    fn estimate(series: &TimeSeries) -> Result<(f64, f64), Error> {
-        let block = (series.len() / BLOCKS).max(1);
-        let means: TimeSeries = series
-            .samples()
-            .chunks_exact(block)
-            .map(|b| b.iter().sum::<f64>() / block as f64)
-            .collect();
-        let error = (means.variance()? / means.len() as f64).sqrt();
-        Ok((means.mean()?, error))
+        (
+            exclusion_radius(&self.q, &self.g),
+            first_peak(&self.q, &self.g, 1.5 * self.point.rc),
+        )
     }
 
     fn summary(&self, legend: &str) -> Result<(String, Vec<f64>), Error> {
-        let (kt, kt_error) = Self::estimate(&self.temperature)?;
-        let (g0, g0_error) = Self::estimate(&self.small_q)?;
+        let (kt, kt_error) = block_estimate(&self.temperature)?;
+        let (g0, g0_error) = block_estimate(&self.small_q)?;
         let (half, (q_peak, g_peak)) = self.landmarks();
         let p = self.point;
         let line = format!(
@@ -324,11 +395,7 @@ pub fn run(sweep: &Sweep, args: &RunArgs) -> Result<(), String> {
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| e.to_string())?;
     let total: u64 = schedules.iter().map(|s| s.equilibration + s.sampled).sum();
-    let bar = ProgressBar::new(total).with_style(
-        ProgressStyle::with_template("{msg} [{bar:40}] {percent}% eta {eta}")
-            .map_err(|e| e.to_string())?
-            .progress_chars("=> "),
-    );
+    let bar = progress_bar(total)?;
     let mut header = vec!["q".to_string()];
     let mut columns = Vec::new();
     let mut series = Vec::new();
@@ -340,12 +407,7 @@ pub fn run(sweep: &Sweep, args: &RunArgs) -> Result<(), String> {
         let curve = run_curve(*point, schedule, sweep, args, seed, &bar)
             .map_err(|e| format!("{legend}: {e}"))?;
         let (line, row) = curve.summary(&legend).map_err(|e| e.to_string())?;
-        // The bar prints above itself while it shows, and not at all when it is hidden.
-        if bar.is_hidden() {
-            println!("{line}");
-        } else {
-            bar.println(&line);
-        }
+        say(&bar, &line);
         summary_rows.push(row);
         if columns.is_empty() {
             columns.push(curve.q.clone());
@@ -374,21 +436,7 @@ pub fn run(sweep: &Sweep, args: &RunArgs) -> Result<(), String> {
         &SUMMARY_HEADER.map(String::from),
         &summary_columns,
     )?;
-    let g_max = columns[1..].iter().flatten().copied().fold(1.0, f64::max);
-    Figure {
-        title: sweep.title.to_string(),
-        size: (800, 560),
-        panels: vec![Panel {
-            x_label: "pair separation q (DPD length units)".to_string(),
-            y_label: "radial distribution function g(q)".to_string(),
-            x_range: 0.0..sweep.q_max,
-            y_range: 0.0..(g_max * 1.1),
-            log_x: false,
-            legend_position: SeriesLabelPosition::LowerRight,
-            series,
-        }],
-    }
-    .draw(&png_path)?;
+    draw_rdf(sweep.title, sweep.q_max, series, &png_path)?;
     println!(
         "wrote {}, {} and {}",
         csv_path.display(),

@@ -1,0 +1,62 @@
+//! Figure 16 of the paper: the radial distribution function of the solvent around the centre
+//! of a 2D colloid of 4 constituents at temperatures kT = 1 and 0.5 (n = 9, rc = 1, a from
+//! water's compressibility, eq 30, at each kT: `a = 57.22 kT / 9`). Lowering kT does not
+//! change the colloid's RDF.
+//!
+//! ```text
+//! cargo run --release --example fig16_colloid_rdf_temperature -- [--out DIR] [--full]
+//!     [--seed N] [--threads N]
+//! ```
+//!
+//! Writes `DIR/fig16_colloid_rdf_temperature.csv` (header `q,g_kT1,g_kT0.5`),
+//! `..._summary.csv` (one row per curve) and `.png`; default `DIR` is `target/figures`. The
+//! suspension is the paper's 20 x 20 box at phi = 0.05 (eq 23): 45 discs. The default run
+//! takes about a minute on two cores (`dq = 0.02`; `dt = 0.01` at kT = 1 and 0.005 at
+//! kT = 0.5, where the friction is stronger); `--full` is the paper's `dt = dq = 0.001`. The
+//! physics and the schedule are those of `examples/common/colloid_rdf.rs`.
+
+#[path = "common/colloid_rdf.rs"]
+mod colloid_rdf;
+mod common;
+#[path = "common/rdf_sweep.rs"]
+#[allow(dead_code)] // the solvent sweep's own driver
+mod rdf_sweep;
+
+use clap::Parser;
+use colloid_rdf::{ColloidPoint, ColloidSweep};
+use rdf_sweep::{RunArgs, StatePoint};
+use std::process::ExitCode;
+
+#[derive(Parser, Debug)]
+#[command(about = "Figure 16: RDF of the solvent around a 2D colloid against the temperature")]
+struct Args {
+    #[command(flatten)]
+    run: RunArgs,
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    let sweep = ColloidSweep {
+        file: "fig16_colloid_rdf_temperature",
+        title: "Fig. 16: RDF around a 4-constituent colloid against temperature (n = 9, rc = 1)",
+        points: [1.0, 0.5]
+            .into_iter()
+            .map(|kt| ColloidPoint {
+                solvent: StatePoint {
+                    density: 9.0,
+                    rc: 1.0,
+                    kt,
+                },
+                constituents: 4,
+            })
+            .collect(),
+        name: |p| {
+            let kt = p.solvent.kt;
+            (format!("kT{kt}"), format!("kT = {kt}"))
+        },
+        q_max: 3.0,
+        dq: (0.02, 0.001),
+        full_dt: 0.001,
+    };
+    common::exit(colloid_rdf::run(&sweep, &args.run))
+}
