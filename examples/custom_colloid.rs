@@ -29,8 +29,10 @@ use std::process::ExitCode;
 /// The FENE tether: `k(|d|^2) = k0 / (1 - |d|^2 / r0^2)`, energy
 /// `-k0 r0^2 / 2 ln(1 - |d|^2 / r0^2)`.
 ///
-/// Past `r0` the law has no meaning; the stiffness is capped at `1 / CAP` times `k0` there
-/// (the program checks that no tether comes close).
+/// Near and past `r0` the stiffness would grow without bound and no explicit time step could
+/// follow it: it is capped at `k0 / CAP`, reached at `|d|^2 = (1 - CAP) r0^2`, and that cap is
+/// the [`max_stiffness`](Tether::max_stiffness) the builder checks the time step against (the
+/// program checks that no tether reaches it).
 #[derive(Debug, Clone, Copy)]
 struct Fene {
     k0: f64,
@@ -38,7 +40,7 @@ struct Fene {
 }
 
 /// The smallest `1 - |d|^2 / r0^2` the law evaluates.
-const CAP: f64 = 1e-3;
+const CAP: f64 = 0.25;
 
 impl Tether for Fene {
     fn stiffness(&self, extension2: f64) -> f64 {
@@ -49,8 +51,8 @@ impl Tether for Fene {
         -0.5 * self.k0 * self.r0 * self.r0 * x.ln()
     }
     fn max_stiffness(&self) -> f64 {
-        // The stiffness near rest sets the builder's time-step check (omega = sqrt(k / m)).
-        self.k0
+        // The largest stiffness sets the builder's time-step check (omega = sqrt(k / m)).
+        self.k0 / CAP
     }
 }
 
@@ -87,7 +89,7 @@ fn run() -> Result<(), Error> {
     )?;
     let fene = Fene {
         k0: 3000.0,
-        r0: 0.1,
+        r0: 0.3,
     };
     let mut sim = Simulation::builder(b)
         .particles(s.particles)
@@ -161,8 +163,10 @@ fn run() -> Result<(), Error> {
         gc.iter().position(|&g| g > 0.0).map_or(f64::NAN, |k| q[k]),
         gc[40..].iter().sum::<f64>() / 20.0
     );
-    if largest >= fene.r0 {
-        return Err(Error::Observable("a FENE tether passed r0"));
+    if largest >= fene.r0 * (1.0 - CAP).sqrt() {
+        return Err(Error::Observable(
+            "a FENE tether reached the capped stiffness",
+        ));
     }
     Ok(())
 }

@@ -205,7 +205,7 @@ impl<S: Space> RadialDistribution<S> {
     /// taken so far.
     ///
     /// The exclusion zone of the paper's 2D colloid (figure 9 at `n = 9`, one 4-constituent
-    /// disc in a small box):
+    /// disc in a small box; its radius, where `g` reaches 1/2, is about 0.37):
     ///
     /// ```
     /// use dpd::body::{BodyShape, Suspension};
@@ -228,16 +228,18 @@ impl<S: Space> RadialDistribution<S> {
     ///     .seed(1)
     ///     .build()?;
     /// sim.run(200)?;
-    /// let mut rdf = RadialDistribution::new(sim.periodic_box(), 3.0, 0.1)?
+    /// let mut rdf = RadialDistribution::new(sim.periodic_box(), 3.0, 0.2)?
     ///     .around_colloids(ColloidPair::CentreSolvent);
-    /// for _ in 0..20 {
+    /// for _ in 0..50 {
     ///     sim.run(20)?;
     ///     rdf.sample(&sim)?;
     /// }
     /// let g = rdf.g()?;
-    /// assert!(g[0] < 0.1); // no solvent at the centre
-    /// let tail: f64 = g[20..].iter().sum::<f64>() / 10.0; // q in [2, 3)
-    /// assert!((tail - 1.0).abs() < 0.15);
+    /// // Hardly any solvent within 0.2 of the centre (an ideal gas would put 57 particles
+    /// // there in 50 samples), the bulk density beyond.
+    /// assert!(g[0] < 0.2, "{g:?}");
+    /// let tail: f64 = g[10..].iter().sum::<f64>() / 5.0; // q in [2, 3)
+    /// assert!((tail - 1.0).abs() < 0.15, "{g:?}");
     /// # Ok::<(), dpd::Error>(())
     /// ```
     #[must_use]
