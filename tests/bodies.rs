@@ -1077,15 +1077,18 @@ fn leaving_out_pairs_within_a_body_is_exact() {
         angular_momentum: 0.05,
         constituents: (0..5).collect(),
     };
-    let set = BodySet { shapes: vec![shape], bodies: vec![body] };
+    let set = BodySet {
+        shapes: vec![shape],
+        bodies: vec![body],
+    };
     let mut fluid = ParticleSet::random_fluid(&b, 3.0, 1.0, 4).unwrap();
     for (id, site) in set.site_positions(&b) {
         fluid.positions[id as usize] = site;
         fluid.species[id as usize] = 1;
     }
     let run = |table: Vec<Vec<f64>>, within: bool| {
-        let force = SoftRepulsion::per_species(SpeciesPairTable::from_rows(table).unwrap(), 1.0)
-            .unwrap();
+        let force =
+            SoftRepulsion::per_species(SpeciesPairTable::from_rows(table).unwrap(), 1.0).unwrap();
         let mut sim = Simulation::builder(b)
             .particles(fluid.clone())
             .bodies(set.clone())
@@ -1102,6 +1105,9 @@ fn leaving_out_pairs_within_a_body_is_exact() {
     let (zero_table, zero_energy) = run(vec![vec![25.0, 25.0], vec![25.0, 0.0]], true);
     let (included, _) = run(vec![vec![25.0, 25.0], vec![25.0, 25.0]], true);
     assert_eq!(excluded, zero_table);
-    assert_ne!(excluded, included, "the constituents' own pairs must matter here");
+    assert_ne!(
+        excluded, included,
+        "the constituents' own pairs must matter here"
+    );
     assert!((excluded_energy - zero_energy).abs() <= 1e-12 * zero_energy.abs());
 }
