@@ -315,6 +315,7 @@ pub fn run(sweep: &ColloidSweep, args: &RunArgs) -> Result<(), String> {
                 .copied()
                 .zip(curve.g.iter().copied())
                 .collect(),
+            line: true,
             dashed: false,
             markers: false,
         });
