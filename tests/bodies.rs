@@ -36,24 +36,18 @@ const H: f64 = 3000.0;
 
 type Sim<S> = Simulation<S, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet>;
 
-/// A small deterministic generator (splitmix64) for the tests' random inputs, from fixed seeds.
-struct Rng(u64);
+/// The tests' random inputs, from fixed seeds.
+struct Rng(rand_xoshiro::Xoshiro256PlusPlus);
 
 impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
+    fn new(seed: u64) -> Self {
+        Self(rand::SeedableRng::seed_from_u64(seed))
     }
     fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+        rand::distr::Distribution::sample(&rand::distr::StandardUniform, &mut self.0)
     }
-    /// A standard normal deviate (Box-Muller).
     fn normal(&mut self) -> f64 {
-        let u = 1.0 - self.uniform();
-        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * self.uniform()).cos()
+        rand::distr::Distribution::sample(&rand_distr::StandardNormal, &mut self.0)
     }
 }
 
@@ -178,7 +172,7 @@ fn lone_body<S: Fixture>(
     displacement: f64,
     jitter: f64,
 ) -> (ParticleSet<S>, BodySet<S>) {
-    let mut rng = Rng(seed);
+    let mut rng = Rng::new(seed);
     let edge = 10.0;
     let shape = S::lone_shape();
     let centre = S::splat(0.5 * edge);
