@@ -14,9 +14,10 @@
 //! 3D, dt = 0.01) holding discs of 4 constituents (one at the centre, three on a rim of radius
 //! `0.25 d_bar`, `d_bar = n^(-1/d)` the mean spacing) at the volume fraction phi = 0.1 (eq 23,
 //! the number fraction of constituents), each constituent tied to its site by a spring of
-//! stiffness H = 3000, the bodies driven by the DPD forces on their constituents (the paper's
-//! coupling, eqs 20-21; `--coupling reaction` drives them by the springs' reactions instead,
-//! see `dpd::body`). In 3D the colloids are octahedra (6 constituents, the default) or cubes
+//! stiffness H = 3000, the bodies driven by the springs' reactions (the library's default,
+//! which conserves momentum and keeps every temperature at kT; `--coupling paper` drives them
+//! by the DPD forces on their constituents instead, eqs 20-21 as the paper states them, which
+//! heats the constituents: see `dpd::body`). In 3D the colloids are octahedra (6 constituents, the default) or cubes
 //! (8), their sites at `0.25 d_bar` from the centre; `--constituents` is for discs only.
 //!
 //! `--phi` asks for a volume fraction, met to the nearest whole colloid; `--colloids` for a
@@ -144,7 +145,7 @@ struct Args {
     #[arg(long, default_value_t = 3000.0)]
     spring: f64,
     /// What drives the bodies.
-    #[arg(long, value_enum, default_value_t = CouplingArg::Paper)]
+    #[arg(long, value_enum, default_value_t = CouplingArg::Reaction)]
     coupling: CouplingArg,
     /// Timed steps.
     #[arg(long, default_value_t = 5000)]

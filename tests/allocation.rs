@@ -80,6 +80,44 @@ fn allocations_per_run<S: Space>(edge: f64, density: f64, skin: f64) -> usize {
     })
 }
 
+/// Allocations made by 200 steps (every tenth with the pressure) of a suspension of `shape`
+/// colloids on one thread, after 300 warm-up steps.
+fn suspension_allocations<S: Space>(
+    edge: f64,
+    shape: dpd::body::BodyShape<S>,
+    coupling: dpd::body::Coupling,
+    within: bool,
+) -> usize {
+    let b = PeriodicBox::<S>::cubic(edge).expect("box");
+    let suspension = dpd::body::Suspension::builder(b, shape, 4.0)
+        .volume_fraction(0.2)
+        .cutoff(1.0)
+        .seed(2)
+        .build()
+        .expect("suspension");
+    let mut sim = Simulation::builder(b)
+        .particles(suspension.particles)
+        .bodies(suspension.bodies)
+        .coupling(coupling)
+        .interactions_within_bodies(within)
+        .pair_force(SoftRepulsion::new(25.0, 1.0).expect("force"))
+        .thermostat(common::groot_warren_thermostat(0.5))
+        .time_step(0.01)
+        .threads(1)
+        .build()
+        .expect("simulation");
+    sim.run(300).expect("warm-up");
+    allocations(|| {
+        for step in 0..200 {
+            if step % 10 == 0 {
+                sim.step_with_pressure().expect("step");
+            } else {
+                sim.step().expect("step");
+            }
+        }
+    })
+}
+
 // One test function, so that no other test allocates while the counter is read.
 #[test]
 fn stepping_does_not_allocate() {
@@ -94,6 +132,25 @@ fn stepping_does_not_allocate() {
             0,
             "3D, skin {skin}"
         );
+    }
+    // The body stages (kicks, drift, free rotation, coupling, the pairs within a body taken
+    // out) work in place too.
+    use dpd::body::{BodyShape, Coupling};
+    for coupling in [Coupling::Paper, Coupling::Reaction] {
+        for within in [true, false] {
+            let disc = BodyShape::<D2>::paper_disc(4, 4.0).expect("disc");
+            let cube = BodyShape::<D3>::cube(0.15, false).expect("cube");
+            assert_eq!(
+                suspension_allocations::<D2>(12.0, disc, coupling, within),
+                0,
+                "2D suspension, {coupling:?}, pairs within bodies {within}"
+            );
+            assert_eq!(
+                suspension_allocations::<D3>(6.0, cube, coupling, within),
+                0,
+                "3D suspension, {coupling:?}, pairs within bodies {within}"
+            );
+        }
     }
     // On several threads a run starts the pool's threads spinning for work, which allocates
     // their jobs once per call of `run`. Beyond that, a segment's buffers (force sums, spills,

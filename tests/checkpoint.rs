@@ -645,7 +645,7 @@ fn version_1_file_of_the_previous_crate_loads_as_a_run_without_bodies_and_contin
     assert!(checkpoint.bodies.bodies.is_empty() && checkpoint.bodies.shapes.is_empty());
     assert!(checkpoint.body_forces.is_empty() && checkpoint.body_torques.is_empty());
     assert_eq!(checkpoint.tether, HarmonicTether::default());
-    assert_eq!(checkpoint.coupling, Coupling::Paper);
+    assert_eq!(checkpoint.coupling, Coupling::default());
     assert_eq!(checkpoint.body_mass_scale, 1.0);
     for threads in [1, 2, 3] {
         let mut sim = SimulationBuilder::from_checkpoint(checkpoint.clone())

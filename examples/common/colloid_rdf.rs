@@ -30,7 +30,7 @@ use crate::rdf_sweep::{
     self, BLOCKS, EDGE, FULL_EQUILIBRATION_STEPS, FULL_SAMPLED_STEPS, MIN_EQUILIBRATION_TIME,
     RunArgs, SAMPLE_INTERVAL_TIME, StatePoint,
 };
-use dpd::body::{BodyShape, Suspension};
+use dpd::body::{BodyShape, Coupling, Suspension};
 use dpd::observe::{ColloidPair, RadialDistribution, TimeSeries};
 use dpd::prelude::*;
 use indicatif::ProgressBar;
@@ -155,6 +155,8 @@ fn run_curve(
     let builder = builder
         .particles(suspension.particles)
         .bodies(suspension.bodies)
+        // The paper's model, eqs 20-21 (the library's default is the reaction coupling).
+        .coupling(Coupling::Paper)
         .time_step(schedule.dt)
         .seed(seed);
     let mut sim = match args.threads {

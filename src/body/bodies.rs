@@ -13,10 +13,11 @@ pub enum Coupling {
     /// The paper's eqs 18-21: the force and torque on a body are the DPD forces (conservative,
     /// dissipative and random, not the springs) on its constituents at the previous
     /// evaluation.
-    #[default]
     Paper,
-    /// The springs' reactions: a body feels `-F_S` at each of its sites, so that particles and
-    /// bodies exchange momentum only through equal and opposite forces.
+    /// The springs' reactions (the default): a body feels `-F_S` at each of its sites, so that
+    /// particles and bodies exchange momentum only through equal and opposite forces, and every
+    /// temperature stays at kT.
+    #[default]
     Reaction,
 }
 

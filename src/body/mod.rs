@@ -12,6 +12,11 @@
 //!
 //! [`Coupling::Paper`] drives each body by the DPD forces on its constituents (eqs 20-21, the
 //! springs left out), [`Coupling::Reaction`] by the springs' reactions `sum H (r_i - r_site)`.
+//! The reaction coupling is the default: it conserves momentum and keeps every temperature at
+//! kT, while the paper's, as its equations state it, heats the constituents (to about 2 kT at
+//! H = 3000, whatever the time step) and in 2D the discs' rotation (to about 4 kT); the
+//! measurements are in docs/physics.md. The paper's coupling is one builder call away, and the
+//! figure examples use it.
 //!
 //! - *Momentum.* With the reaction coupling every force comes in an equal and opposite pair,
 //!   so the momentum of particles and bodies together is conserved to round-off. With the

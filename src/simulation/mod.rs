@@ -383,7 +383,8 @@ impl<S: Space, F, T, I, B> SimulationBuilder<S, F, T, I, B> {
         }
     }
 
-    /// What drives the bodies (default: [`Coupling::Paper`], eqs 18-21).
+    /// What drives the bodies (default: [`Coupling::Reaction`], the springs' reactions;
+    /// [`Coupling::Paper`] is eqs 18-21 as the paper states them; see [`crate::body`]).
     pub fn coupling(mut self, coupling: Coupling) -> Self {
         self.settings.coupling = coupling;
         self
