@@ -362,24 +362,26 @@ impl<S: Space> Bodies<S> {
             .fold(S::zero(), |acc, (&v, &m)| acc + v * m)
     }
 
-    /// The translational kinetic energy `sum M V^2 / 2`.
-    pub fn translational_energy(&self) -> f64 {
-        0.5 * self
-            .velocities
-            .iter()
-            .zip(&self.masses)
-            .map(|(&v, &m)| m * S::dot(v, v))
-            .sum::<f64>()
+    /// The translational kinetic energy of body `k`, `M V^2 / 2`.
+    pub fn translational_energy_of(&self, k: usize) -> f64 {
+        let v = self.velocities[k];
+        0.5 * self.masses[k] * S::dot(v, v)
     }
 
-    /// The rotational kinetic energy `sum_k L_k^2 / (2 I_k)`.
+    /// The rotational kinetic energy of body `k`, `sum_axes L^2 / (2 I)`.
+    pub fn rotational_energy_of(&self, k: usize) -> f64 {
+        let l = self.angular_momenta[k];
+        0.5 * S::angular_dot(l, S::angular_velocity_of(l, self.inertia[k]))
+    }
+
+    /// The translational kinetic energy of all bodies.
+    pub fn translational_energy(&self) -> f64 {
+        (0..self.len()).map(|k| self.translational_energy_of(k)).sum()
+    }
+
+    /// The rotational kinetic energy of all bodies.
     pub fn rotational_energy(&self) -> f64 {
-        0.5 * self
-            .angular_momenta
-            .iter()
-            .zip(&self.inertia)
-            .map(|(&l, &i)| S::angular_dot(l, S::angular_velocity_of(l, i)))
-            .sum::<f64>()
+        (0..self.len()).map(|k| self.rotational_energy_of(k)).sum()
     }
 
     /// The translational temperature of the bodies, `sum M |V - v_ref|^2 / (d N_bodies)`, with

@@ -49,8 +49,14 @@
 //! and a free rotation ([`Space::free_rotation`](crate::space::Space::free_rotation): exact in
 //! 2D, the NO_SQUISH splitting with unit quaternions in 3D), the particles' forces at the new
 //! positions with the springs to the moved sites, and the second half kick with the new force
-//! and torque. The builder refuses a time step with `omega dt >= 2` for the springs, where
-//! velocity Verlet is unstable.
+//! and torque. The body's state is its centre, velocity, orientation and angular momentum in
+//! the body frame, where the inertia tensor is diagonal (the principal moments, `S::Inertia`):
+//! the kicks add the torque turned into the body frame, and the free rotation solves Euler's
+//! equations with their gyroscopic term `w x I w` by exact rotations about the principal axes,
+//! so a torque-free body keeps its angular momentum exactly and its energy to `O(dt^2)`
+//! (tests/rigid_bodies.rs: the symmetric top's precession, the Euler top's period, the
+//! tennis-racket instability). The builder refuses a time step with `omega dt >= 2` for the
+//! springs, where velocity Verlet is unstable.
 //!
 //! ```
 //! use dpd::body::{BodyShape, HarmonicTether, Tether};
