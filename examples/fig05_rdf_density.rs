@@ -42,6 +42,7 @@ fn main() -> ExitCode {
         name: |p| (format!("n{}", p.density), format!("n = {}", p.density)),
         q_max: 3.0,
         dq: (0.02, 0.001),
+        full_dt: 0.001,
     };
     common::exit(rdf_sweep::run(&sweep, &args.run))
 }

@@ -44,6 +44,7 @@ fn main() -> ExitCode {
         name: |p| (format!("rc{}", p.rc), format!("rc = {}", p.rc)),
         q_max: 4.0,
         dq: (0.02, 0.01),
+        full_dt: 0.001,
     };
     common::exit(rdf_sweep::run(&sweep, &args.run))
 }

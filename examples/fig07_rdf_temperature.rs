@@ -45,6 +45,7 @@ fn main() -> ExitCode {
         name: |p| (format!("kT{}", p.kt), format!("kT = {}", p.kt)),
         q_max: 3.0,
         dq: (0.02, 0.001),
+        full_dt: 0.001,
     };
     common::exit(rdf_sweep::run(&sweep, &args.run))
 }

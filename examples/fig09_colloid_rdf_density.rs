@@ -18,12 +18,11 @@
 mod colloid_rdf;
 mod common;
 #[path = "common/rdf_sweep.rs"]
-#[allow(dead_code)] // the solvent sweep's own driver
 mod rdf_sweep;
 
 use clap::Parser;
-use colloid_rdf::{ColloidPoint, ColloidSweep};
-use rdf_sweep::{RunArgs, StatePoint};
+use colloid_rdf::ColloidPoint;
+use rdf_sweep::{RunArgs, Sweep};
 use std::process::ExitCode;
 
 #[derive(Parser, Debug)]
@@ -35,27 +34,21 @@ struct Args {
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    let sweep = ColloidSweep {
+    let sweep = Sweep {
         file: "fig09_colloid_rdf_density",
         title: "Fig. 9: RDF around a 4-constituent colloid against density (rc = 1, kT = 1)",
         points: [3.0, 6.0, 9.0]
-            .into_iter()
-            .map(|density| ColloidPoint {
-                solvent: StatePoint {
-                    density,
-                    rc: 1.0,
-                    kt: 1.0,
-                },
-                constituents: 4,
-            })
-            .collect(),
+            .map(|n| ColloidPoint::new(n, 1.0, 4))
+            .to_vec(),
         name: |p| {
-            let n = p.solvent.density;
-            (format!("n{n}"), format!("n = {n}"))
+            (
+                format!("n{}", p.solvent.density),
+                format!("n = {}", p.solvent.density),
+            )
         },
         q_max: 3.0,
         dq: (0.02, 0.001),
         full_dt: 0.001,
     };
-    common::exit(colloid_rdf::run(&sweep, &args.run))
+    common::exit(rdf_sweep::run(&sweep, &args.run))
 }

@@ -18,12 +18,11 @@
 mod colloid_rdf;
 mod common;
 #[path = "common/rdf_sweep.rs"]
-#[allow(dead_code)] // the solvent sweep's own driver
 mod rdf_sweep;
 
 use clap::Parser;
-use colloid_rdf::{ColloidPoint, ColloidSweep};
-use rdf_sweep::{RunArgs, StatePoint};
+use colloid_rdf::ColloidPoint;
+use rdf_sweep::{RunArgs, Sweep};
 use std::process::ExitCode;
 
 #[derive(Parser, Debug)]
@@ -35,27 +34,19 @@ struct Args {
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    let sweep = ColloidSweep {
+    let sweep = Sweep {
         file: "fig13_colloid_rdf_constituents",
         title: "Fig. 13: RDF around a colloid of 4, 5, 6 constituents (n = 9, rc = 1, kT = 1)",
-        points: [4, 5, 6]
-            .into_iter()
-            .map(|constituents| ColloidPoint {
-                solvent: StatePoint {
-                    density: 9.0,
-                    rc: 1.0,
-                    kt: 1.0,
-                },
-                constituents,
-            })
-            .collect(),
+        points: [4, 5, 6].map(|c| ColloidPoint::new(9.0, 1.0, c)).to_vec(),
         name: |p| {
-            let c = p.constituents;
-            (format!("p{c}"), format!("{c} constituents"))
+            (
+                format!("p{}", p.constituents),
+                format!("{} constituents", p.constituents),
+            )
         },
         q_max: 3.0,
         dq: (0.01, 0.01),
         full_dt: 0.01,
     };
-    common::exit(colloid_rdf::run(&sweep, &args.run))
+    common::exit(rdf_sweep::run(&sweep, &args.run))
 }

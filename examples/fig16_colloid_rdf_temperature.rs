@@ -19,12 +19,11 @@
 mod colloid_rdf;
 mod common;
 #[path = "common/rdf_sweep.rs"]
-#[allow(dead_code)] // the solvent sweep's own driver
 mod rdf_sweep;
 
 use clap::Parser;
-use colloid_rdf::{ColloidPoint, ColloidSweep};
-use rdf_sweep::{RunArgs, StatePoint};
+use colloid_rdf::ColloidPoint;
+use rdf_sweep::{RunArgs, Sweep};
 use std::process::ExitCode;
 
 #[derive(Parser, Debug)]
@@ -36,27 +35,19 @@ struct Args {
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    let sweep = ColloidSweep {
+    let sweep = Sweep {
         file: "fig16_colloid_rdf_temperature",
         title: "Fig. 16: RDF around a 4-constituent colloid against temperature (n = 9, rc = 1)",
-        points: [1.0, 0.5]
-            .into_iter()
-            .map(|kt| ColloidPoint {
-                solvent: StatePoint {
-                    density: 9.0,
-                    rc: 1.0,
-                    kt,
-                },
-                constituents: 4,
-            })
-            .collect(),
+        points: [1.0, 0.5].map(|kt| ColloidPoint::new(9.0, kt, 4)).to_vec(),
         name: |p| {
-            let kt = p.solvent.kt;
-            (format!("kT{kt}"), format!("kT = {kt}"))
+            (
+                format!("kT{}", p.solvent.kt),
+                format!("kT = {}", p.solvent.kt),
+            )
         },
         q_max: 3.0,
         dq: (0.02, 0.001),
         full_dt: 0.001,
     };
-    common::exit(colloid_rdf::run(&sweep, &args.run))
+    common::exit(rdf_sweep::run(&sweep, &args.run))
 }

@@ -24,12 +24,7 @@
 //! as in figures 5-7) and the measured temperature get the standard error of their 16 block
 //! values.
 
-use crate::common::plot::Series;
-use crate::common::write_csv;
-use crate::rdf_sweep::{
-    self, BLOCKS, EDGE, FULL_EQUILIBRATION_STEPS, FULL_SAMPLED_STEPS, MIN_EQUILIBRATION_TIME,
-    RunArgs, SAMPLE_INTERVAL_TIME, StatePoint,
-};
+use crate::rdf_sweep::{self, BLOCKS, EDGE, RunArgs, Schedule, StatePoint, Sweep};
 use dpd::body::{BodyShape, Coupling, Suspension};
 use dpd::observe::{ColloidPair, RadialDistribution, TimeSeries};
 use dpd::prelude::*;
@@ -49,58 +44,23 @@ pub struct ColloidPoint {
     pub constituents: usize,
 }
 
-/// One figure: its state points and how to name, step and bin their curves.
-pub struct ColloidSweep {
-    /// The file stem, e.g. `fig09_colloid_rdf_density`.
-    pub file: &'static str,
-    pub title: &'static str,
-    pub points: Vec<ColloidPoint>,
-    /// `(CSV column suffix, legend text)` of a point, e.g. `("n3", "n = 3")`.
-    pub name: fn(&ColloidPoint) -> (String, String),
-    /// The largest `q` sampled (DPD length units).
-    pub q_max: f64,
-    /// The bin width of the default run and of `--full` (the paper's).
-    pub dq: (f64, f64),
-    /// The paper's time step, used by `--full`.
-    pub full_dt: f64,
-}
-
-/// The steps of a curve.
-struct Schedule {
-    dt: f64,
-    equilibration: u64,
-    sampled: u64,
-    interval: u64,
-}
-
-impl Schedule {
-    fn new(point: &ColloidPoint, sweep: &ColloidSweep, full: bool) -> Result<Self, Error> {
-        let dt = if full {
-            sweep.full_dt
-        } else {
-            rdf_sweep::default_time_step(&point.solvent)?
-        };
-        let interval = ((SAMPLE_INTERVAL_TIME / dt).round() as u64).max(1);
-        let (equilibration, sampled) = if full {
-            (FULL_EQUILIBRATION_STEPS, FULL_SAMPLED_STEPS)
-        } else {
-            let sampled = (DEFAULT_BUDGET / (point.solvent.density * EDGE * EDGE)) as u64;
-            let equilibration = (sampled / 4).max((MIN_EQUILIBRATION_TIME / dt) as u64);
-            (equilibration, sampled)
-        };
-        // Whole blocks of whole sampling intervals.
-        let block = interval * BLOCKS as u64;
-        Ok(Self {
-            dt,
-            equilibration,
-            sampled: sampled.div_ceil(block) * block,
-            interval,
-        })
+impl ColloidPoint {
+    /// The point of the figures: discs of `constituents` in the solvent of density `density`
+    /// and temperature `kt`, with `rc = 1`.
+    pub fn new(density: f64, kt: f64, constituents: usize) -> Self {
+        Self {
+            solvent: StatePoint {
+                density,
+                rc: 1.0,
+                kt,
+            },
+            constituents,
+        }
     }
 }
 
 /// What a curve measured.
-struct Curve {
+pub struct ColloidCurve {
     point: ColloidPoint,
     repulsion: f64,
     dt: f64,
@@ -131,85 +91,114 @@ fn pooled(rdf: &RadialDistribution<D2>, q_small: f64) -> Result<f64, Error> {
     Ok(weighted / total)
 }
 
-fn run_curve(
-    point: ColloidPoint,
-    schedule: &Schedule,
-    sweep: &ColloidSweep,
-    args: &RunArgs,
-    seed: u64,
-    bar: &ProgressBar,
-) -> Result<Curve, Error> {
-    let periodic_box = PeriodicBox::<D2>::cubic(EDGE)?;
-    let n = point.solvent.density;
-    let suspension = Suspension::builder(
-        periodic_box,
-        BodyShape::<D2>::paper_disc(point.constituents, n)?,
-        n,
-    )
-    .volume_fraction(VOLUME_FRACTION)
-    .cutoff(point.solvent.rc)
-    .temperature(point.solvent.kt)
-    .seed(seed)
-    .build()?;
-    let (builder, repulsion) = rdf_sweep::solvent_builder(periodic_box, &point.solvent)?;
-    let builder = builder
-        .particles(suspension.particles)
-        .bodies(suspension.bodies)
-        // The paper's model, eqs 20-21 (the library's default is the reaction coupling).
-        .coupling(Coupling::Paper)
-        .time_step(schedule.dt)
-        .seed(seed);
-    let mut sim = match args.threads {
-        Some(threads) => builder.threads(threads),
-        None => builder,
+impl rdf_sweep::Point for ColloidPoint {
+    type Curve = ColloidCurve;
+    const SUMMARY_HEADER: &'static [&'static str] = &[
+        "n",
+        "constituents",
+        "kT",
+        "rc",
+        "a",
+        "dt",
+        "colloids",
+        "phi",
+        "sampled_steps",
+        "kT_measured",
+        "kT_error",
+        "g_small_q",
+        "g_small_q_error",
+        "exclusion_radius",
+        "exclusion_radius_blocks",
+        "exclusion_radius_error",
+        "q_first_peak",
+        "g_first_peak",
+    ];
+
+    fn schedule(&self, sweep: &Sweep<Self>, full: bool) -> Result<Schedule, Error> {
+        let sampled = (DEFAULT_BUDGET / (self.solvent.density * EDGE * EDGE)) as u64;
+        // Whole blocks of whole sampling intervals.
+        Schedule::new(&self.solvent, sweep.full_dt, full, sampled, BLOCKS as u64)
     }
-    .build()?;
-    let dq = if args.full { sweep.dq.1 } else { sweep.dq.0 };
-    let block_rdf = RadialDistribution::new(&periodic_box, sweep.q_max, dq)?
-        .around_colloids(ColloidPair::CentreSolvent);
-    let mut remaining = schedule.equilibration;
-    while remaining > 0 {
-        let chunk = remaining.min(schedule.interval.max(100));
-        sim.run(chunk)?;
-        bar.inc(chunk);
-        remaining -= chunk;
-    }
-    let samples_per_block = schedule.sampled / schedule.interval / BLOCKS as u64;
-    let mut g_sum = vec![0.0; block_rdf.bin_count()];
-    let (mut temperature, mut small_q, mut radius) =
-        (TimeSeries::new(), TimeSeries::new(), TimeSeries::new());
-    let q = block_rdf.q();
-    let mut rdf = block_rdf;
-    for _ in 0..BLOCKS {
-        rdf.clear();
-        for _ in 0..samples_per_block {
-            sim.run(schedule.interval)?;
-            bar.inc(schedule.interval);
-            rdf.sample(&sim)?;
-            temperature.push(sim.kinetic_temperature());
+
+    fn run_curve(
+        &self,
+        schedule: &Schedule,
+        sweep: &Sweep<Self>,
+        args: &RunArgs,
+        seed: u64,
+        bar: &ProgressBar,
+    ) -> Result<ColloidCurve, Error> {
+        let point = *self;
+        let periodic_box = PeriodicBox::<D2>::cubic(EDGE)?;
+        let n = point.solvent.density;
+        let suspension = Suspension::builder(
+            periodic_box,
+            BodyShape::<D2>::paper_disc(point.constituents, n)?,
+            n,
+        )
+        .volume_fraction(VOLUME_FRACTION)
+        .cutoff(point.solvent.rc)
+        .temperature(point.solvent.kt)
+        .seed(seed)
+        .build()?;
+        let (builder, repulsion) = rdf_sweep::solvent_builder(periodic_box, &point.solvent)?;
+        let builder = builder
+            .particles(suspension.particles)
+            .bodies(suspension.bodies)
+            // The paper's model, eqs 20-21 (the library's default is the reaction coupling).
+            .coupling(Coupling::Paper)
+            .time_step(schedule.dt)
+            .seed(seed);
+        let mut sim = args.build(builder)?;
+        let block_rdf = RadialDistribution::new(&periodic_box, sweep.q_max, sweep.bin_width(args))?
+            .around_colloids(ColloidPair::CentreSolvent);
+        schedule.equilibrate(&mut sim, bar)?;
+        let samples_per_block = schedule.sampled / schedule.interval / BLOCKS as u64;
+        let mut g_sum = vec![0.0; block_rdf.bin_count()];
+        let (mut temperature, mut small_q, mut radius) =
+            (TimeSeries::new(), TimeSeries::new(), TimeSeries::new());
+        let q = block_rdf.q();
+        let mut rdf = block_rdf;
+        for _ in 0..BLOCKS {
+            rdf.clear();
+            for _ in 0..samples_per_block {
+                sim.run(schedule.interval)?;
+                bar.inc(schedule.interval);
+                rdf.sample(&sim)?;
+                temperature.push(sim.kinetic_temperature());
+            }
+            let g = rdf.g()?;
+            small_q.push(pooled(&rdf, SMALL_Q)?);
+            radius.push(rdf_sweep::exclusion_radius(&q, &g));
+            g_sum.iter_mut().zip(&g).for_each(|(s, g)| *s += g);
         }
-        let g = rdf.g()?;
-        small_q.push(pooled(&rdf, SMALL_Q)?);
-        radius.push(rdf_sweep::exclusion_radius(&q, &g));
-        g_sum.iter_mut().zip(&g).for_each(|(s, g)| *s += g);
+        Ok(ColloidCurve {
+            point,
+            repulsion,
+            dt: schedule.dt,
+            colloids: suspension.colloids,
+            phi: suspension.volume_fraction,
+            sampled_steps: schedule.sampled,
+            g: g_sum.iter().map(|s| s / BLOCKS as f64).collect(),
+            q,
+            temperature,
+            small_q,
+            radius,
+        })
     }
-    Ok(Curve {
-        point,
-        repulsion,
-        dt: schedule.dt,
-        colloids: suspension.colloids,
-        phi: suspension.volume_fraction,
-        sampled_steps: schedule.sampled,
-        g: g_sum.iter().map(|s| s / BLOCKS as f64).collect(),
-        q,
-        temperature,
-        small_q,
-        radius,
-    })
 }
 
-impl Curve {
-    fn summary(&self) -> Result<(String, Vec<f64>), Error> {
+impl rdf_sweep::Curve for ColloidCurve {
+    fn q(&self) -> &[f64] {
+        &self.q
+    }
+
+    fn g(&self) -> &[f64] {
+        &self.g
+    }
+
+    /// The line names the curve by its state point, not by the legend.
+    fn summary(&self, _legend: &str) -> Result<(String, Vec<f64>), Error> {
         let (kt, kt_error) = rdf_sweep::block_estimate(&self.temperature)?;
         let (g0, g0_error) = rdf_sweep::block_estimate(&self.small_q)?;
         let (r, r_error) = rdf_sweep::block_estimate(&self.radius)?;
@@ -254,91 +243,4 @@ impl Curve {
         ];
         Ok((line, row))
     }
-}
-
-/// The header of the per-curve summary CSV.
-const SUMMARY_HEADER: [&str; 18] = [
-    "n",
-    "constituents",
-    "kT",
-    "rc",
-    "a",
-    "dt",
-    "colloids",
-    "phi",
-    "sampled_steps",
-    "kT_measured",
-    "kT_error",
-    "g_small_q",
-    "g_small_q_error",
-    "exclusion_radius",
-    "exclusion_radius_blocks",
-    "exclusion_radius_error",
-    "q_first_peak",
-    "g_first_peak",
-];
-
-/// Runs every curve of `sweep`, prints one summary line each, and writes `FILE.csv` (header
-/// `q,g_<name>,...`), `FILE_summary.csv` and `FILE.png` into the output folder.
-pub fn run(sweep: &ColloidSweep, args: &RunArgs) -> Result<(), String> {
-    let csv_path = args.output.path(&format!("{}.csv", sweep.file))?;
-    let summary_path = args.output.path(&format!("{}_summary.csv", sweep.file))?;
-    let png_path = args.output.path(&format!("{}.png", sweep.file))?;
-    let schedules = sweep
-        .points
-        .iter()
-        .map(|p| Schedule::new(p, sweep, args.full))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| e.to_string())?;
-    let total: u64 = schedules.iter().map(|s| s.equilibration + s.sampled).sum();
-    let bar = rdf_sweep::progress_bar(total)?;
-    let mut header = vec!["q".to_string()];
-    let mut columns = Vec::new();
-    let mut series = Vec::new();
-    let mut summary_rows = Vec::new();
-    for (index, (point, schedule)) in sweep.points.iter().zip(&schedules).enumerate() {
-        let (column, legend) = (sweep.name)(point);
-        bar.set_message(legend.clone());
-        let seed = args.seed + index as u64;
-        let curve = run_curve(*point, schedule, sweep, args, seed, &bar)
-            .map_err(|e| format!("{legend}: {e}"))?;
-        let (line, row) = curve.summary().map_err(|e| e.to_string())?;
-        rdf_sweep::say(&bar, &line);
-        summary_rows.push(row);
-        if columns.is_empty() {
-            columns.push(curve.q.clone());
-        }
-        header.push(format!("g_{column}"));
-        series.push(Series {
-            label: legend,
-            points: curve
-                .q
-                .iter()
-                .copied()
-                .zip(curve.g.iter().copied())
-                .collect(),
-            line: true,
-            dashed: false,
-            markers: false,
-        });
-        columns.push(curve.g);
-    }
-    bar.finish_and_clear();
-    write_csv(&csv_path, &header, &columns)?;
-    let summary_columns: Vec<Vec<f64>> = (0..SUMMARY_HEADER.len())
-        .map(|k| summary_rows.iter().map(|row| row[k]).collect())
-        .collect();
-    write_csv(
-        &summary_path,
-        &SUMMARY_HEADER.map(String::from),
-        &summary_columns,
-    )?;
-    rdf_sweep::draw_rdf(sweep.title, sweep.q_max, series, &png_path)?;
-    println!(
-        "wrote {}, {} and {}",
-        csv_path.display(),
-        summary_path.display(),
-        png_path.display()
-    );
-    Ok(())
 }

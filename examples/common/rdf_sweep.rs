@@ -1,5 +1,7 @@
 //! The RDF sweep of figures 5-7: the paper's 2D solvent at several state points, one radial
-//! distribution function each, written as one CSV and one PNG.
+//! distribution function each, written as one CSV and one PNG. Its driver ([`run`]) also runs
+//! the colloid sweep of figures 9, 13 and 16 (`colloid_rdf.rs`): a sweep's points say how
+//! their curves run and what they report ([`Point`], [`Curve`]).
 //!
 //! Every state point is the paper's section 5 solvent: box 20 x 20, `sigma = 3`,
 //! `w_D = (1 - r/rc)^(1/2)`, `m = 1`, plain velocity Verlet, and the repulsion `a` of eq 30
@@ -35,8 +37,7 @@ const MAX_FRICTION_STEP: f64 = 0.34;
 /// per particle; equilibration is a quarter of that, and at least this much time.
 const DEFAULT_BUDGET: f64 = 1.5e7;
 pub const MIN_EQUILIBRATION_TIME: f64 = 5.0;
-/// `--full`: the paper's time step, and the steps of each curve.
-const FULL_TIME_STEP: f64 = 0.001;
+/// `--full`: the steps of each curve (the time step is the figure's, [`Sweep::full_dt`]).
 pub const FULL_EQUILIBRATION_STEPS: u64 = 20_000;
 pub const FULL_SAMPLED_STEPS: u64 = 300_000;
 /// Time between two samples (DPD time units): several velocity relaxation times (`1 / zeta`
@@ -74,23 +75,59 @@ pub struct StatePoint {
     pub kt: f64,
 }
 
-/// One figure: its state points and how to name and bin their curves.
-pub struct Sweep {
+/// One figure: its state points (a [`StatePoint`] of the solvent, or a point of the colloid
+/// sweep) and how to name, step and bin their curves.
+pub struct Sweep<P> {
     /// The file stem, e.g. `fig05_rdf_density`.
     pub file: &'static str,
     pub title: &'static str,
-    pub points: Vec<StatePoint>,
+    pub points: Vec<P>,
     /// The parameter that varies, as `(CSV column suffix, legend text)`, e.g.
     /// `("n3", "n = 3")`.
-    pub name: fn(&StatePoint) -> (String, String),
+    pub name: fn(&P) -> (String, String),
     /// The largest `q` sampled (DPD length units).
     pub q_max: f64,
     /// The bin width of the default run and of `--full` (the paper's).
     pub dq: (f64, f64),
+    /// The paper's time step, used by `--full`.
+    pub full_dt: f64,
 }
 
-/// What a curve measured.
-struct Curve {
+impl<P> Sweep<P> {
+    /// The bin width of the run.
+    pub fn bin_width(&self, args: &RunArgs) -> f64 {
+        if args.full { self.dq.1 } else { self.dq.0 }
+    }
+}
+
+/// A state point of a sweep: how its curve is stepped, run and summarised.
+pub trait Point: Copy + Sized {
+    type Curve: Curve;
+    /// The header of the summary CSV: a name for each value of [`Curve::summary`]'s row.
+    const SUMMARY_HEADER: &'static [&'static str];
+    fn schedule(&self, sweep: &Sweep<Self>, full: bool) -> Result<Schedule, Error>;
+    fn run_curve(
+        &self,
+        schedule: &Schedule,
+        sweep: &Sweep<Self>,
+        args: &RunArgs,
+        seed: u64,
+        bar: &ProgressBar,
+    ) -> Result<Self::Curve, Error>;
+}
+
+/// What a sweep's curve measured: its RDF, and its summary as a printed line and a CSV row.
+pub trait Curve {
+    fn q(&self) -> &[f64];
+    fn g(&self) -> &[f64];
+    fn summary(&self, legend: &str) -> Result<(String, Vec<f64>), Error>;
+}
+
+/// The simulation of every sweep: the paper's solvent (and bodies, for the colloids).
+pub type Solvent = Simulation<D2, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet>;
+
+/// What a curve of the solvent measured.
+pub struct SolventCurve {
     point: StatePoint,
     repulsion: f64,
     dt: f64,
@@ -101,40 +138,71 @@ struct Curve {
     small_q: TimeSeries,
 }
 
-/// The number of steps of a curve: (equilibration, sampled, between samples).
-struct Schedule {
-    dt: f64,
-    equilibration: u64,
-    sampled: u64,
-    interval: u64,
+/// The steps of a curve: equilibration, sampled, between samples.
+pub struct Schedule {
+    pub dt: f64,
+    pub equilibration: u64,
+    pub sampled: u64,
+    pub interval: u64,
 }
 
 impl Schedule {
-    fn new(point: &StatePoint, full: bool) -> Result<Self, Error> {
+    /// The schedule of a curve of `solvent`: `--full` (`full`) at the paper's `full_dt` and
+    /// [`FULL_SAMPLED_STEPS`], the default at [`default_time_step`] and `default_sampled` steps
+    /// after a quarter of them (and at least [`MIN_EQUILIBRATION_TIME`]) of equilibration. The
+    /// sampled steps are whole multiples of `samples_per_block` sampling intervals.
+    pub fn new(
+        solvent: &StatePoint,
+        full_dt: f64,
+        full: bool,
+        default_sampled: u64,
+        samples_per_block: u64,
+    ) -> Result<Self, Error> {
         let dt = if full {
-            FULL_TIME_STEP
+            full_dt
         } else {
-            default_time_step(point)?
+            default_time_step(solvent)?
         };
         let interval = ((SAMPLE_INTERVAL_TIME / dt).round() as u64).max(1);
         let (equilibration, sampled) = if full {
             (FULL_EQUILIBRATION_STEPS, FULL_SAMPLED_STEPS)
         } else {
-            // The pair work per particle grows as n rc^2; 9 is the reference solvent's.
-            let particles = point.density * EDGE * EDGE;
-            let cost = (point.density * point.rc * point.rc / 9.0).max(1.0);
-            let sampled = (DEFAULT_BUDGET / (particles * cost)) as u64;
-            let equilibration = (sampled / 4).max((MIN_EQUILIBRATION_TIME / dt) as u64);
-            (equilibration, sampled)
+            let equilibration = (default_sampled / 4).max((MIN_EQUILIBRATION_TIME / dt) as u64);
+            (equilibration, default_sampled)
         };
-        // Whole sampling intervals only.
-        let sampled = sampled.div_ceil(interval) * interval;
+        let block = interval * samples_per_block;
         Ok(Self {
             dt,
             equilibration,
-            sampled,
+            sampled: sampled.div_ceil(block) * block,
             interval,
         })
+    }
+
+    /// Runs the equilibration of `sim`, advancing `bar`.
+    pub fn equilibrate(&self, sim: &mut Solvent, bar: &ProgressBar) -> Result<(), Error> {
+        let mut remaining = self.equilibration;
+        while remaining > 0 {
+            let chunk = remaining.min(self.interval.max(100));
+            sim.run(chunk)?;
+            bar.inc(chunk);
+            remaining -= chunk;
+        }
+        Ok(())
+    }
+}
+
+impl RunArgs {
+    /// Builds the simulation of `builder` on the threads of `--threads`.
+    pub fn build(
+        &self,
+        builder: SimulationBuilder<D2, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet>,
+    ) -> Result<Solvent, Error> {
+        match self.threads {
+            Some(threads) => builder.threads(threads),
+            None => builder,
+        }
+        .build()
     }
 }
 
@@ -261,65 +329,84 @@ pub fn draw_rdf(title: &str, q_max: f64, series: Vec<Series>, path: &Path) -> Re
     .draw(path)
 }
 
-/// Builds, equilibrates and samples one state point.
-fn run_curve(
-    point: StatePoint,
-    schedule: &Schedule,
-    sweep: &Sweep,
-    args: &RunArgs,
-    seed: u64,
-    bar: &ProgressBar,
-) -> Result<Curve, Error> {
-    let periodic_box = PeriodicBox::<D2>::cubic(EDGE)?;
-    let (builder, repulsion) = solvent_builder(periodic_box, &point)?;
-    let builder = builder
-        .particles(ParticleSet::random_fluid(
-            &periodic_box,
-            point.density,
-            point.kt,
-            seed,
-        )?)
-        .time_step(schedule.dt)
-        .seed(seed);
-    let mut sim = match args.threads {
-        Some(threads) => builder.threads(threads),
-        None => builder,
+impl Point for StatePoint {
+    type Curve = SolventCurve;
+    const SUMMARY_HEADER: &'static [&'static str] = &[
+        "n",
+        "rc",
+        "kT",
+        "a",
+        "dt",
+        "sampled_steps",
+        "kT_measured",
+        "kT_error",
+        "g_small_q",
+        "g_small_q_error",
+        "q_g_reaches_half",
+        "q_first_peak",
+        "g_first_peak",
+    ];
+
+    fn schedule(&self, sweep: &Sweep<Self>, full: bool) -> Result<Schedule, Error> {
+        // The pair work per particle grows as n rc^2; 9 is the reference solvent's.
+        let particles = self.density * EDGE * EDGE;
+        let cost = (self.density * self.rc * self.rc / 9.0).max(1.0);
+        let sampled = (DEFAULT_BUDGET / (particles * cost)) as u64;
+        // Whole sampling intervals only.
+        Schedule::new(self, sweep.full_dt, full, sampled, 1)
     }
-    .build()?;
-    let dq = if args.full { sweep.dq.1 } else { sweep.dq.0 };
-    let mut rdf = RadialDistribution::new(&periodic_box, sweep.q_max, dq)?;
-    // One bin [0, SMALL_Q), cleared every sample: a time series of g at small q, for its error.
-    let mut small = RadialDistribution::new(&periodic_box, SMALL_Q, SMALL_Q)?;
-    let mut remaining = schedule.equilibration;
-    while remaining > 0 {
-        let chunk = remaining.min(schedule.interval.max(100));
-        sim.run(chunk)?;
-        bar.inc(chunk);
-        remaining -= chunk;
+
+    /// Builds, equilibrates and samples one state point.
+    fn run_curve(
+        &self,
+        schedule: &Schedule,
+        sweep: &Sweep<Self>,
+        args: &RunArgs,
+        seed: u64,
+        bar: &ProgressBar,
+    ) -> Result<SolventCurve, Error> {
+        let point = *self;
+        let periodic_box = PeriodicBox::<D2>::cubic(EDGE)?;
+        let (builder, repulsion) = solvent_builder(periodic_box, &point)?;
+        let builder = builder
+            .particles(ParticleSet::random_fluid(
+                &periodic_box,
+                point.density,
+                point.kt,
+                seed,
+            )?)
+            .time_step(schedule.dt)
+            .seed(seed);
+        let mut sim = args.build(builder)?;
+        let mut rdf = RadialDistribution::new(&periodic_box, sweep.q_max, sweep.bin_width(args))?;
+        // One bin [0, SMALL_Q), cleared every sample: a time series of g at small q, for its
+        // error.
+        let mut small = RadialDistribution::new(&periodic_box, SMALL_Q, SMALL_Q)?;
+        schedule.equilibrate(&mut sim, bar)?;
+        let (mut temperature, mut small_q) = (TimeSeries::new(), TimeSeries::new());
+        for _ in 0..schedule.sampled / schedule.interval {
+            sim.run(schedule.interval)?;
+            bar.inc(schedule.interval);
+            rdf.sample(&sim)?;
+            small.sample(&sim)?;
+            small_q.push(small.g()?[0]);
+            small.clear();
+            temperature.push(sim.kinetic_temperature());
+        }
+        Ok(SolventCurve {
+            point,
+            repulsion,
+            dt: schedule.dt,
+            sampled_steps: schedule.sampled,
+            q: rdf.q(),
+            g: rdf.g()?,
+            temperature,
+            small_q,
+        })
     }
-    let (mut temperature, mut small_q) = (TimeSeries::new(), TimeSeries::new());
-    for _ in 0..schedule.sampled / schedule.interval {
-        sim.run(schedule.interval)?;
-        bar.inc(schedule.interval);
-        rdf.sample(&sim)?;
-        small.sample(&sim)?;
-        small_q.push(small.g()?[0]);
-        small.clear();
-        temperature.push(sim.kinetic_temperature());
-    }
-    Ok(Curve {
-        point,
-        repulsion,
-        dt: schedule.dt,
-        sampled_steps: schedule.sampled,
-        q: rdf.q(),
-        g: rdf.g()?,
-        temperature,
-        small_q,
-    })
 }
 
-impl Curve {
+impl SolventCurve {
     /// The exclusion radius ([`exclusion_radius`]) and the first maximum `(q, g)` (the
     /// largest `g` below `1.5 rc`, where the first shell of neighbours lies).
     fn landmarks(&self) -> (f64, (f64, f64)) {
@@ -327,6 +414,16 @@ impl Curve {
             exclusion_radius(&self.q, &self.g),
             first_peak(&self.q, &self.g, 1.5 * self.point.rc),
         )
+    }
+}
+
+impl Curve for SolventCurve {
+    fn q(&self) -> &[f64] {
+        &self.q
+    }
+
+    fn g(&self) -> &[f64] {
+        &self.g
     }
 
     fn summary(&self, legend: &str) -> Result<(String, Vec<f64>), Error> {
@@ -365,33 +462,16 @@ impl Curve {
     }
 }
 
-/// The header of the per-curve summary CSV.
-const SUMMARY_HEADER: [&str; 13] = [
-    "n",
-    "rc",
-    "kT",
-    "a",
-    "dt",
-    "sampled_steps",
-    "kT_measured",
-    "kT_error",
-    "g_small_q",
-    "g_small_q_error",
-    "q_g_reaches_half",
-    "q_first_peak",
-    "g_first_peak",
-];
-
 /// Runs every curve of `sweep`, prints one summary line each, and writes `FILE.csv` (header
 /// `q,g_<name>,...`), `FILE_summary.csv` and `FILE.png` into the output folder.
-pub fn run(sweep: &Sweep, args: &RunArgs) -> Result<(), String> {
+pub fn run<P: Point>(sweep: &Sweep<P>, args: &RunArgs) -> Result<(), String> {
     let csv_path = args.output.path(&format!("{}.csv", sweep.file))?;
     let summary_path = args.output.path(&format!("{}_summary.csv", sweep.file))?;
     let png_path = args.output.path(&format!("{}.png", sweep.file))?;
     let schedules = sweep
         .points
         .iter()
-        .map(|p| Schedule::new(p, args.full))
+        .map(|p| p.schedule(sweep, args.full))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| e.to_string())?;
     let total: u64 = schedules.iter().map(|s| s.equilibration + s.sampled).sum();
@@ -404,37 +484,41 @@ pub fn run(sweep: &Sweep, args: &RunArgs) -> Result<(), String> {
         let (column, legend) = (sweep.name)(point);
         bar.set_message(legend.clone());
         let seed = args.seed + index as u64;
-        let curve = run_curve(*point, schedule, sweep, args, seed, &bar)
+        let curve = point
+            .run_curve(schedule, sweep, args, seed, &bar)
             .map_err(|e| format!("{legend}: {e}"))?;
         let (line, row) = curve.summary(&legend).map_err(|e| e.to_string())?;
         say(&bar, &line);
         summary_rows.push(row);
         if columns.is_empty() {
-            columns.push(curve.q.clone());
+            columns.push(curve.q().to_vec());
         }
         header.push(format!("g_{column}"));
         series.push(Series {
             label: legend,
             points: curve
-                .q
+                .q()
                 .iter()
                 .copied()
-                .zip(curve.g.iter().copied())
+                .zip(curve.g().iter().copied())
                 .collect(),
             line: true,
             dashed: false,
             markers: false,
         });
-        columns.push(curve.g);
+        columns.push(curve.g().to_vec());
     }
     bar.finish_and_clear();
     write_csv(&csv_path, &header, &columns)?;
-    let summary_columns: Vec<Vec<f64>> = (0..SUMMARY_HEADER.len())
+    let summary_columns: Vec<Vec<f64>> = (0..P::SUMMARY_HEADER.len())
         .map(|k| summary_rows.iter().map(|row| row[k]).collect())
         .collect();
     write_csv(
         &summary_path,
-        &SUMMARY_HEADER.map(String::from),
+        &P::SUMMARY_HEADER
+            .iter()
+            .map(|h| h.to_string())
+            .collect::<Vec<_>>(),
         &summary_columns,
     )?;
     draw_rdf(sweep.title, sweep.q_max, series, &png_path)?;
