@@ -139,22 +139,20 @@ fn run(args: Args) -> Result<(), String> {
             shape.radius()
         ));
     }
-    let csv = args.output.path("fig08_colloid_templates.csv")?;
     let header = ["dimension", "constituents", "site", "x", "y", "z", "radius"].map(String::from);
-    common::write_csv(&csv, &header, &table.columns)?;
-    let png = args.output.path("fig08_colloid_templates.png")?;
-    Figure {
+    let figure = Figure {
         title: "Fig. 8: colloidal discs of 4, 5 and 6 constituents (n = 9, r = 0.25 d_bar)"
             .to_string(),
         size: (1200, 405),
         panels,
-    }
-    .draw(&png)?;
-    for line in lines {
-        println!("{line}");
-    }
-    println!("wrote {} and {}", csv.display(), png.display());
-    Ok(())
+    };
+    args.output.write_table_and_figure(
+        "fig08_colloid_templates",
+        &header,
+        &table.columns,
+        figure,
+        &lines,
+    )
 }
 
 fn main() -> ExitCode {

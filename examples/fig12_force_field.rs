@@ -112,10 +112,7 @@ fn run(args: Args) -> Result<(), String> {
         dashed: false,
         markers: false,
     });
-    let csv = args.output.path("fig12_force_field.csv")?;
-    common::write_csv(&csv, &header, &columns)?;
-    let png = args.output.path("fig12_force_field.png")?;
-    Figure {
+    let figure = Figure {
         title: "Fig. 12: conservative force field of the discs (n = 9, a = 57.23/9, rc = 1)"
             .to_string(),
         size: (1000, 460),
@@ -123,13 +120,9 @@ fn run(args: Args) -> Result<(), String> {
             panel("r along a rim site", site_series),
             panel("r between two rim sites", between_series),
         ],
-    }
-    .draw(&png)?;
-    for line in lines {
-        println!("{line}");
-    }
-    println!("wrote {} and {}", csv.display(), png.display());
-    Ok(())
+    };
+    args.output
+        .write_table_and_figure("fig12_force_field", &header, &columns, figure, &lines)
 }
 
 fn main() -> ExitCode {

@@ -24,6 +24,28 @@ impl OutputArgs {
             .map_err(|e| format!("cannot create {}: {e}", self.out.display()))?;
         Ok(self.out.join(file_name))
     }
+
+    /// Writes the table `header`/`columns` as `STEM.csv` ([`write_csv`]) and `figure` as
+    /// `STEM.png`, then prints `lines` and the two paths.
+    #[allow(dead_code)] // the figures of one table and one plot (8, 12)
+    pub fn write_table_and_figure(
+        &self,
+        stem: &str,
+        header: &[String],
+        columns: &[Vec<f64>],
+        figure: plot::Figure,
+        lines: &[String],
+    ) -> Result<(), String> {
+        let csv = self.path(&format!("{stem}.csv"))?;
+        write_csv(&csv, header, columns)?;
+        let png = self.path(&format!("{stem}.png"))?;
+        figure.draw(&png)?;
+        for line in lines {
+            println!("{line}");
+        }
+        println!("wrote {} and {}", csv.display(), png.display());
+        Ok(())
+    }
 }
 
 /// Writes a table as CSV: the header, then row `i` holds `columns[k][i]` for every column
