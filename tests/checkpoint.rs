@@ -65,21 +65,38 @@ fn path_in(dir: &tempfile::TempDir, name: &str) -> PathBuf {
     dir.path().join(name)
 }
 
+/// Steps `sim` on to the first step that keeps the neighbour list, so that a checkpoint there
+/// falls in the middle of a list's life: the continuous run keeps using that list, the resumed
+/// one builds anew.
+fn step_to_a_kept_list<S: Space, I: Integrator, B: Tether>(
+    sim: &mut Simulation<S, SoftRepulsion, DpdThermostat<PowerLaw>, I, B>,
+) {
+    loop {
+        let builds = sim.neighbor_builds();
+        sim.step().expect("first half");
+        if sim.neighbor_builds() == builds {
+            break;
+        }
+    }
+}
+
+/// Loading `bytes` with explicit Euler in place of velocity Verlet is refused, naming the
+/// integrator.
+fn assert_other_integrator_refused(dir: &tempfile::TempDir, bytes: &[u8]) {
+    let reason = rejection::<D2, SoftRepulsion, DpdThermostat<PowerLaw>, ExplicitEuler>(dir, bytes);
+    assert!(
+        reason.contains("integrator") && reason.contains("ExplicitEuler"),
+        "{reason}"
+    );
+}
+
 fn restart_is_bit_identical<S: Space, I>(integrator: I)
 where
     I: Integrator + Clone + PartialEq + std::fmt::Debug + Serialize + DeserializeOwned,
 {
     let mut first = fluid::<S, I>(integrator.clone(), 1);
     first.run(HALF - 1).expect("first half");
-    // On to the first step that keeps the list, so that the checkpoint falls in the middle of
-    // a list's life: the continuous run keeps using that list, the resumed one builds anew.
-    loop {
-        let builds = first.neighbor_builds();
-        first.step().expect("first half");
-        if first.neighbor_builds() == builds {
-            break;
-        }
-    }
+    step_to_a_kept_list(&mut first);
     let half = first.current_step();
     let mut whole = fluid::<S, I>(integrator, 2);
     whole.run(2 * half).expect("whole run");
@@ -327,12 +344,7 @@ fn wrong_dimension_or_physics_is_refused() {
     let reason =
         rejection::<D3, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet>(&dir, &bytes);
     assert!(reason.contains("2D simulation, loaded as 3D"), "{reason}");
-    let reason =
-        rejection::<D2, SoftRepulsion, DpdThermostat<PowerLaw>, ExplicitEuler>(&dir, &bytes);
-    assert!(
-        reason.contains("integrator") && reason.contains("ExplicitEuler"),
-        "{reason}"
-    );
+    assert_other_integrator_refused(&dir, &bytes);
     let reason =
         rejection::<D2, SoftRepulsion, DpdThermostat<Linear>, VelocityVerlet>(&dir, &bytes);
     assert!(
@@ -523,14 +535,7 @@ fn shape_in<S: Space, T: Space>(shape: BodyShape<T>) -> BodyShape<S> {
 fn suspension_restart_is_bit_identical<S: Space>(coupling: Coupling) {
     let mut first = suspended::<S, _>(coupling, HarmonicTether::default(), 2);
     first.run(19).expect("first half");
-    // On to a step that keeps the list, as for the fluid.
-    loop {
-        let builds = first.neighbor_builds();
-        first.step().expect("first half");
-        if first.neighbor_builds() == builds {
-            break;
-        }
-    }
+    step_to_a_kept_list(&mut first);
     let half = first.current_step();
     let mut whole = suspended::<S, _>(coupling, HarmonicTether::default(), 1);
     whole.run(2 * half).expect("whole run");
@@ -688,12 +693,7 @@ fn version_1_file_loads_with_any_tether_type() {
     // The physics is still checked.
     let dir = tempfile::tempdir().expect("dir");
     let bytes = std::fs::read(version_1_fixture()).expect("fixture");
-    let reason =
-        rejection::<D2, SoftRepulsion, DpdThermostat<PowerLaw>, ExplicitEuler>(&dir, &bytes);
-    assert!(
-        reason.contains("integrator") && reason.contains("ExplicitEuler"),
-        "{reason}"
-    );
+    assert_other_integrator_refused(&dir, &bytes);
 }
 
 #[test]
