@@ -66,9 +66,10 @@ fn allocations(work: impl FnOnce()) -> usize {
     ALLOCATIONS.load(Ordering::Relaxed) - before
 }
 
-/// Allocations made by 200 steps (every tenth with the pressure) on one thread.
-fn allocations_per_run<S: Space>(edge: f64, density: f64, skin: f64) -> usize {
-    let mut sim = warmed_up::<S>(edge, density, skin, 1);
+/// The allocations of 200 steps of `sim`, every tenth with the pressure.
+fn allocations_of_200_steps<S: Space, I: Integrator, B: dpd::body::Tether>(
+    sim: &mut Simulation<S, SoftRepulsion, DpdThermostat<PowerLaw>, I, B>,
+) -> usize {
     allocations(|| {
         for step in 0..200 {
             if step % 10 == 0 {
@@ -78,6 +79,12 @@ fn allocations_per_run<S: Space>(edge: f64, density: f64, skin: f64) -> usize {
             }
         }
     })
+}
+
+/// Allocations made by 200 steps (every tenth with the pressure) on one thread.
+fn allocations_per_run<S: Space>(edge: f64, density: f64, skin: f64) -> usize {
+    let mut sim = warmed_up::<S>(edge, density, skin, 1);
+    allocations_of_200_steps(&mut sim)
 }
 
 /// Allocations made by 200 steps (every tenth with the pressure) of a suspension of `shape`
@@ -107,15 +114,7 @@ fn suspension_allocations<S: Space>(
         .build()
         .expect("simulation");
     sim.run(300).expect("warm-up");
-    allocations(|| {
-        for step in 0..200 {
-            if step % 10 == 0 {
-                sim.step_with_pressure().expect("step");
-            } else {
-                sim.step().expect("step");
-            }
-        }
-    })
+    allocations_of_200_steps(&mut sim)
 }
 
 // One test function, so that no other test allocates while the counter is read.
