@@ -30,22 +30,31 @@ fn fluid<S: Space>(
     common::two_species_fluid(edge, 11)
 }
 
-/// Writes frames every 7 steps over 21 steps with both writers, observing the expected frames
-/// on the way, and checks that both readers give them back exactly.
-fn round_trip<S: Space>(edge: f64) {
-    let mut sim = fluid::<S>(edge);
+/// Runs `sim` for three times `interval` steps with both writers writing every `interval`-th
+/// step to the temporary files `NAME.xyz` and `NAME.dump`, checks that the particles are then
+/// not in id order, and returns the frames observed on the way and those the XYZ and LAMMPS
+/// readers give back (the files removed).
+fn write_and_read_back<S: Space>(
+    sim: &mut Simulation<S, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet>,
+    name: &str,
+    interval: u64,
+) -> [Vec<Frame<S>>; 3] {
     let (xyz_path, dump_path) = (
-        temp_path(&format!("{}d.xyz", S::DIM)),
-        temp_path(&format!("{}d.dump", S::DIM)),
+        temp_path(&format!("{name}.xyz")),
+        temp_path(&format!("{name}.dump")),
     );
     let mut expected = Vec::new();
     let mut writers = (
-        every(7, XyzWriter::create(&xyz_path).expect("xyz")).expect("every"),
-        every(7, LammpsDumpWriter::create(&dump_path).expect("dump")).expect("every"),
+        every(interval, XyzWriter::create(&xyz_path).expect("xyz")).expect("every"),
+        every(
+            interval,
+            LammpsDumpWriter::create(&dump_path).expect("dump"),
+        )
+        .expect("every"),
     );
     for _ in 0..3 {
-        sim.run_observed(7, &mut writers).expect("run");
-        expected.push(Frame::of(&sim));
+        sim.run_observed(interval, &mut writers).expect("run");
+        expected.push(Frame::of(sim));
     }
     drop(writers);
     assert!(
@@ -60,6 +69,17 @@ fn round_trip<S: Space>(edge: f64) {
         .expect("open")
         .collect::<Result<_, _>>()
         .expect("dump frames");
+    for path in [xyz_path, dump_path] {
+        std::fs::remove_file(path).ok();
+    }
+    [expected, xyz, dump]
+}
+
+/// Writes frames every 7 steps over 21 steps with both writers, observing the expected frames
+/// on the way, and checks that both readers give them back exactly.
+fn round_trip<S: Space>(edge: f64) {
+    let mut sim = fluid::<S>(edge);
+    let [expected, xyz, dump] = write_and_read_back(&mut sim, &format!("{}d", S::DIM), 7);
     assert_eq!(xyz, expected, "XYZ round trip, {}D", S::DIM);
     assert_eq!(dump, expected, "LAMMPS dump round trip, {}D", S::DIM);
     assert_eq!(
@@ -75,9 +95,6 @@ fn round_trip<S: Space>(edge: f64) {
             .collect::<Vec<_>>()
     };
     assert_eq!(bits(&xyz[2]), bits(&expected[2]));
-    for path in [xyz_path, dump_path] {
-        std::fs::remove_file(path).ok();
-    }
 }
 
 #[test]
@@ -354,32 +371,7 @@ fn octahedra() -> Colloids<D3> {
 /// Frames every 5 steps over 15 steps with both writers read back exactly, molecule ids
 /// included, and the molecule ids say what `Bodies::body_of` says.
 fn colloid_round_trip<S: Space>(mut sim: Colloids<S>) {
-    let (xyz_path, dump_path) = (
-        temp_path(&format!("colloids-{}d.xyz", S::DIM)),
-        temp_path(&format!("colloids-{}d.dump", S::DIM)),
-    );
-    let mut expected = Vec::new();
-    let mut writers = (
-        every(5, XyzWriter::create(&xyz_path).expect("xyz")).expect("every"),
-        every(5, LammpsDumpWriter::create(&dump_path).expect("dump")).expect("every"),
-    );
-    for _ in 0..3 {
-        sim.run_observed(5, &mut writers).expect("run");
-        expected.push(Frame::of(&sim));
-    }
-    drop(writers);
-    assert!(
-        sim.particles().ids().windows(2).any(|w| w[0] > w[1]),
-        "cell order differs from id order"
-    );
-    let xyz: Vec<Frame<S>> = XyzReader::open(&xyz_path)
-        .expect("open")
-        .collect::<Result<_, _>>()
-        .expect("xyz frames");
-    let dump: Vec<Frame<S>> = LammpsDumpReader::open(&dump_path)
-        .expect("open")
-        .collect::<Result<_, _>>()
-        .expect("dump frames");
+    let [expected, xyz, dump] = write_and_read_back(&mut sim, &format!("colloids-{}d", S::DIM), 5);
     assert_eq!(xyz, expected, "XYZ round trip with bodies, {}D", S::DIM);
     assert_eq!(
         dump,
@@ -419,9 +411,6 @@ fn colloid_round_trip<S: Space>(mut sim: Colloids<S>) {
     };
     assert_eq!(bits(&xyz[2]), bits(&expected[2]));
     assert_eq!(bits(&dump[2]), bits(&expected[2]));
-    for path in [xyz_path, dump_path] {
-        std::fs::remove_file(path).ok();
-    }
 }
 
 #[test]
