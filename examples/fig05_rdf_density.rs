@@ -16,33 +16,26 @@ mod common;
 #[path = "common/rdf_sweep.rs"]
 mod rdf_sweep;
 
-use clap::Parser;
-use rdf_sweep::{RunArgs, StatePoint, Sweep};
+use rdf_sweep::{StatePoint, Sweep};
 use std::process::ExitCode;
 
-#[derive(Parser, Debug)]
-#[command(about = "Figure 5: RDF of the 2D solvent against the number density")]
-struct Args {
-    #[command(flatten)]
-    run: RunArgs,
-}
-
 fn main() -> ExitCode {
-    let args = Args::parse();
-    let sweep = Sweep {
-        file: "fig05_rdf_density",
-        title: "Fig. 5: RDF of the 2D solvent against density (rc = 1, kT = 1)",
-        points: (3..=9)
-            .map(|n| StatePoint {
-                density: f64::from(n),
-                rc: 1.0,
-                kt: 1.0,
-            })
-            .collect(),
-        name: |p| (format!("n{}", p.density), format!("n = {}", p.density)),
-        q_max: 3.0,
-        dq: (0.02, 0.001),
-        full_dt: 0.001,
-    };
-    common::exit(rdf_sweep::run(&sweep, &args.run))
+    rdf_sweep::main(
+        "Figure 5: RDF of the 2D solvent against the number density",
+        &Sweep {
+            file: "fig05_rdf_density",
+            title: "Fig. 5: RDF of the 2D solvent against density (rc = 1, kT = 1)",
+            points: (3..=9)
+                .map(|n| StatePoint {
+                    density: f64::from(n),
+                    rc: 1.0,
+                    kt: 1.0,
+                })
+                .collect(),
+            name: |p| (format!("n{}", p.density), format!("n = {}", p.density)),
+            q_max: 3.0,
+            dq: (0.02, 0.001),
+            full_dt: 0.001,
+        },
+    )
 }

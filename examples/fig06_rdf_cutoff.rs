@@ -17,34 +17,27 @@ mod common;
 #[path = "common/rdf_sweep.rs"]
 mod rdf_sweep;
 
-use clap::Parser;
-use rdf_sweep::{RunArgs, StatePoint, Sweep};
+use rdf_sweep::{StatePoint, Sweep};
 use std::process::ExitCode;
 
-#[derive(Parser, Debug)]
-#[command(about = "Figure 6: RDF of the 2D solvent against the cutoff radius")]
-struct Args {
-    #[command(flatten)]
-    run: RunArgs,
-}
-
 fn main() -> ExitCode {
-    let args = Args::parse();
-    let sweep = Sweep {
-        file: "fig06_rdf_cutoff",
-        title: "Fig. 6: RDF of the 2D solvent against cutoff (n = 3, kT = 1)",
-        points: [1.0, 1.5, 2.0, 3.0, 4.0]
-            .into_iter()
-            .map(|rc| StatePoint {
-                density: 3.0,
-                rc,
-                kt: 1.0,
-            })
-            .collect(),
-        name: |p| (format!("rc{}", p.rc), format!("rc = {}", p.rc)),
-        q_max: 4.0,
-        dq: (0.02, 0.01),
-        full_dt: 0.001,
-    };
-    common::exit(rdf_sweep::run(&sweep, &args.run))
+    rdf_sweep::main(
+        "Figure 6: RDF of the 2D solvent against the cutoff radius",
+        &Sweep {
+            file: "fig06_rdf_cutoff",
+            title: "Fig. 6: RDF of the 2D solvent against cutoff (n = 3, kT = 1)",
+            points: [1.0, 1.5, 2.0, 3.0, 4.0]
+                .into_iter()
+                .map(|rc| StatePoint {
+                    density: 3.0,
+                    rc,
+                    kt: 1.0,
+                })
+                .collect(),
+            name: |p| (format!("rc{}", p.rc), format!("rc = {}", p.rc)),
+            q_max: 4.0,
+            dq: (0.02, 0.01),
+            full_dt: 0.001,
+        },
+    )
 }

@@ -18,34 +18,27 @@ mod common;
 #[path = "common/rdf_sweep.rs"]
 mod rdf_sweep;
 
-use clap::Parser;
-use rdf_sweep::{RunArgs, StatePoint, Sweep};
+use rdf_sweep::{StatePoint, Sweep};
 use std::process::ExitCode;
 
-#[derive(Parser, Debug)]
-#[command(about = "Figure 7: RDF of the 2D solvent against the temperature")]
-struct Args {
-    #[command(flatten)]
-    run: RunArgs,
-}
-
 fn main() -> ExitCode {
-    let args = Args::parse();
-    let sweep = Sweep {
-        file: "fig07_rdf_temperature",
-        title: "Fig. 7: RDF of the 2D solvent against temperature (n = 9, rc = 1)",
-        points: [1.0, 0.75, 0.5, 0.25]
-            .into_iter()
-            .map(|kt| StatePoint {
-                density: 9.0,
-                rc: 1.0,
-                kt,
-            })
-            .collect(),
-        name: |p| (format!("kT{}", p.kt), format!("kT = {}", p.kt)),
-        q_max: 3.0,
-        dq: (0.02, 0.001),
-        full_dt: 0.001,
-    };
-    common::exit(rdf_sweep::run(&sweep, &args.run))
+    rdf_sweep::main(
+        "Figure 7: RDF of the 2D solvent against the temperature",
+        &Sweep {
+            file: "fig07_rdf_temperature",
+            title: "Fig. 7: RDF of the 2D solvent against temperature (n = 9, rc = 1)",
+            points: [1.0, 0.75, 0.5, 0.25]
+                .into_iter()
+                .map(|kt| StatePoint {
+                    density: 9.0,
+                    rc: 1.0,
+                    kt,
+                })
+                .collect(),
+            name: |p| (format!("kT{}", p.kt), format!("kT = {}", p.kt)),
+            q_max: 3.0,
+            dq: (0.02, 0.001),
+            full_dt: 0.001,
+        },
+    )
 }

@@ -20,35 +20,28 @@ mod common;
 #[path = "common/rdf_sweep.rs"]
 mod rdf_sweep;
 
-use clap::Parser;
 use colloid_rdf::ColloidPoint;
-use rdf_sweep::{RunArgs, Sweep};
+use rdf_sweep::Sweep;
 use std::process::ExitCode;
 
-#[derive(Parser, Debug)]
-#[command(about = "Figure 9: RDF of the solvent around a 2D colloid against the number density")]
-struct Args {
-    #[command(flatten)]
-    run: RunArgs,
-}
-
 fn main() -> ExitCode {
-    let args = Args::parse();
-    let sweep = Sweep {
-        file: "fig09_colloid_rdf_density",
-        title: "Fig. 9: RDF around a 4-constituent colloid against density (rc = 1, kT = 1)",
-        points: [3.0, 6.0, 9.0]
-            .map(|n| ColloidPoint::new(n, 1.0, 4))
-            .to_vec(),
-        name: |p| {
-            (
-                format!("n{}", p.solvent.density),
-                format!("n = {}", p.solvent.density),
-            )
+    rdf_sweep::main(
+        "Figure 9: RDF of the solvent around a 2D colloid against the number density",
+        &Sweep {
+            file: "fig09_colloid_rdf_density",
+            title: "Fig. 9: RDF around a 4-constituent colloid against density (rc = 1, kT = 1)",
+            points: [3.0, 6.0, 9.0]
+                .map(|n| ColloidPoint::new(n, 1.0, 4))
+                .to_vec(),
+            name: |p| {
+                (
+                    format!("n{}", p.solvent.density),
+                    format!("n = {}", p.solvent.density),
+                )
+            },
+            q_max: 3.0,
+            dq: (0.02, 0.001),
+            full_dt: 0.001,
         },
-        q_max: 3.0,
-        dq: (0.02, 0.001),
-        full_dt: 0.001,
-    };
-    common::exit(rdf_sweep::run(&sweep, &args.run))
+    )
 }

@@ -20,33 +20,26 @@ mod common;
 #[path = "common/rdf_sweep.rs"]
 mod rdf_sweep;
 
-use clap::Parser;
 use colloid_rdf::ColloidPoint;
-use rdf_sweep::{RunArgs, Sweep};
+use rdf_sweep::Sweep;
 use std::process::ExitCode;
 
-#[derive(Parser, Debug)]
-#[command(about = "Figure 13: RDF of the solvent around a 2D colloid against its constituents")]
-struct Args {
-    #[command(flatten)]
-    run: RunArgs,
-}
-
 fn main() -> ExitCode {
-    let args = Args::parse();
-    let sweep = Sweep {
-        file: "fig13_colloid_rdf_constituents",
-        title: "Fig. 13: RDF around a colloid of 4, 5, 6 constituents (n = 9, rc = 1, kT = 1)",
-        points: [4, 5, 6].map(|c| ColloidPoint::new(9.0, 1.0, c)).to_vec(),
-        name: |p| {
-            (
-                format!("p{}", p.constituents),
-                format!("{} constituents", p.constituents),
-            )
+    rdf_sweep::main(
+        "Figure 13: RDF of the solvent around a 2D colloid against its constituents",
+        &Sweep {
+            file: "fig13_colloid_rdf_constituents",
+            title: "Fig. 13: RDF around a colloid of 4, 5, 6 constituents (n = 9, rc = 1, kT = 1)",
+            points: [4, 5, 6].map(|c| ColloidPoint::new(9.0, 1.0, c)).to_vec(),
+            name: |p| {
+                (
+                    format!("p{}", p.constituents),
+                    format!("{} constituents", p.constituents),
+                )
+            },
+            q_max: 3.0,
+            dq: (0.01, 0.01),
+            full_dt: 0.01,
         },
-        q_max: 3.0,
-        dq: (0.01, 0.01),
-        full_dt: 0.01,
-    };
-    common::exit(rdf_sweep::run(&sweep, &args.run))
+    )
 }

@@ -21,33 +21,26 @@ mod common;
 #[path = "common/rdf_sweep.rs"]
 mod rdf_sweep;
 
-use clap::Parser;
 use colloid_rdf::ColloidPoint;
-use rdf_sweep::{RunArgs, Sweep};
+use rdf_sweep::Sweep;
 use std::process::ExitCode;
 
-#[derive(Parser, Debug)]
-#[command(about = "Figure 16: RDF of the solvent around a 2D colloid against the temperature")]
-struct Args {
-    #[command(flatten)]
-    run: RunArgs,
-}
-
 fn main() -> ExitCode {
-    let args = Args::parse();
-    let sweep = Sweep {
-        file: "fig16_colloid_rdf_temperature",
-        title: "Fig. 16: RDF around a 4-constituent colloid against temperature (n = 9, rc = 1)",
-        points: [1.0, 0.5].map(|kt| ColloidPoint::new(9.0, kt, 4)).to_vec(),
-        name: |p| {
-            (
-                format!("kT{}", p.solvent.kt),
-                format!("kT = {}", p.solvent.kt),
-            )
+    rdf_sweep::main(
+        "Figure 16: RDF of the solvent around a 2D colloid against the temperature",
+        &Sweep {
+            file: "fig16_colloid_rdf_temperature",
+            title: "Fig. 16: RDF around a 4-constituent colloid against temperature (n = 9, rc = 1)",
+            points: [1.0, 0.5].map(|kt| ColloidPoint::new(9.0, kt, 4)).to_vec(),
+            name: |p| {
+                (
+                    format!("kT{}", p.solvent.kt),
+                    format!("kT = {}", p.solvent.kt),
+                )
+            },
+            q_max: 3.0,
+            dq: (0.02, 0.001),
+            full_dt: 0.001,
         },
-        q_max: 3.0,
-        dq: (0.02, 0.001),
-        full_dt: 0.001,
-    };
-    common::exit(rdf_sweep::run(&sweep, &args.run))
+    )
 }

@@ -24,11 +24,10 @@
 //! as in figures 5-7) and the measured temperature get the standard error of their 16 block
 //! values.
 
-use crate::rdf_sweep::{self, BLOCKS, EDGE, RunArgs, Schedule, StatePoint, Sweep};
+use crate::rdf_sweep::{self, BLOCKS, CurveRun, EDGE, Schedule, StatePoint, Sweep};
 use dpd::body::{BodyShape, Coupling, Suspension};
 use dpd::observe::{ColloidPair, RadialDistribution, TimeSeries};
 use dpd::prelude::*;
-use indicatif::ProgressBar;
 
 /// The volume fraction of every state point (eq 23).
 pub const VOLUME_FRACTION: f64 = 0.05;
@@ -120,15 +119,8 @@ impl rdf_sweep::Point for ColloidPoint {
         Schedule::new(&self.solvent, sweep.full_dt, full, sampled, BLOCKS as u64)
     }
 
-    fn run_curve(
-        &self,
-        schedule: &Schedule,
-        sweep: &Sweep<Self>,
-        args: &RunArgs,
-        seed: u64,
-        bar: &ProgressBar,
-    ) -> Result<ColloidCurve, Error> {
-        let point = *self;
+    fn run_curve(&self, run: &CurveRun<Self>) -> Result<ColloidCurve, Error> {
+        let (point, schedule, seed) = (*self, run.schedule, run.seed);
         let periodic_box = PeriodicBox::<D2>::cubic(EDGE)?;
         let n = point.solvent.density;
         let suspension = Suspension::builder(
@@ -146,13 +138,12 @@ impl rdf_sweep::Point for ColloidPoint {
             .particles(suspension.particles)
             .bodies(suspension.bodies)
             // The paper's model, eqs 20-21 (the library's default is the reaction coupling).
-            .coupling(Coupling::Paper)
-            .time_step(schedule.dt)
-            .seed(seed);
-        let mut sim = args.build(builder)?;
-        let block_rdf = RadialDistribution::new(&periodic_box, sweep.q_max, sweep.bin_width(args))?
+            .coupling(Coupling::Paper);
+        let mut sim = run.build(builder)?;
+        let block_rdf = run
+            .rdf(&periodic_box)?
             .around_colloids(ColloidPair::CentreSolvent);
-        schedule.equilibrate(&mut sim, bar)?;
+        run.equilibrate(&mut sim)?;
         let samples_per_block = schedule.sampled / schedule.interval / BLOCKS as u64;
         let mut g_sum = vec![0.0; block_rdf.bin_count()];
         let (mut temperature, mut small_q, mut radius) =
@@ -162,8 +153,7 @@ impl rdf_sweep::Point for ColloidPoint {
         for _ in 0..BLOCKS {
             rdf.clear();
             for _ in 0..samples_per_block {
-                sim.run(schedule.interval)?;
-                bar.inc(schedule.interval);
+                run.to_next_sample(&mut sim)?;
                 rdf.sample(&sim)?;
                 temperature.push(sim.kinetic_temperature());
             }

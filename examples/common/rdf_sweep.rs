@@ -25,6 +25,7 @@ use dpd::prelude::*;
 use indicatif::{ProgressBar, ProgressStyle};
 use plotters::prelude::SeriesLabelPosition;
 use std::path::Path;
+use std::process::ExitCode;
 
 /// Box edge, noise amplitude and dissipative weight exponent of the paper's solvent.
 pub const EDGE: f64 = 20.0;
@@ -106,14 +107,60 @@ pub trait Point: Copy + Sized {
     /// The header of the summary CSV: a name for each value of [`Curve::summary`]'s row.
     const SUMMARY_HEADER: &'static [&'static str];
     fn schedule(&self, sweep: &Sweep<Self>, full: bool) -> Result<Schedule, Error>;
-    fn run_curve(
+    fn run_curve(&self, run: &CurveRun<Self>) -> Result<Self::Curve, Error>;
+}
+
+/// A curve being run: its sweep, options, schedule and seed, and the progress bar.
+pub struct CurveRun<'a, P> {
+    pub sweep: &'a Sweep<P>,
+    pub args: &'a RunArgs,
+    pub schedule: &'a Schedule,
+    pub seed: u64,
+    pub bar: &'a ProgressBar,
+}
+
+impl<P> CurveRun<'_, P> {
+    /// Builds the simulation of `builder` at the schedule's time step, the curve's seed and the
+    /// threads of `--threads`.
+    pub fn build(
         &self,
-        schedule: &Schedule,
-        sweep: &Sweep<Self>,
-        args: &RunArgs,
-        seed: u64,
-        bar: &ProgressBar,
-    ) -> Result<Self::Curve, Error>;
+        builder: SimulationBuilder<D2, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet>,
+    ) -> Result<Solvent, Error> {
+        let builder = builder.time_step(self.schedule.dt).seed(self.seed);
+        match self.args.threads {
+            Some(threads) => builder.threads(threads),
+            None => builder,
+        }
+        .build()
+    }
+
+    /// An empty RDF of the sweep's range and bin width (a solvent-solvent one).
+    pub fn rdf(&self, periodic_box: &PeriodicBox<D2>) -> Result<RadialDistribution<D2>, Error> {
+        RadialDistribution::new(
+            periodic_box,
+            self.sweep.q_max,
+            self.sweep.bin_width(self.args),
+        )
+    }
+
+    /// Runs the equilibration of `sim`.
+    pub fn equilibrate(&self, sim: &mut Solvent) -> Result<(), Error> {
+        let mut remaining = self.schedule.equilibration;
+        while remaining > 0 {
+            let chunk = remaining.min(self.schedule.interval.max(100));
+            sim.run(chunk)?;
+            self.bar.inc(chunk);
+            remaining -= chunk;
+        }
+        Ok(())
+    }
+
+    /// Runs `sim` on to the next sample.
+    pub fn to_next_sample(&self, sim: &mut Solvent) -> Result<(), Error> {
+        sim.run(self.schedule.interval)?;
+        self.bar.inc(self.schedule.interval);
+        Ok(())
+    }
 }
 
 /// What a sweep's curve measured: its RDF, and its summary as a printed line and a CSV row.
@@ -177,32 +224,6 @@ impl Schedule {
             sampled: sampled.div_ceil(block) * block,
             interval,
         })
-    }
-
-    /// Runs the equilibration of `sim`, advancing `bar`.
-    pub fn equilibrate(&self, sim: &mut Solvent, bar: &ProgressBar) -> Result<(), Error> {
-        let mut remaining = self.equilibration;
-        while remaining > 0 {
-            let chunk = remaining.min(self.interval.max(100));
-            sim.run(chunk)?;
-            bar.inc(chunk);
-            remaining -= chunk;
-        }
-        Ok(())
-    }
-}
-
-impl RunArgs {
-    /// Builds the simulation of `builder` on the threads of `--threads`.
-    pub fn build(
-        &self,
-        builder: SimulationBuilder<D2, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet>,
-    ) -> Result<Solvent, Error> {
-        match self.threads {
-            Some(threads) => builder.threads(threads),
-            None => builder,
-        }
-        .build()
     }
 }
 
@@ -357,36 +378,25 @@ impl Point for StatePoint {
     }
 
     /// Builds, equilibrates and samples one state point.
-    fn run_curve(
-        &self,
-        schedule: &Schedule,
-        sweep: &Sweep<Self>,
-        args: &RunArgs,
-        seed: u64,
-        bar: &ProgressBar,
-    ) -> Result<SolventCurve, Error> {
-        let point = *self;
+    fn run_curve(&self, run: &CurveRun<Self>) -> Result<SolventCurve, Error> {
+        let (point, schedule, seed) = (*self, run.schedule, run.seed);
         let periodic_box = PeriodicBox::<D2>::cubic(EDGE)?;
         let (builder, repulsion) = solvent_builder(periodic_box, &point)?;
-        let builder = builder
-            .particles(ParticleSet::random_fluid(
-                &periodic_box,
-                point.density,
-                point.kt,
-                seed,
-            )?)
-            .time_step(schedule.dt)
-            .seed(seed);
-        let mut sim = args.build(builder)?;
-        let mut rdf = RadialDistribution::new(&periodic_box, sweep.q_max, sweep.bin_width(args))?;
+        let builder = builder.particles(ParticleSet::random_fluid(
+            &periodic_box,
+            point.density,
+            point.kt,
+            seed,
+        )?);
+        let mut sim = run.build(builder)?;
+        let mut rdf = run.rdf(&periodic_box)?;
         // One bin [0, SMALL_Q), cleared every sample: a time series of g at small q, for its
         // error.
         let mut small = RadialDistribution::new(&periodic_box, SMALL_Q, SMALL_Q)?;
-        schedule.equilibrate(&mut sim, bar)?;
+        run.equilibrate(&mut sim)?;
         let (mut temperature, mut small_q) = (TimeSeries::new(), TimeSeries::new());
         for _ in 0..schedule.sampled / schedule.interval {
-            sim.run(schedule.interval)?;
-            bar.inc(schedule.interval);
+            run.to_next_sample(&mut sim)?;
             rdf.sample(&sim)?;
             small.sample(&sim)?;
             small_q.push(small.g()?[0]);
@@ -484,8 +494,15 @@ pub fn run<P: Point>(sweep: &Sweep<P>, args: &RunArgs) -> Result<(), String> {
         let (column, legend) = (sweep.name)(point);
         bar.set_message(legend.clone());
         let seed = args.seed + index as u64;
+        let run = CurveRun {
+            sweep,
+            args,
+            schedule,
+            seed,
+            bar: &bar,
+        };
         let curve = point
-            .run_curve(schedule, sweep, args, seed, &bar)
+            .run_curve(&run)
             .map_err(|e| format!("{legend}: {e}"))?;
         let (line, row) = curve.summary(&legend).map_err(|e| e.to_string())?;
         say(&bar, &line);
@@ -529,4 +546,13 @@ pub fn run<P: Point>(sweep: &Sweep<P>, args: &RunArgs) -> Result<(), String> {
         png_path.display()
     );
     Ok(())
+}
+
+/// The `main` of a sweep figure: parses its options ([`RunArgs`], the help headed by
+/// `about`), runs `sweep` ([`run`]) and exits by the examples' convention.
+pub fn main<P: Point>(about: &'static str, sweep: &Sweep<P>) -> ExitCode {
+    use clap::{Args, FromArgMatches};
+    let command = RunArgs::augment_args(clap::Command::new(env!("CARGO_PKG_NAME"))).about(about);
+    let args = RunArgs::from_arg_matches(&command.get_matches()).unwrap_or_else(|e| e.exit());
+    crate::common::exit(run(sweep, &args))
 }
