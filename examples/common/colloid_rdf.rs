@@ -1,6 +1,7 @@
 //! The colloid RDF sweep of figures 9, 13 and 16: the radial distribution function of the
 //! solvent around the centres of the paper's 2D colloids (the colloid's exclusion zone) at
-//! several state points, written as one CSV and one PNG.
+//! several state points, written as one CSV and one PNG by the driver of `rdf_sweep.rs` (this
+//! file is the colloid point's [`rdf_sweep::Point`]).
 //!
 //! Every state point is the paper's section 5 suspension: box 20 x 20, the solvent of
 //! `rdf_sweep.rs` (`sigma = 3`, `s = 1/2`, `a` from eq 30 at water's compressibility, `rc = 1`,
