@@ -376,7 +376,9 @@ impl<S: Space> Bodies<S> {
 
     /// The translational kinetic energy of all bodies.
     pub fn translational_energy(&self) -> f64 {
-        (0..self.len()).map(|k| self.translational_energy_of(k)).sum()
+        (0..self.len())
+            .map(|k| self.translational_energy_of(k))
+            .sum()
     }
 
     /// The rotational kinetic energy of all bodies.
