@@ -201,6 +201,10 @@ pub enum Error {
     /// one column, a name given twice, or a species without a name.
     #[error("species names: {0}")]
     SpeciesNames(String),
+    /// A least-squares fit cannot be done or did not converge: too few points for the
+    /// parameters, a minimum on the boundary of the parameter range, a singular curvature.
+    #[error("fit: {0}")]
+    Fit(String),
 }
 
 impl Error {

@@ -50,6 +50,7 @@ mod pair_loop;
 mod parallel;
 pub mod params;
 pub mod particles;
+pub mod rheology;
 pub mod rng;
 pub mod simulation;
 pub mod space;
