@@ -22,13 +22,13 @@
 //! ([`einstein_relative_viscosity`]), with the intrinsic viscosity `[eta] = 5/2` for spheres in
 //! 3D (A. Einstein, Ann. Phys. 19, 289 (1906); 34, 591 (1911)) and `[eta] = 2` for discs
 //! (rigid cylinders) in 2D (J. F. Brady, Int. J. Multiphase Flow 10, 113 (1984): the paper's
-//! reference [26] and the dilute line of its figure 10). [`intrinsic_viscosity`] picks the value
+//! reference 26 and the dilute line of its figure 10). [`intrinsic_viscosity`] picks the value
 //! for a [`Space`].
 //!
 //! # Krieger-Dougherty
 //!
 //! The empirical correlation of I. M. Krieger and T. J. Dougherty, Trans. Soc. Rheol. 3, 137
-//! (1959), the paper's eq 40 and reference [27]:
+//! (1959), the paper's eq 40 and reference 27:
 //!
 //! `eta_r = (1 - phi / phi_m)^(-phi_m [eta])`
 //!
@@ -53,7 +53,8 @@
 //! `(J^T W J)^(-1)` with `J` the Jacobian of the model and `W = diag(1 / sigma_i^2)`, which
 //! is right when the `sigma_i` are the true errors and the model fits; `chi^2 / dof` (about 1
 //! then) tells whether it does. The search fails with [`Error::Fit`] when the best `phi_m` is
-//! not inside `(max phi_i, 1]`.
+//! not inside `(max phi_i, 1]`, or when its standard error exceeds the width `1 - max phi_i`
+//! of that range (the data do not determine it: e.g. data flat at 1, fitted by `[eta] -> 0`).
 //!
 //! ```
 //! use dpd::rheology::{self, Measured, ViscosityPoint};
@@ -497,7 +498,7 @@ fn minimise_max_packing(data: &Data, intrinsic: f64) -> f64 {
             break;
         }
         let trial = (m - g[0] / a[0][0]).min(1.0);
-        if !(trial > lo) || trial == m || f(trial) > chi2_m {
+        if trial.is_nan() || trial <= lo || trial == m || f(trial) > chi2_m {
             break;
         }
         m = trial;
@@ -509,6 +510,20 @@ fn singular() -> Error {
     Error::Fit(
         "the data do not constrain the parameters: the curvature of chi^2 is singular".into(),
     )
+}
+
+/// Fails when the standard error of `phi_m` exceeds the width `1 - max phi` of its range:
+/// the data then do not determine it (e.g. data flat at 1, fitted by `[eta] -> 0`).
+fn determined(data: &Data, phi_m: Measured) -> Result<(), Error> {
+    if phi_m.standard_error > 1.0 - data.max_phi {
+        return Err(Error::Fit(format!(
+            "the data do not determine phi_m: its standard error {} exceeds the width {} of \
+             its range (max phi, 1]",
+            phi_m.standard_error,
+            1.0 - data.max_phi
+        )));
+    }
+    Ok(())
 }
 
 fn not_inside(phi_m: f64) -> Error {
@@ -539,8 +554,9 @@ fn not_inside(phi_m: f64) -> Error {
 /// ```
 ///
 /// # Errors
-/// [`Error::Fit`] for fewer than 2 points, points all at `phi = 0`, a singular curvature or a
-/// best `phi_m` that is not inside `(max phi, 1]`; [`Error::NotFinite`] for a non-finite
+/// [`Error::Fit`] for fewer than 2 points, points all at `phi = 0`, a singular curvature, a
+/// best `phi_m` that is not inside `(max phi, 1]` or one whose standard error exceeds the
+/// width `1 - max phi` of that range (the data do not determine it); [`Error::NotFinite`] for a non-finite
 /// `phi` or `eta_r`; [`Error::OutOfRange`] for `phi` outside `[0, 1)`;
 /// [`Error::NotPositive`] for a standard error or an intrinsic viscosity that is not positive
 /// and finite.
@@ -559,11 +575,13 @@ pub fn fit_max_packing(
     if (g[0] / a[0][0]).abs() > CONVERGED * se {
         return Err(not_inside(m));
     }
+    let max_packing = Measured {
+        value: m,
+        standard_error: se,
+    };
+    determined(&data, max_packing)?;
     Ok(KriegerDoughertyFit {
-        max_packing: Measured {
-            value: m,
-            standard_error: se,
-        },
+        max_packing,
         intrinsic_viscosity: Measured {
             value: intrinsic,
             standard_error: 0.0,
@@ -668,11 +686,13 @@ pub fn fit_krieger_dougherty(points: &[ViscosityPoint]) -> Result<KriegerDougher
     if step[0].abs() > CONVERGED * se[0] || step[1].abs() > CONVERGED * se[1] {
         return Err(not_inside(m));
     }
+    let max_packing = Measured {
+        value: m,
+        standard_error: se[0],
+    };
+    determined(&data, max_packing)?;
     Ok(KriegerDoughertyFit {
-        max_packing: Measured {
-            value: m,
-            standard_error: se[0],
-        },
+        max_packing,
         intrinsic_viscosity: Measured {
             value: e,
             standard_error: se[1],
