@@ -23,6 +23,30 @@ mod sealed {
     impl Sealed for super::D3 {}
 }
 
+/// What vectors and angular quantities have in common: plain values (copied, compared, saved)
+/// that add, subtract, negate and scale by a number.
+pub trait Linear:
+    Copy
+    + Debug
+    + serde::Serialize
+    + serde::de::DeserializeOwned
+    + Default
+    + PartialEq
+    + Send
+    + Sync
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<f64, Output = Self>
+    + Neg<Output = Self>
+    + AddAssign
+    + SubAssign
+{
+}
+
+impl Linear for f64 {}
+impl Linear for DVec2 {}
+impl Linear for DVec3 {}
+
 /// A spatial dimension: two ([`D2`]) or three ([`D3`]).
 ///
 /// The trait is sealed: the crate's algorithms are written for exactly these two.
@@ -32,21 +56,8 @@ pub trait Space:
     /// The number of dimensions, `d`.
     const DIM: usize;
     /// A position, velocity or force.
-    type Vector: Copy
-        + Debug
-        + serde::Serialize
-        + serde::de::DeserializeOwned
-        + Default
-        + PartialEq
-        + Send
-        + Sync
-        + Add<Output = Self::Vector>
-        + Sub<Output = Self::Vector>
-        + Mul<f64, Output = Self::Vector>
+    type Vector: Linear
         + Mul<Self::Vector, Output = Self::Vector>
-        + Neg<Output = Self::Vector>
-        + AddAssign
-        + SubAssign
         + Index<usize, Output = f64>
         + IndexMut<usize>;
     /// A rank-2 tensor such as the stress; element `(row, column)` is read with
@@ -113,20 +124,7 @@ pub trait Space:
     const ROTATIONAL_DIM: usize;
     /// An angular quantity (angular velocity, angular momentum, torque): a scalar (the
     /// out-of-plane component) in 2D, a vector in 3D.
-    type Angular: Copy
-        + Debug
-        + serde::Serialize
-        + serde::de::DeserializeOwned
-        + Default
-        + PartialEq
-        + Send
-        + Sync
-        + Add<Output = Self::Angular>
-        + Sub<Output = Self::Angular>
-        + Mul<f64, Output = Self::Angular>
-        + Neg<Output = Self::Angular>
-        + AddAssign
-        + SubAssign;
+    type Angular: Linear;
     /// The orientation of a rigid body, the rotation from its body frame to the box frame: an
     /// angle (radians, counter-clockwise) in 2D, a unit quaternion in 3D.
     type Rotation: Copy
