@@ -450,11 +450,9 @@ impl<S: Space> Bodies<S> {
         let mut virial = S::zero_tensor();
         for k in 0..self.len() {
             let (centre, q) = (self.positions[k], self.orientations[k]);
-            let shape = &self.shapes[self.shape[k] as usize];
-            let ids = &self.constituents[self.first[k] as usize..self.first[k + 1] as usize];
             let mut force = S::zero();
             let mut torque = S::Angular::default();
-            for (&site, &id) in shape.sites().iter().zip(ids) {
+            for (&site, &id) in self.shape(k).sites().iter().zip(self.constituents(k)) {
                 let slot = slot_of[id as usize] as usize;
                 let arm = S::rotate(q, site);
                 let r = positions[slot];

@@ -646,10 +646,8 @@ impl<S: Space, F, T, I, B> Simulation<S, F, T, I, B> {
     /// The mean squared extension `<|r_i - r_site|^2>` of the constituents' tethers (NaN without
     /// bodies).
     pub fn mean_squared_extension(&self) -> f64 {
-        let p = &self.particles;
         let (sum, count) = self
-            .bodies
-            .extensions(&self.periodic_box, &p.positions, p.slot_of_id())
+            .tether_extensions()
             .fold((0.0, 0usize), |(sum, count), d| {
                 (sum + S::dot(d, d), count + 1)
             });
