@@ -6,10 +6,14 @@
 
 mod common;
 
+use std::cell::RefCell;
 use std::fs;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::Path;
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::mpsc::{self, RecvTimeoutError};
+use std::time::Duration;
 
 use dpd::ensemble::{Finished, Progress, Sweep, SweepResults};
 use dpd::prelude::*;
@@ -509,6 +513,14 @@ fn a_results_file_must_be_a_regular_file() {
 
 #[test]
 fn a_panicking_run_stops_the_sweep_after_the_runs_in_flight() {
+    // A handshake, not a race: job 0 (on one worker) waits until the worker running job 1 has
+    // panicked, closed the queue and exited, which it learns when that thread's thread-local
+    // sender is dropped at the thread's exit. Then job 0 finishes and the sweep starts
+    // nothing more, however slowly the panic hook (a backtrace) runs.
+    thread_local!(static ON_EXIT: RefCell<Option<mpsc::Sender<()>>> = const { RefCell::new(None) });
+    let (exit_sender, exit) = mpsc::channel::<()>();
+    let exit_sender = Mutex::new(Some(exit_sender));
+    let exit = Mutex::new(exit);
     let directory = tempfile::tempdir().expect("directory");
     let file = directory.path().join("sweep.jsonl");
     let calls = AtomicUsize::new(0);
@@ -518,22 +530,33 @@ fn a_panicking_run_stops_the_sweep_after_the_runs_in_flight() {
             .results_file(&file)
             .run(|x: &u64, _| {
                 calls.fetch_add(1, Ordering::Relaxed);
-                if *x == 1 {
-                    panic!("run {x} panicked");
+                match *x {
+                    0 => {
+                        // The timeout only turns a broken handshake into a failure, not a hang.
+                        let waited = exit
+                            .lock()
+                            .expect("receiver")
+                            .recv_timeout(Duration::from_secs(120));
+                        assert_eq!(waited, Err(RecvTimeoutError::Disconnected));
+                    }
+                    1 => {
+                        let sender = exit_sender.lock().expect("sender").take();
+                        ON_EXIT.with(|on_exit| *on_exit.borrow_mut() = sender);
+                        panic!("run {x} panicked");
+                    }
+                    _ => {}
                 }
-                // Slow enough that the other worker cannot run all the jobs before the panic.
-                std::thread::sleep(std::time::Duration::from_millis(2));
                 Ok(*x)
             })
     }));
     let payload = outcome.expect_err("the panic goes on");
     let message = payload.downcast_ref::<String>().expect("message");
     assert_eq!(message, "run 1 panicked");
-    // The other worker finished what it had; what finished is in the file.
-    let runs = calls.load(Ordering::Relaxed);
-    assert!(runs < 100, "{runs} runs");
-    let written = fs::read_to_string(&file).expect("file").lines().count();
-    assert_eq!(written, runs - 1);
+    // The two runs in flight, and no other, ran; the one that finished is in the file.
+    assert_eq!(calls.load(Ordering::Relaxed), 2);
+    let written = fs::read_to_string(&file).expect("file");
+    assert_eq!(written.lines().count(), 1, "{written}");
+    assert!(written.starts_with(r#"{"point":0,"#), "{written}");
 }
 
 #[test]

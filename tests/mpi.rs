@@ -22,8 +22,9 @@ use serde::{Deserialize, Serialize};
 
 /// Set in the MPI programs: the folder of the sweep's files.
 const FOLDER: &str = "DPD_MPI_TEST";
-/// Milliseconds every run sleeps besides its steps (so that a kill falls mid-sweep).
-const SLEEP: &str = "DPD_MPI_TEST_SLEEP_MS";
+/// Set: the path of a gate file; the runs of held points wait until it exists (so that a kill
+/// falls mid-sweep, with exactly the other points' runs written).
+const GATE: &str = "DPD_MPI_TEST_GATE";
 /// Set: rank 1 is given one seed fewer than the others.
 const SKEW: &str = "DPD_MPI_TEST_SKEW";
 
@@ -34,6 +35,8 @@ struct Point {
     steps: u64,
     /// The run fails (the failure is reported, not written).
     fails: bool,
+    /// The run waits for the gate, when there is one.
+    held: bool,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -44,7 +47,8 @@ struct Outcome {
     ratio: f64,
 }
 
-/// Twelve points of different cost, the last of which fails; with four seeds, 48 jobs.
+/// Twelve points of different cost, the last of which fails, all but the first two held; with
+/// four seeds, 48 jobs (point after point, so the first 8 are the ones not held).
 fn points() -> Vec<Point> {
     (0_u32..12)
         .map(|k| Point {
@@ -52,15 +56,21 @@ fn points() -> Vec<Point> {
             a: 25.0 / f64::from(k + 3),
             steps: 5 + 7 * u64::from(k % 5),
             fails: k == 11,
+            held: k >= 2,
         })
         .collect()
 }
 
 const SEEDS: u64 = 4;
 
-/// A real run: a small 2D fluid at `point`, its positions and noise from `seed`, on one thread.
-fn simulate(point: &Point, seed: u64, sleep: Duration) -> Result<Outcome, Error> {
-    std::thread::sleep(sleep);
+/// A real run: a small 2D fluid at `point`, its positions and noise from `seed`, on one thread,
+/// once `gate` exists if the point is held.
+fn simulate(point: &Point, seed: u64, gate: Option<&Path>) -> Result<Outcome, Error> {
+    if let Some(gate) = gate.filter(|_| point.held) {
+        while !gate.exists() {
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
     if point.fails {
         return Err(Error::Missing("luck"));
     }
@@ -88,17 +98,17 @@ fn simulate(point: &Point, seed: u64, sleep: Duration) -> Result<Outcome, Error>
 fn try_sweep(
     folder: &Path,
     workers: usize,
-    sleep: Duration,
+    gate: Option<&Path>,
     seeds: u64,
 ) -> Result<SweepResults<Point, Outcome>, Error> {
     Sweep::new(points(), seeds)
         .workers(workers)
         .results_file(folder.join("results.jsonl"))
-        .run(|point, seed| simulate(point, seed, sleep))
+        .run(|point, seed| simulate(point, seed, gate))
 }
 
-fn sweep(folder: &Path, workers: usize, sleep: Duration) -> SweepResults<Point, Outcome> {
-    try_sweep(folder, workers, sleep, SEEDS).expect("sweep")
+fn sweep(folder: &Path, workers: usize) -> SweepResults<Point, Outcome> {
+    try_sweep(folder, workers, None, SEEDS).expect("sweep")
 }
 
 /// The results as text: every finished job's point index, seed and result bits, and every
@@ -126,7 +136,7 @@ fn mpi_rank() {
     let Some(folder) = std::env::var_os(FOLDER).map(PathBuf::from) else {
         return;
     };
-    let sleep = std::env::var(SLEEP).map_or(0, |ms| ms.parse().expect("milliseconds"));
+    let gate = std::env::var_os(GATE).map(PathBuf::from);
     // The pid, for the kill test; the rank is not known before the sweep, so by pid.
     fs::write(
         folder.join(format!("pid.{}", std::process::id())),
@@ -135,7 +145,7 @@ fn mpi_rank() {
     .expect("pid file");
     let skewed = std::env::var_os(SKEW).is_some() && rank_from_launcher() == "1";
     let seeds = if skewed { SEEDS - 1 } else { SEEDS };
-    let results = match try_sweep(&folder, 1, Duration::from_millis(sleep), seeds) {
+    let results = match try_sweep(&folder, 1, gate.as_deref(), seeds) {
         Ok(results) => results,
         Err(error) => {
             let file = folder.join(format!("error.{}", rank_from_launcher()));
@@ -164,18 +174,22 @@ fn rank_from_launcher() -> String {
     std::env::var("OMPI_COMM_WORLD_RANK").unwrap_or_default()
 }
 
-/// `mpirun` starting [`mpi_rank`] on `ranks` ranks with its files in `folder`.
-fn mpirun(ranks: usize, folder: &Path, sleep_ms: u64) -> Command {
+/// `mpirun` starting [`mpi_rank`] on `ranks` ranks with its files in `folder`, the held runs
+/// waiting for `gate` if given.
+fn mpirun(ranks: usize, folder: &Path, gate: Option<&Path>) -> Command {
     let mut command = Command::new("mpirun");
     command
         .args(["--allow-run-as-root", "--oversubscribe", "-n"])
         .arg(ranks.to_string())
-        .args(["-x", FOLDER, "-x", SLEEP, "-x", SKEW])
+        .args(["-x", FOLDER, "-x", GATE, "-x", SKEW])
         .arg(std::env::current_exe().expect("test binary"))
         .args(["--exact", "mpi_rank", "--nocapture", "--test-threads=1"])
         .env(FOLDER, folder)
-        .env(SLEEP, sleep_ms.to_string())
+        .env_remove(GATE)
         .stdin(Stdio::null());
+    if let Some(gate) = gate {
+        command.env(GATE, gate);
+    }
     command
 }
 
@@ -203,7 +217,7 @@ fn sorted_lines(path: &Path) -> Vec<String> {
 /// The sweep in this process (not under a launcher, so without MPI): the reference.
 fn reference() -> (tempfile::TempDir, String) {
     let folder = tempfile::tempdir().expect("folder");
-    let results = sweep(folder.path(), 2, Duration::ZERO);
+    let results = sweep(folder.path(), 2);
     assert_eq!(
         (results.rank, results.runs_per_rank.as_slice()),
         (0, &[48][..])
@@ -228,7 +242,7 @@ fn one_two_and_four_ranks_write_what_one_process_writes() {
     assert_eq!(expected_lines.len(), 44);
     for ranks in [1, 2, 4] {
         let folder = tempfile::tempdir().expect("folder");
-        let status = mpirun(ranks, folder.path(), 0)
+        let status = mpirun(ranks, folder.path(), None)
             .stdout(Stdio::null())
             .status()
             .expect("mpirun");
@@ -245,7 +259,7 @@ fn one_two_and_four_ranks_write_what_one_process_writes() {
             assert_eq!(digest, expected, "rank {rank} of {ranks}");
         }
         // Run again: everything is resumed, nothing runs.
-        let status = mpirun(ranks, folder.path(), 0)
+        let status = mpirun(ranks, folder.path(), None)
             .stdout(Stdio::null())
             .status()
             .expect("mpirun");
@@ -262,7 +276,7 @@ fn one_two_and_four_ranks_write_what_one_process_writes() {
 fn ranks_given_different_sweeps_refuse_before_running() {
     assert_mpirun_works();
     let folder = tempfile::tempdir().expect("folder");
-    let status = mpirun(2, folder.path(), 0)
+    let status = mpirun(2, folder.path(), None)
         .env(SKEW, "1")
         .stdout(Stdio::null())
         .status()
@@ -286,26 +300,31 @@ fn ranks_given_different_sweeps_refuse_before_running() {
     assert!(results.is_empty());
 }
 
-/// Kills rank `victim` of a two-rank sweep by SIGKILL once some runs are written, then restarts
-/// the sweep on the same file and checks that it ran only the runs not written, and ended with
-/// the reference records.
+/// Kills rank `victim` of a two-rank sweep by SIGKILL while it is held at a gate with the first
+/// 8 runs written, then restarts the sweep on the same file and checks that it ran only the
+/// runs not written, and ended with the reference records.
 fn killed_then_restarted(victim: &str) {
     assert_mpirun_works();
     let (reference, expected) = reference();
     let expected_lines = sorted_lines(&reference.path().join("results.jsonl"));
     let folder = tempfile::tempdir().expect("folder");
     let results = folder.path().join("results.jsonl");
-    // 48 runs of 100 ms on two ranks of one thread: about 2.5 s uninterrupted.
-    let mut job = mpirun(2, folder.path(), 100)
+    // The gate is never opened: the ranks run the 8 jobs not held, then wait in held ones.
+    let gate = folder.path().join("gate");
+    let mut job = mpirun(2, folder.path(), Some(&gate))
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
         .expect("mpirun");
-    let deadline = Instant::now() + Duration::from_secs(60);
+    // Polled, and the deadline only turns a hang into a failure: no timing is assumed.
+    let deadline = Instant::now() + Duration::from_secs(300);
     let written =
         |path: &Path| fs::read(path).map_or(0, |b| b.iter().filter(|&&c| c == b'\n').count());
     while written(&results) < 8 {
-        assert!(Instant::now() < deadline, "no runs written");
+        assert!(
+            Instant::now() < deadline,
+            "the runs not held were not written"
+        );
         std::thread::sleep(Duration::from_millis(20));
     }
     let pid = fs::read_dir(folder.path())
@@ -322,27 +341,14 @@ fn killed_then_restarted(victim: &str) {
     assert!(killed.expect("kill").success());
     let status = job.wait().expect("mpirun");
     assert!(!status.success(), "mpirun went on after a rank was killed");
-    let before = written(&results);
-    assert!(
-        before < 44,
-        "the sweep ended before the kill: {before} lines"
-    );
-
-    let status = mpirun(2, folder.path(), 0)
+    assert_eq!(written(&results), 8, "only the runs not held are written");
+    let status = mpirun(2, folder.path(), None)
         .stdout(Stdio::null())
         .status()
         .expect("mpirun");
     assert!(status.success());
     let (fresh, resumed, _) = report(folder.path());
-    eprintln!(
-        "rank {victim} killed with {before} runs written; the restart ran {fresh}, resumed {resumed}"
-    );
-    // A whole last line without its line break counts as written too.
-    assert!(
-        resumed == before || resumed == before + 1,
-        "{resumed} resumed of {before} written"
-    );
-    assert_eq!(fresh, 48 - resumed, "only the unfinished runs rerun");
+    assert_eq!((fresh, resumed), (40, 8), "only the unfinished runs rerun");
     assert_eq!(sorted_lines(&results), expected_lines);
     for rank in 0..2 {
         let digest =
