@@ -57,7 +57,8 @@
 //! of that range (the data do not determine it: e.g. data flat at 1, fitted by `[eta] -> 0`).
 //!
 //! ```
-//! use dpd::rheology::{self, Measured, ViscosityPoint};
+//! use dpd::observe::Measured;
+//! use dpd::rheology::{self, ViscosityPoint};
 //! use dpd::space::D2;
 //! // A suspension 2.07 +- 0.02 times as viscous as its solvent...
 //! let eta_r = rheology::relative_viscosity(Measured::new(8.28, 0.06)?, Measured::new(4.0, 0.02)?)?;
@@ -79,7 +80,7 @@
 //! ```
 
 use crate::error::{Error, derived_finite, finite, positive};
-use crate::observe::BlockAverage;
+use crate::observe::Measured;
 use crate::space::Space;
 
 /// The intrinsic viscosity `[eta]` of rigid discs (cylinders) in 2D: 2 (Brady 1984).
@@ -108,76 +109,14 @@ pub fn intrinsic_viscosity<S: Space>() -> f64 {
     }
 }
 
-/// A measured value with its standard error (one standard deviation of the estimate), in
-/// the units of the value.
-///
-/// [`BlockAverage`]'s mean and standard error convert into one with `From`.
-///
-/// ```
-/// use dpd::rheology::Measured;
-/// let eta = Measured::new(4.0, 0.02)?;
-/// assert_eq!(eta.relative_error(), 0.005);
-/// assert!(Measured::new(4.0, -1.0).is_err());
-/// assert!(Measured::new(f64::NAN, 0.1).is_err());
-/// # Ok::<(), dpd::Error>(())
-/// ```
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Measured {
-    /// The estimate.
-    pub value: f64,
-    /// Its standard error, `>= 0`.
-    pub standard_error: f64,
-}
-
-impl Measured {
-    /// A value with its standard error.
-    ///
-    /// # Errors
-    /// [`Error::NotFinite`] for a non-finite value; [`Error::OutOfRange`] for a standard
-    /// error that is negative or not finite.
-    pub fn new(value: f64, standard_error: f64) -> Result<Self, Error> {
-        let m = Self {
-            value,
-            standard_error,
-        };
-        m.check("value")?;
-        Ok(m)
-    }
-
-    /// The relative error `standard_error / |value|` (infinite for a zero value).
-    pub fn relative_error(&self) -> f64 {
-        self.standard_error / self.value.abs()
-    }
-
-    fn check(&self, name: &'static str) -> Result<(), Error> {
-        finite(name, self.value)?;
-        if !(self.standard_error.is_finite() && self.standard_error >= 0.0) {
-            return Err(Error::OutOfRange {
-                name: "standard error",
-                value: self.standard_error,
-                range: "[0, inf)",
-            });
-        }
-        Ok(())
-    }
-}
-
-impl From<&BlockAverage> for Measured {
-    fn from(b: &BlockAverage) -> Self {
-        Self {
-            value: b.mean,
-            standard_error: b.standard_error,
-        }
-    }
-}
-
 /// The relative viscosity `eta_suspension / eta_solvent` with its standard error propagated
 /// to first order for two independent estimates:
 /// `(s_r / r)^2 = (s_susp / eta_susp)^2 + (s_solv / eta_solv)^2` (see the [module
 /// docs](self)). Both viscosities in the same units; the result is dimensionless.
 ///
 /// ```
-/// use dpd::rheology::{relative_viscosity, Measured};
+/// use dpd::observe::Measured;
+/// use dpd::rheology::relative_viscosity;
 /// let r = relative_viscosity(Measured::new(6.0, 0.03)?, Measured::new(4.0, 0.04)?)?;
 /// assert!((r.value - 1.5).abs() < 1e-15);
 /// // relative errors 0.5% and 1%: sqrt(0.005^2 + 0.01^2) = 1.118%
@@ -290,7 +229,8 @@ fn kd_with_gradient(phi: f64, phi_m: f64, intrinsic: f64) -> (f64, f64, f64) {
 /// and the relative viscosity with its standard error (positive), both dimensionless.
 ///
 /// ```
-/// use dpd::rheology::{Measured, ViscosityPoint};
+/// use dpd::observe::Measured;
+/// use dpd::rheology::ViscosityPoint;
 /// let p = ViscosityPoint::new(0.3, Measured::new(2.07, 0.02)?);
 /// assert_eq!(p.volume_fraction, 0.3);
 /// # Ok::<(), dpd::Error>(())
@@ -316,7 +256,8 @@ impl ViscosityPoint {
 /// The result of a Krieger-Dougherty fit ([`fit_max_packing`], [`fit_krieger_dougherty`]).
 ///
 /// ```
-/// use dpd::rheology::{fit_krieger_dougherty, krieger_dougherty, Measured, ViscosityPoint};
+/// use dpd::observe::Measured;
+/// use dpd::rheology::{fit_krieger_dougherty, krieger_dougherty, ViscosityPoint};
 /// let points: Vec<ViscosityPoint> = (1..=12)
 ///     .map(|i| {
 ///         let phi = 0.05 * i as f64;
@@ -538,7 +479,8 @@ fn not_inside(phi_m: f64) -> Error {
 /// fixed value with a zero error; `dof = points - 1`.
 ///
 /// ```
-/// use dpd::rheology::{fit_max_packing, krieger_dougherty, Measured, ViscosityPoint};
+/// use dpd::observe::Measured;
+/// use dpd::rheology::{fit_max_packing, krieger_dougherty, ViscosityPoint};
 /// let points: Vec<ViscosityPoint> = [0.1, 0.3, 0.5]
 ///     .iter()
 ///     .map(|&phi| {
@@ -610,7 +552,8 @@ fn inverse(a: [[f64; 2]; 2]) -> Option<[[f64; 2]; 2]> {
 /// [`KriegerDoughertyFit::correlation`].
 ///
 /// ```
-/// use dpd::rheology::{fit_krieger_dougherty, krieger_dougherty, Measured, ViscosityPoint};
+/// use dpd::observe::Measured;
+/// use dpd::rheology::{fit_krieger_dougherty, krieger_dougherty, ViscosityPoint};
 /// let points: Vec<ViscosityPoint> = [0.05, 0.2, 0.4, 0.6]
 ///     .iter()
 ///     .map(|&phi| {

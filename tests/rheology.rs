@@ -4,10 +4,11 @@
 //! error, stated where it is used. Run with `--nocapture` to see the measured numbers.
 
 use dpd::Error;
+use dpd::observe::Measured;
 use dpd::rheology::{
-    INTRINSIC_VISCOSITY_DISC, INTRINSIC_VISCOSITY_SPHERE, KriegerDoughertyFit, Measured,
-    ViscosityPoint, einstein_relative_viscosity, fit_krieger_dougherty, fit_max_packing,
-    intrinsic_viscosity, krieger_dougherty, relative_viscosity,
+    INTRINSIC_VISCOSITY_DISC, INTRINSIC_VISCOSITY_SPHERE, KriegerDoughertyFit, ViscosityPoint,
+    einstein_relative_viscosity, fit_krieger_dougherty, fit_max_packing, intrinsic_viscosity,
+    krieger_dougherty, relative_viscosity,
 };
 use dpd::space::{D2, D3};
 use rand::SeedableRng;

@@ -8,6 +8,7 @@
 //! Every run is seeded, so every number is reproducible; each tolerance is derived from the
 //! error of the estimator (stated at each check).
 
+use dpd::observe::Measured;
 use dpd::observe::{
     DissipativeViscosity, GreenKubo, GreenKuboBlock, PressureTensor, TimeSeries, combine_seeds,
     shear_viscosity,
@@ -16,7 +17,6 @@ use dpd::params::{
     WATER_COMPRESSIBILITY, kinetic_viscosity, repulsion_from_compressibility, weight_integral,
 };
 use dpd::prelude::*;
-use dpd::rheology::Measured;
 use dpd::simulation::observe_fn;
 use rand::SeedableRng;
 use rand::distr::Distribution;

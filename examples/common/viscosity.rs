@@ -16,10 +16,10 @@
 
 use dpd::body::{BodyShape, PAPER_SITE_RADIUS_RATIO, Placement, Suspension};
 use dpd::ensemble::Sweep;
+use dpd::observe::Measured;
 use dpd::observe::{GreenKubo, TimeSeries, combine_seeds, shear_viscosity};
 use dpd::params;
 use dpd::prelude::*;
-use dpd::rheology::Measured;
 use dpd::simulation::{every, observe_fn};
 use indicatif::{ProgressBar, ProgressFinish, ProgressStyle};
 use serde::{Deserialize, Serialize};

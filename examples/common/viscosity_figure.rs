@@ -38,7 +38,8 @@
 use crate::common::plot::{Figure, Panel, Series};
 use crate::common::{OutputArgs, cell, exit, write_rows};
 use crate::viscosity::{self, Ensemble, PointResult, StatePoint};
-use dpd::rheology::{self, Measured, ViscosityPoint};
+use dpd::observe::Measured;
+use dpd::rheology::{self, ViscosityPoint};
 use dpd::space::D2;
 use plotters::prelude::SeriesLabelPosition;
 use std::path::PathBuf;

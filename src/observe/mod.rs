@@ -8,7 +8,7 @@
 //! | pressure tensor (eq 17) | [`PressureTensor`] |
 //! | radial distribution function `g(q)` (eq 39), also around colloids | [`RadialDistribution`], [`ColloidPair`] |
 //! | mean squared displacement, self-diffusion | [`MeanSquaredDisplacement`] |
-//! | mean and block-averaged standard error of a time series | [`TimeSeries`], [`BlockAverage`] |
+//! | mean and block-averaged standard error of a time series, a value with its error | [`TimeSeries`], [`BlockAverage`], [`Measured`] |
 //! | conservative force field of one colloid (figure 12) | [`conservative_force_field`], [`radial_force_profile`] |
 //! | shear viscosity of a sheared run, `-<P_xy> / gamma_dot`, and its combination over seeds | [`shear_viscosity`], [`combine_seeds`] |
 //! | zero-shear viscosity by Green-Kubo, without the random stress's lag-zero spike | [`GreenKubo`], [`DissipativeViscosity`] |
@@ -22,7 +22,7 @@ mod force_field;
 mod msd;
 mod profile;
 mod rdf;
-mod stats;
+pub mod stats;
 mod stress;
 pub mod viscosity;
 
@@ -30,7 +30,7 @@ pub use force_field::{RadialForce, conservative_force_field, radial_force_profil
 pub use msd::MeanSquaredDisplacement;
 pub use profile::VelocityProfile;
 pub use rdf::{ColloidPair, RadialDistribution};
-pub use stats::{BlockAverage, BlockLevel, MIN_BLOCKS, TimeSeries};
+pub use stats::{BlockAverage, BlockLevel, MIN_BLOCKS, Measured, TimeSeries};
 pub use stress::PressureTensor;
 pub use viscosity::{
     DissipativeViscosity, GreenKubo, GreenKuboBlock, GreenKuboViscosity, MIN_GREEN_KUBO_BLOCKS,

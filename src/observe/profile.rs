@@ -1,8 +1,7 @@
 //! The flow profile across the gap of a sheared box.
 
 use crate::error::Error;
-use crate::observe::TimeSeries;
-use crate::rheology::Measured;
+use crate::observe::{Measured, TimeSeries};
 use crate::simulation::Simulation;
 use crate::space::Space;
 

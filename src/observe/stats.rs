@@ -1,8 +1,10 @@
 //! Time averages with error bars from block averaging (H. Flyvbjerg and H. G. Petersen,
 //! J. Chem. Phys. 91, 461 (1989)), with the automatic choice of the block size of M. Jonsson,
-//! Phys. Rev. E 98, 043304 (2018).
+//! Phys. Rev. E 98, 043304 (2018), and [`Measured`], a value with its standard error, the form
+//! in which the estimators of [`observe`](crate::observe) and [`rheology`](crate::rheology)
+//! pass results on.
 
-use crate::error::Error;
+use crate::error::{Error, finite};
 
 /// The fewest blocks a blocking level must have to be used.
 pub const MIN_BLOCKS: usize = 16;
@@ -314,5 +316,70 @@ impl BlockAverage {
             .iter()
             .map(|l| l.standard_error)
             .fold(0.0, f64::max)
+    }
+}
+
+/// A measured value with its standard error (one standard deviation of the estimate), in
+/// the units of the value.
+///
+/// [`BlockAverage`]'s mean and standard error convert into one with `From`.
+///
+/// ```
+/// use dpd::observe::Measured;
+/// let eta = Measured::new(4.0, 0.02)?;
+/// assert_eq!(eta.relative_error(), 0.005);
+/// assert!(Measured::new(4.0, -1.0).is_err());
+/// assert!(Measured::new(f64::NAN, 0.1).is_err());
+/// # Ok::<(), dpd::Error>(())
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measured {
+    /// The estimate.
+    pub value: f64,
+    /// Its standard error, `>= 0`.
+    pub standard_error: f64,
+}
+
+impl Measured {
+    /// A value with its standard error.
+    ///
+    /// # Errors
+    /// [`Error::NotFinite`] for a non-finite value; [`Error::OutOfRange`] for a standard
+    /// error that is negative or not finite.
+    pub fn new(value: f64, standard_error: f64) -> Result<Self, Error> {
+        let m = Self {
+            value,
+            standard_error,
+        };
+        m.check("value")?;
+        Ok(m)
+    }
+
+    /// The relative error `standard_error / |value|` (infinite for a zero value).
+    pub fn relative_error(&self) -> f64 {
+        self.standard_error / self.value.abs()
+    }
+
+    /// Checks that the value is finite (reported as `name`) and the standard error is
+    /// non-negative and finite.
+    pub(crate) fn check(&self, name: &'static str) -> Result<(), Error> {
+        finite(name, self.value)?;
+        if !(self.standard_error.is_finite() && self.standard_error >= 0.0) {
+            return Err(Error::OutOfRange {
+                name: "standard error",
+                value: self.standard_error,
+                range: "[0, inf)",
+            });
+        }
+        Ok(())
+    }
+}
+
+impl From<&BlockAverage> for Measured {
+    fn from(b: &BlockAverage) -> Self {
+        Self {
+            value: b.mean,
+            standard_error: b.standard_error,
+        }
     }
 }

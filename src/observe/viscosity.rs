@@ -138,8 +138,7 @@ use crate::Simulation;
 use crate::boundary::PeriodicBox;
 use crate::error::{Error, finite, positive};
 use crate::neighbor::CellList;
-use crate::observe::{PressureTensor, TimeSeries};
-use crate::rheology::Measured;
+use crate::observe::{Measured, PressureTensor, TimeSeries};
 use crate::rng::NoiseStream;
 use crate::simulation::{Needs, Observer};
 use crate::space::Space;
@@ -234,7 +233,7 @@ pub fn shear_viscosity(pressure_xy: &TimeSeries, shear_rate: f64) -> Result<Meas
 ///
 /// ```
 /// use dpd::observe::combine_seeds;
-/// use dpd::rheology::Measured;
+/// use dpd::observe::Measured;
 /// let runs = [Measured::new(1.9, 0.02)?, Measured::new(1.91, 0.02)?, Measured::new(1.89, 0.02)?];
 /// let c = combine_seeds(&runs)?;
 /// assert!((c.weighted.value - 1.9).abs() < 1e-12);
@@ -263,7 +262,7 @@ impl SeedCombination {
     ///
     /// ```
     /// use dpd::observe::combine_seeds;
-    /// use dpd::rheology::Measured;
+    /// use dpd::observe::Measured;
     /// // Two runs 10 standard errors apart: their errors are too small by a factor ~7.
     /// let c = combine_seeds(&[Measured::new(1.0, 0.01)?, Measured::new(1.1, 0.01)?])?;
     /// assert!((c.birge_ratio() - 50f64.sqrt()).abs() < 1e-9);
@@ -280,7 +279,7 @@ impl SeedCombination {
 ///
 /// ```
 /// use dpd::observe::combine_seeds;
-/// use dpd::rheology::Measured;
+/// use dpd::observe::Measured;
 /// let c = combine_seeds(&[Measured::new(2.0, 0.1)?, Measured::new(2.2, 0.2)?])?;
 /// // weights 100 and 25: (200 + 55) / 125
 /// assert!((c.weighted.value - 2.04).abs() < 1e-12);
