@@ -127,8 +127,9 @@ fn run() -> Result<(), Error> {
         around.sample(&sim)?;
         among.sample(&sim)?;
         kt.push(sim.kinetic_temperature());
-        body_kt.push(sim.body_translational_temperature());
-        extension.push(sim.mean_squared_extension().sqrt());
+        let no_bodies = || Error::Observable("no bodies");
+        body_kt.push(sim.body_translational_temperature().ok_or_else(no_bodies)?);
+        extension.push(sim.mean_squared_extension().ok_or_else(no_bodies)?.sqrt());
         largest = sim
             .tether_extensions()
             .map(|d| d.length())

@@ -117,8 +117,13 @@ fn run(args: &Args) -> Result<(), String> {
         sim.run(INTERVAL).map_err(e)?;
         rdf.sample(&sim).map_err(e)?;
         series[0].push(sim.kinetic_temperature());
-        series[1].push(sim.body_translational_temperature());
-        series[2].push(sim.bodies().rotational_temperature());
+        let no_bodies = || "no bodies".to_owned();
+        series[1].push(sim.body_translational_temperature().ok_or_else(no_bodies)?);
+        series[2].push(
+            sim.bodies()
+                .rotational_temperature()
+                .ok_or_else(no_bodies)?,
+        );
     }
     let names = ["particles", "bodies (translation)", "bodies (rotation)"];
     for (name, t) in names.iter().zip(&series) {

@@ -354,9 +354,9 @@ fn run<S: Space>(args: &Args, shape: BodyShape<S>) -> Result<String, String> {
     let sampler = observe_fn(|sim: &Simulation<S, _, _, _, _>, _| {
         let values = [
             sim.kinetic_temperature(),
-            sim.body_translational_temperature(),
-            sim.bodies().rotational_temperature(),
-            sim.mean_squared_extension(),
+            sim.body_translational_temperature().unwrap_or(f64::NAN),
+            sim.bodies().rotational_temperature().unwrap_or(f64::NAN),
+            sim.mean_squared_extension().unwrap_or(f64::NAN),
         ];
         for (sum, value) in sums.iter_mut().zip(values) {
             *sum += value;

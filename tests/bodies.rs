@@ -254,13 +254,9 @@ fn lone_body_drifts<S: Fixture, B: Tether>(
         .build()
         .expect("simulation");
     let energy = |sim: &Simulation<S, SoftRepulsion, NoThermostat, VelocityVerlet, B>| {
-        sim.kinetic_energy_with_bodies() + sim.potential_energy()
+        sim.kinetic_energy() + sim.potential_energy()
     };
-    let (e0, p0, l0) = (
-        energy(&sim),
-        sim.momentum_with_bodies(),
-        angular_momentum(&sim),
-    );
+    let (e0, p0, l0) = (energy(&sim), sim.momentum(), angular_momentum(&sim));
     let steps = (duration / dt).round() as u64;
     let mut d = Drifts {
         e0,
@@ -275,7 +271,7 @@ fn lone_body_drifts<S: Fixture, B: Tether>(
     for _ in 0..steps {
         sim.step().expect("step");
         d.energy = d.energy.max((energy(&sim) - e0).abs());
-        d.momentum = d.momentum.max(S::norm(sim.momentum_with_bodies() - p0));
+        d.momentum = d.momentum.max(S::norm(sim.momentum() - p0));
         d.angular = d.angular.max(S::angular_norm(angular_momentum(&sim) - l0));
         let p = sim.particles();
         for (&f, &v) in p.forces().iter().zip(p.velocities()) {
@@ -485,7 +481,7 @@ fn measure<S: Fixture>(
     samples: usize,
 ) -> Equipartition {
     sim.run(equilibration).expect("equilibration");
-    let (p0, total0) = (sim.total_momentum(), sim.momentum_with_bodies());
+    let (p0, total0) = (sim.particle_momentum(), sim.momentum());
     let mut series = [(); 4].map(|_| TimeSeries::new());
     let mut extensions: Vec<Vec<S::Vector>> = Vec::with_capacity(samples);
     let mut pair_forces: Vec<Vec<S::Vector>> = Vec::with_capacity(samples);
@@ -495,8 +491,8 @@ fn measure<S: Fixture>(
     for _ in 0..samples {
         for _ in 0..every {
             sim.step().expect("step");
-            particle_drift = particle_drift.max(S::norm(sim.total_momentum() - p0));
-            total_drift = total_drift.max(S::norm(sim.momentum_with_bodies() - total0));
+            particle_drift = particle_drift.max(S::norm(sim.particle_momentum() - p0));
+            total_drift = total_drift.max(S::norm(sim.momentum() - total0));
         }
         let p = sim.particles();
         for (&f, &v) in p.forces().iter().zip(p.velocities()) {
@@ -504,9 +500,9 @@ fn measure<S: Fixture>(
             largest_momentum = largest_momentum.max(S::norm(v));
         }
         series[0].push(sim.kinetic_temperature());
-        series[1].push(sim.body_translational_temperature());
-        series[2].push(sim.bodies().rotational_temperature());
-        series[3].push(sim.mean_squared_extension());
+        series[1].push(sim.body_translational_temperature().expect("bodies"));
+        series[2].push(sim.bodies().rotational_temperature().expect("bodies"));
+        series[3].push(sim.mean_squared_extension().expect("bodies"));
         // Into each body's frame, where a constituent's mean extension stands still.
         let bodies = sim.bodies();
         let per_body = bodies.constituents(0).len();

@@ -785,7 +785,7 @@ fn build_and_run<S: Space>(inputs: &Inputs) -> Result<Outcome, TestCaseError> {
     let _ = (
         sim.kinetic_temperature(),
         sim.potential_energy(),
-        sim.total_momentum(),
+        sim.momentum(),
     );
     if outcome == Outcome::Ran {
         let _ = sim.step_with_pressure().map(|p| p.pressure());

@@ -101,7 +101,7 @@ fn momentum_is_conserved<S: Space>(
         .time_step(dt)
         .seed(5)
         .build()?;
-    let p0 = sim.total_momentum();
+    let p0 = sim.momentum();
     let mut bound = 0.0;
     let mut drift: f64 = 0.0;
     for _ in 0..steps {
@@ -116,7 +116,7 @@ fn momentum_is_conserved<S: Space>(
             .sum();
         let impulses: f64 = p.forces().iter().map(|&f| dt * l1::<S>(f)).sum();
         bound += EPS * (momenta + impulses);
-        drift = drift.max(norm::<S>(sim.total_momentum() - p0));
+        drift = drift.max(norm::<S>(sim.momentum() - p0));
     }
     let mut impulses: Vec<f64> = sim
         .particles()

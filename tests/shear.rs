@@ -193,7 +193,7 @@ fn steady_shear_profile_temperature_and_momentum() {
         .build()
         .expect("simulation");
     let jump = sim.periodic_box().velocity_jump();
-    let p0 = sim.total_momentum();
+    let p0 = sim.particle_momentum();
     sim.run(500).expect("equilibrate");
     let mut kt = TimeSeries::new();
     let mut profile = VelocityProfile::new(bins).expect("profile");
@@ -203,7 +203,7 @@ fn steady_shear_profile_temperature_and_momentum() {
         kt.push(sim.kinetic_temperature());
         profile.sample(&sim).expect("sample");
         // Momentum: y to round-off; x in whole jumps.
-        let dp = sim.total_momentum() - p0;
+        let dp = sim.particle_momentum() - p0;
         assert!(dp.y.abs() < 1e-9, "p_y drifted by {}", dp.y);
         let jumps = dp.x / jump;
         assert!(
@@ -268,7 +268,7 @@ fn bodies_cross_the_sheared_boundary() {
                 crossings += usize::from((*y - r.y).abs() > 5.0);
                 *y = r.y;
             }
-            body_kt.push(sim.body_translational_temperature());
+            body_kt.push(sim.body_translational_temperature().expect("bodies"));
             longest = sim
                 .tether_extensions()
                 .map(|d| d.length())

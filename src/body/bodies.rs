@@ -388,9 +388,12 @@ impl<S: Space> Bodies<S> {
 
     /// The translational temperature of the bodies, `sum M |V - v_ref(R)|^2 / (d N_bodies)`,
     /// with `v_ref(R)` the velocity the motion of a body at `R` is measured against (the
-    /// system's centre-of-mass velocity, plus the imposed flow in a sheared box). NaN without
-    /// bodies.
-    pub fn translational_temperature(&self, v_ref: impl Fn(S::Vector) -> S::Vector) -> f64 {
+    /// system's centre-of-mass velocity, plus the imposed flow in a sheared box). `None`
+    /// without bodies.
+    pub fn translational_temperature(&self, v_ref: impl Fn(S::Vector) -> S::Vector) -> Option<f64> {
+        if self.is_empty() {
+            return None;
+        }
         let sum: f64 = self
             .velocities
             .iter()
@@ -401,13 +404,14 @@ impl<S: Space> Bodies<S> {
                 m * S::dot(peculiar, peculiar)
             })
             .sum();
-        sum / (S::DIM * self.len()) as f64
+        Some(sum / (S::DIM * self.len()) as f64)
     }
 
     /// The rotational temperature, `2 E_rot / (d_rot N_bodies)` (`d_rot` = 1 in 2D, 3 in 3D).
-    /// NaN without bodies.
-    pub fn rotational_temperature(&self) -> f64 {
-        2.0 * self.rotational_energy() / (S::ROTATIONAL_DIM * self.len()) as f64
+    /// `None` without bodies.
+    pub fn rotational_temperature(&self) -> Option<f64> {
+        (!self.is_empty())
+            .then(|| 2.0 * self.rotational_energy() / (S::ROTATIONAL_DIM * self.len()) as f64)
     }
 
     /// The first half of a velocity-Verlet step: half a kick with the forces and torques of the

@@ -21,8 +21,8 @@ use std::path::{Path, PathBuf};
 /// | `kT` | kinetic temperature, [`Simulation::kinetic_temperature`] | DPD energy |
 /// | `pressure` | `tr(P) / d` of the pressure tensor of eq 17 ([`PressureTensor`]) | DPD pressure |
 /// | `p_xx`, `p_yy`, (`p_zz`), `p_xy`, (`p_xz`, `p_yz`) | elements of `P` (symmetric) | DPD pressure |
-/// | `kinetic_energy` | `sum m v^2 / 2`, the whole system | DPD energy |
-/// | `potential_energy` | conservative pair energy, the whole system | DPD energy |
+/// | `kinetic_energy` | particles and bodies, [`Simulation::kinetic_energy`] | DPD energy |
+/// | `potential_energy` | pair and tether energy, [`Simulation::potential_energy`] | DPD energy |
 ///
 /// (DPD pressure units: energy per volume in 3D, per area in 2D.) The first line is a comment
 /// naming the run: `# dpd thermo log: dimension=2 particles=3600 box=20x20 dt=0.01 seed=1

@@ -684,37 +684,26 @@ impl<S: Space, F, T, I, B> Simulation<S, F, T, I, B> {
         &self.tether
     }
 
-    /// The total momentum of particles and bodies, `sum m v + sum M V`: conserved to
-    /// round-off with [`Coupling::Reaction`] (see [`crate::body`]).
-    pub fn momentum_with_bodies(&self) -> S::Vector {
-        self.total_momentum() + self.bodies.momentum()
-    }
-
-    /// The kinetic energy of particles and bodies (translation and rotation).
-    pub fn kinetic_energy_with_bodies(&self) -> f64 {
-        self.kinetic_energy() + self.bodies.translational_energy() + self.bodies.rotational_energy()
-    }
-
     /// The bodies' translational temperature, their centre velocities measured against the
-    /// particles' mean velocity and the imposed flow ([`peculiar_velocity`]; NaN without
-    /// bodies).
+    /// particles' mean velocity and the imposed flow ([`peculiar_velocity`]); `None` without
+    /// bodies.
     ///
     /// [`peculiar_velocity`]: Self::peculiar_velocity
-    pub fn body_translational_temperature(&self) -> f64 {
+    pub fn body_translational_temperature(&self) -> Option<f64> {
         let mean = self.mean_peculiar_velocity();
         self.bodies
             .translational_temperature(|r| mean + self.periodic_box.streaming_velocity(r))
     }
 
-    /// The mean squared extension `<|r_i - r_site|^2>` of the constituents' tethers (NaN without
-    /// bodies).
-    pub fn mean_squared_extension(&self) -> f64 {
+    /// The mean squared extension `<|r_i - r_site|^2>` of the constituents' tethers (DPD
+    /// length units squared); `None` without bodies.
+    pub fn mean_squared_extension(&self) -> Option<f64> {
         let (sum, count) = self
             .tether_extensions()
             .fold((0.0, 0usize), |(sum, count), d| {
                 (sum + S::dot(d, d), count + 1)
             });
-        sum / count as f64
+        (count > 0).then(|| sum / count as f64)
     }
 
     /// Each constituent's extension `r_i - r_site` (DPD length units), body by body in the
@@ -795,8 +784,34 @@ impl<S: Space, F, T, I, B> Simulation<S, F, T, I, B> {
         self.neighbors.skin()
     }
 
-    /// The total momentum `sum m v`.
-    pub fn total_momentum(&self) -> S::Vector {
+    // Whole-system measures (particles and bodies) have the plain names (`momentum`,
+    // `kinetic_energy`, `potential_energy`, `total_mass`); the particles' part is `particle_*`,
+    // the bodies' is on `Bodies`.
+
+    /// The momentum of particles and bodies, `sum m v + sum M V`: conserved to round-off
+    /// with [`Coupling::Reaction`] (see [`crate::body`]); without bodies, the particles'.
+    ///
+    /// ```
+    /// use dpd::prelude::*;
+    /// let b = PeriodicBox::<D2>::cubic(6.0)?;
+    /// let mut sim = Simulation::builder(b)
+    ///     .particles(ParticleSet::random_fluid(&b, 3.0, 1.0, 2)?)
+    ///     .pair_force(SoftRepulsion::new(25.0, 1.0)?)
+    ///     .time_step(0.01)
+    ///     .build()?;
+    /// let before = sim.momentum();
+    /// sim.run(50)?;
+    /// // Pair forces are exact opposites (fixed-point sums): momentum is conserved to round-off.
+    /// assert!((sim.momentum() - before).length() < 1e-10);
+    /// assert_eq!(sim.momentum(), sim.particle_momentum());
+    /// # Ok::<(), dpd::Error>(())
+    /// ```
+    pub fn momentum(&self) -> S::Vector {
+        self.particle_momentum() + self.bodies.momentum()
+    }
+
+    /// The particles' momentum `sum m v` (the constituents of bodies included, the bodies not).
+    pub fn particle_momentum(&self) -> S::Vector {
         let p = &self.particles;
         p.velocities
             .iter()
@@ -804,8 +819,13 @@ impl<S: Space, F, T, I, B> Simulation<S, F, T, I, B> {
             .fold(S::zero(), |acc, (&v, &s)| acc + v * self.masses[s as usize])
     }
 
-    /// The total mass.
+    /// The mass of particles and bodies.
     pub fn total_mass(&self) -> f64 {
+        self.particle_mass() + self.bodies.masses().iter().sum::<f64>()
+    }
+
+    /// The particles' mass.
+    fn particle_mass(&self) -> f64 {
         self.particles
             .species
             .iter()
@@ -813,13 +833,22 @@ impl<S: Space, F, T, I, B> Simulation<S, F, T, I, B> {
             .sum()
     }
 
-    /// The centre-of-mass velocity.
+    /// The centre-of-mass velocity of particles and bodies, [`momentum`](Self::momentum) over
+    /// [`total_mass`](Self::total_mass).
     pub fn centre_of_mass_velocity(&self) -> S::Vector {
-        self.total_momentum() * (1.0 / self.total_mass())
+        self.momentum() * (1.0 / self.total_mass())
     }
 
-    /// The kinetic energy `sum m v^2 / 2`.
+    /// The kinetic energy of particles and bodies (the bodies' translation and rotation);
+    /// without bodies, the particles'.
     pub fn kinetic_energy(&self) -> f64 {
+        self.particle_kinetic_energy()
+            + self.bodies.translational_energy()
+            + self.bodies.rotational_energy()
+    }
+
+    /// The particles' kinetic energy `sum m v^2 / 2`.
+    pub fn particle_kinetic_energy(&self) -> f64 {
         let p = &self.particles;
         0.5 * p
             .velocities
@@ -829,15 +858,20 @@ impl<S: Space, F, T, I, B> Simulation<S, F, T, I, B> {
             .sum::<f64>()
     }
 
-    /// The kinetic temperature `sum m |V|^2 / (d (N - 1))` of the peculiar velocities `V`
-    /// ([`peculiar_velocity`](Self::peculiar_velocity)): the centre-of-mass motion carries `d`
-    /// of the `d N` degrees of freedom, and pairwise forces conserve it.
+    /// The particles' kinetic temperature `sum m |V|^2 / (d (N - 1))` of their peculiar
+    /// velocities `V` ([`peculiar_velocity`](Self::peculiar_velocity)): the centre-of-mass
+    /// motion carries `d` of the `d N` degrees of freedom, and pairwise forces conserve it. The
+    /// bodies' temperatures are [`body_translational_temperature`] and
+    /// [`Bodies::rotational_temperature`].
+    ///
+    /// [`body_translational_temperature`]: Self::body_translational_temperature
     pub fn kinetic_temperature(&self) -> f64 {
         let n = self.particles.len() as f64;
         let dof = S::DIM as f64 * (n - 1.0);
         if !self.periodic_box.is_sheared() {
-            let p = self.total_momentum();
-            let peculiar = self.kinetic_energy() - 0.5 * S::dot(p, p) / self.total_mass();
+            let p = self.particle_momentum();
+            let peculiar =
+                self.particle_kinetic_energy() - 0.5 * S::dot(p, p) / self.particle_mass();
             return 2.0 * peculiar / dof;
         }
         let p = &self.particles;
@@ -883,7 +917,7 @@ impl<S: Space, F, T, I, B> Simulation<S, F, T, I, B> {
         let momentum = (0..p.len()).fold(S::zero(), |acc, k| {
             acc + self.peculiar_velocity(k) * self.masses[p.species[k] as usize]
         });
-        momentum * (1.0 / self.total_mass())
+        momentum * (1.0 / self.particle_mass())
     }
 }
 
@@ -1221,16 +1255,21 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
         hash
     }
 
-    /// The potential energy: the conservative pair energy plus the tethers' energy.
+    /// The potential energy: the conservative [`pair_energy`](Self::pair_energy) plus the
+    /// [`tether_energy`](Self::tether_energy).
     pub fn potential_energy(&self) -> f64 {
+        self.pair_energy() + self.tether_energy()
+    }
+
+    /// The energy of the constituents' tethers to their bodies' sites (zero without bodies).
+    pub fn tether_energy(&self) -> f64 {
         let p = &self.particles;
-        let tethers = self.bodies.tether_energy(
+        self.bodies.tether_energy(
             &self.periodic_box,
             &self.tether,
             &p.positions,
             &p.slot_of_id,
-        );
-        self.pair_energy() + tethers
+        )
     }
 
     /// The conservative potential energy, summed over the pairs closer than the force's
