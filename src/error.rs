@@ -1,6 +1,8 @@
 //! The crate's error type.
 
+use std::fmt;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use thiserror::Error;
 
@@ -122,14 +124,14 @@ pub enum Error {
         value: f64,
     },
     /// Reading or writing a file failed at the operating-system level.
-    #[error("{}: {message}", path.display())]
+    #[error("{}: {source}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
-        /// The kind of failure (not found, permission denied, ...).
+        /// The kind of failure (not found, permission denied, ...): `source.kind()`.
         kind: std::io::ErrorKind,
-        /// The operating system's message.
-        message: String,
+        /// The operating system's error ([`std::error::Error::source`] of this one).
+        source: Shared<std::io::Error>,
     },
     /// A file was read but its content is not what was expected: truncated, corrupt, written
     /// by another program or by an incompatible version of this crate.
@@ -204,13 +206,32 @@ pub enum Error {
     /// A least-squares fit cannot be done or did not converge: too few points for the
     /// parameters, a minimum on the boundary of the parameter range, a singular curvature.
     #[error("fit: {0}")]
-    Fit(String),
+    Fit(FitError),
     /// An ensemble sweep cannot be run as asked: a point or seed given twice, no workers, a
     /// point that cannot be written as JSON, a results file that is not a regular file or is in
     /// use by another sweep; or one run whose result cannot be written as JSON or does not read
     /// back from it (it is then reported as that run's failure).
     #[error("sweep: {0}")]
-    Sweep(String),
+    Sweep(SweepError),
+    /// A caller's own error, from an observer or a sweep's run function: kept whole, so that
+    /// its type can be recovered ([`Shared::downcast_ref`]).
+    ///
+    /// ```
+    /// use dpd::Error;
+    /// #[derive(Debug)]
+    /// struct Disk;
+    /// impl std::fmt::Display for Disk {
+    ///     fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result { f.write_str("disk full") }
+    /// }
+    /// impl std::error::Error for Disk {}
+    /// let error = Error::external(Disk);
+    /// assert_eq!(error.to_string(), "disk full");
+    /// let Error::External(inner) = &error else { unreachable!() };
+    /// assert!(inner.downcast_ref::<Disk>().is_some());
+    /// // Strings do too: `Error::external("no such sample")`.
+    /// ```
+    #[error(transparent)]
+    External(Shared<dyn std::error::Error + Send + Sync>),
     /// Something went wrong on another rank of an MPI job (feature `mpi`): a run's error, which
     /// travels between the ranks as text, or rank 0's error that stopped the sweep.
     #[error("on MPI rank {rank}: {message}")]
@@ -267,13 +288,18 @@ pub enum Error {
 }
 
 impl Error {
-    /// Wraps an I/O error with the path of the file it concerns (`std::io::Error` is neither
-    /// `Clone` nor `PartialEq`, so its kind and message are kept instead).
-    pub(crate) fn io(path: &Path, error: &std::io::Error) -> Self {
+    /// A caller's own error as an [`Error::External`], for an observer or a sweep's run
+    /// function to return (`.map_err(Error::external)?`).
+    pub fn external(error: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> Self {
+        Error::External(Shared(Arc::from(error.into())))
+    }
+
+    /// Wraps an I/O error with the path of the file it concerns.
+    pub(crate) fn io(path: &Path, error: std::io::Error) -> Self {
         Error::Io {
             path: path.to_path_buf(),
             kind: error.kind(),
-            message: error.to_string(),
+            source: Shared(Arc::new(error)),
         }
     }
 
@@ -284,6 +310,182 @@ impl Error {
             reason: reason.into(),
         }
     }
+}
+
+impl From<Box<dyn std::error::Error + Send + Sync>> for Error {
+    fn from(error: Box<dyn std::error::Error + Send + Sync>) -> Self {
+        Error::External(Shared(Arc::from(error)))
+    }
+}
+
+/// An error from outside this crate (the operating system's [`std::io::Error`], a caller's
+/// own), shared so that [`Error`] stays `Clone`; it dereferences to the error. Two are equal
+/// when they display the same text (errors have no equality of their own).
+///
+/// ```
+/// use dpd::Error;
+/// let missing = dpd::io::XyzReader::open("no/such/file.xyz").err().expect("no file");
+/// let Error::Io { source, .. } = &missing else { unreachable!() };
+/// assert_eq!(source.kind(), std::io::ErrorKind::NotFound);
+/// assert!(std::error::Error::source(&missing).is_some());
+/// ```
+#[derive(Debug)]
+pub struct Shared<E: ?Sized>(Arc<E>);
+
+impl<E: ?Sized> Clone for Shared<E> {
+    fn clone(&self) -> Self {
+        Self(Arc::clone(&self.0))
+    }
+}
+
+impl<E: ?Sized> std::ops::Deref for Shared<E> {
+    type Target = E;
+    fn deref(&self) -> &E {
+        &self.0
+    }
+}
+
+impl<E: fmt::Display + ?Sized> PartialEq for Shared<E> {
+    fn eq(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.0, &other.0) || self.0.to_string() == other.0.to_string()
+    }
+}
+
+impl<E: fmt::Display + ?Sized> fmt::Display for Shared<E> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.0.fmt(f)
+    }
+}
+
+impl<E: std::error::Error + ?Sized> std::error::Error for Shared<E> {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        self.0.source()
+    }
+}
+
+/// Why a least-squares fit of [`rheology`](crate::rheology) failed ([`Error::Fit`]).
+#[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum FitError {
+    /// Fewer points than the parameters plus one degree of freedom.
+    #[error(
+        "{points} points cannot fit {parameters} parameter(s) with a degree of freedom left: need at least {}",
+        parameters + 1
+    )]
+    TooFewPoints {
+        /// The points given.
+        points: usize,
+        /// The parameters fitted.
+        parameters: usize,
+    },
+    /// Every point is at `phi = 0`, where the relative viscosity is 1 whatever `phi_m`.
+    #[error("every point is at phi = 0, where the relative viscosity is 1 whatever phi_m")]
+    AllAtZero,
+    /// The curvature of `chi^2` is singular: the data do not constrain the parameters.
+    #[error("the data do not constrain the parameters: the curvature of chi^2 is singular")]
+    Singular,
+    /// The search for `phi_m` found no minimum of `chi^2` inside `(max phi, 1]`.
+    #[error("no minimum of chi^2 inside (max phi, 1]: the search ended at phi_m = {phi_m}")]
+    NoMinimumInside {
+        /// Where the search ended.
+        phi_m: f64,
+    },
+    /// The standard error of `phi_m` exceeds the width `1 - max phi` of its range.
+    #[error(
+        "the data do not determine phi_m: its standard error {standard_error} exceeds the width {width} of its range (max phi, 1]"
+    )]
+    Undetermined {
+        /// The standard error of `phi_m`.
+        standard_error: f64,
+        /// `1 - max phi`.
+        width: f64,
+    },
+}
+
+/// Why an ensemble sweep cannot run as asked, or one of its runs' results cannot be recorded
+/// ([`Error::Sweep`]).
+#[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum SweepError {
+    /// `workers(0)`.
+    #[error("a sweep needs at least one worker")]
+    NoWorkers,
+    /// A point that serde_json cannot write (e.g. a map with non-string keys).
+    #[error("point {index} cannot be written as JSON: {reason}")]
+    PointNotJson {
+        /// The point's index.
+        index: usize,
+        /// serde_json's message.
+        reason: String,
+    },
+    /// Two points with the same JSON, whose results could not be told apart.
+    #[error("points {first} and {second} are the same, {point}")]
+    SamePoints {
+        /// The first one's index.
+        first: usize,
+        /// The second one's index.
+        second: usize,
+        /// Their JSON.
+        point: String,
+    },
+    /// A seed given twice.
+    #[error("seed {seed} is given twice")]
+    SeedTwice {
+        /// The seed.
+        seed: u64,
+    },
+    /// A run's result that serde_json cannot write.
+    #[error("a result cannot be written as JSON: {reason}")]
+    ResultNotJson {
+        /// serde_json's message.
+        reason: String,
+    },
+    /// A run's result that does not read back from its JSON (serde_json writes NaN and
+    /// infinite floats as `null`).
+    #[error(
+        "the result of point {point} with seed {seed} does not read back from its JSON: {reason} (serde_json writes NaN and infinite floats as null)"
+    )]
+    ResultDoesNotReadBack {
+        /// The point's JSON.
+        point: String,
+        /// The seed.
+        seed: u64,
+        /// serde_json's message.
+        reason: String,
+    },
+    /// The results file is a pipe, a device or a directory.
+    #[error("the results file {} is not a regular file", path.display())]
+    NotARegularFile {
+        /// The results file.
+        path: PathBuf,
+    },
+    /// Another sweep holds the results file's lock.
+    #[error("the results file {} is in use by another sweep", path.display())]
+    FileInUse {
+        /// The results file.
+        path: PathBuf,
+    },
+    /// A rank of an MPI job was given other points or seeds than rank 0 (feature `mpi`).
+    #[error(
+        "rank {rank} has other points or seeds than rank 0: every rank must be given the same sweep"
+    )]
+    RanksDisagree {
+        /// The first such rank.
+        rank: usize,
+    },
+    /// MPI was finalised in this process (by an earlier sweep that initialised it) and cannot be
+    /// initialised again (feature `mpi`).
+    #[error(
+        "MPI was finalised already in this process and cannot be initialised again; to run several sweeps in one MPI program, hold a dpd::ensemble::MpiSession over all of them"
+    )]
+    MpiFinalised,
+    /// A message between the ranks of an MPI job does not read: a bug, or ranks of different
+    /// builds of the crate (feature `mpi`).
+    #[error("a malformed message between the MPI ranks{}", reason.as_ref().map(|r| format!(": {r}")).unwrap_or_default())]
+    MalformedMessage {
+        /// What did not read, where known.
+        reason: Option<String>,
+    },
 }
 
 /// Checks that `value` is strictly positive and finite.

@@ -79,7 +79,7 @@
 //! # Ok::<(), dpd::Error>(())
 //! ```
 
-use crate::error::{Error, derived_finite, finite, positive};
+use crate::error::{Error, FitError, derived_finite, finite, positive};
 use crate::observe::Measured;
 use crate::space::Space;
 
@@ -306,12 +306,10 @@ struct Data {
 impl Data {
     fn new(points: &[ViscosityPoint], parameters: usize) -> Result<Self, Error> {
         if points.len() <= parameters {
-            return Err(Error::Fit(format!(
-                "{} points cannot fit {parameters} parameter(s) with a degree of freedom left: \
-                 need at least {}",
-                points.len(),
-                parameters + 1
-            )));
+            return Err(Error::Fit(FitError::TooFewPoints {
+                points: points.len(),
+                parameters,
+            }));
         }
         let mut data = Data {
             phi: Vec::with_capacity(points.len()),
@@ -339,10 +337,7 @@ impl Data {
             data.max_phi = data.max_phi.max(phi);
         }
         if data.max_phi <= 0.0 {
-            return Err(Error::Fit(
-                "every point is at phi = 0, where the relative viscosity is 1 whatever phi_m"
-                    .into(),
-            ));
+            return Err(Error::Fit(FitError::AllAtZero));
         }
         Ok(data)
     }
@@ -448,29 +443,23 @@ fn minimise_max_packing(data: &Data, intrinsic: f64) -> f64 {
 }
 
 fn singular() -> Error {
-    Error::Fit(
-        "the data do not constrain the parameters: the curvature of chi^2 is singular".into(),
-    )
+    Error::Fit(FitError::Singular)
 }
 
 /// Fails when the standard error of `phi_m` exceeds the width `1 - max phi` of its range:
 /// the data then do not determine it (e.g. data flat at 1, fitted by `[eta] -> 0`).
 fn determined(data: &Data, phi_m: Measured) -> Result<(), Error> {
     if phi_m.standard_error > 1.0 - data.max_phi {
-        return Err(Error::Fit(format!(
-            "the data do not determine phi_m: its standard error {} exceeds the width {} of \
-             its range (max phi, 1]",
-            phi_m.standard_error,
-            1.0 - data.max_phi
-        )));
+        return Err(Error::Fit(FitError::Undetermined {
+            standard_error: phi_m.standard_error,
+            width: 1.0 - data.max_phi,
+        }));
     }
     Ok(())
 }
 
 fn not_inside(phi_m: f64) -> Error {
-    Error::Fit(format!(
-        "no minimum of chi^2 inside (max phi, 1]: the search ended at phi_m = {phi_m}"
-    ))
+    Error::Fit(FitError::NoMinimumInside { phi_m })
 }
 
 /// Fits the maximal packing fraction `phi_m` of [`krieger_dougherty`] to the points, with

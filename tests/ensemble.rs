@@ -16,6 +16,7 @@ use std::sync::mpsc::{self, RecvTimeoutError};
 use std::time::Duration;
 
 use dpd::ensemble::{Finished, Progress, Sweep, SweepResults};
+use dpd::error::SweepError;
 use dpd::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -339,6 +340,40 @@ fn a_failed_run_is_reported_not_written_and_retried_on_resume() {
 }
 
 #[test]
+fn a_run_may_fail_with_its_own_error_type() {
+    #[derive(Debug, PartialEq)]
+    struct NoConvergence {
+        iterations: u32,
+    }
+    impl std::fmt::Display for NoConvergence {
+        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            write!(f, "no convergence after {} iterations", self.iterations)
+        }
+    }
+    impl std::error::Error for NoConvergence {}
+    let results = Sweep::new([1_u32, 2], 1)
+        .run(|&x: &u32, _| {
+            if x == 2 {
+                return Err(Error::external(NoConvergence { iterations: 40 }));
+            }
+            Ok(x)
+        })
+        .expect("sweep");
+    assert_eq!(results.finished.len(), 1);
+    let Error::External(error) = &results.failures[0].error else {
+        panic!("{:?}", results.failures[0].error);
+    };
+    assert_eq!(
+        error.downcast_ref::<NoConvergence>(),
+        Some(&NoConvergence { iterations: 40 })
+    );
+    assert_eq!(
+        results.failures[0].error.to_string(),
+        "no convergence after 40 iterations"
+    );
+}
+
+#[test]
 fn a_result_that_does_not_read_back_is_a_failure() {
     let directory = tempfile::tempdir().expect("directory");
     let file = directory.path().join("sweep.jsonl");
@@ -349,9 +384,12 @@ fn a_result_that_does_not_read_back_is_a_failure() {
         .expect("sweep");
     assert_eq!(results.finished.len(), 1);
     assert_eq!(
-        results.failures[0].error.to_string(),
-        "sweep: the result of point -1.0 with seed 0 does not read back from its JSON: invalid \
-         type: null, expected f64 (serde_json writes NaN and infinite floats as null)"
+        results.failures[0].error,
+        Error::Sweep(SweepError::ResultDoesNotReadBack {
+            point: "-1.0".into(),
+            seed: 0,
+            reason: "invalid type: null, expected f64".into()
+        })
     );
     assert_eq!(
         fs::read_to_string(&file).expect("file"),
@@ -482,7 +520,10 @@ fn a_results_file_in_use_is_refused() {
         .results_file(&path)
         .run(|x: &i32, _| Ok(*x))
         .expect_err("locked");
-    assert!(matches!(error, Error::Sweep(_)), "{error:?}");
+    assert_eq!(
+        error,
+        Error::Sweep(SweepError::FileInUse { path: path.clone() })
+    );
     drop(holder);
     Sweep::new([1], 1)
         .results_file(&path)
@@ -499,7 +540,10 @@ fn a_results_file_must_be_a_regular_file() {
         .run(run)
         .expect_err("directory");
     assert!(
-        matches!(error, Error::Io { .. } | Error::Sweep(_)),
+        matches!(
+            error,
+            Error::Io { .. } | Error::Sweep(SweepError::NotARegularFile { .. })
+        ),
         "{error:?}"
     );
     if Path::new("/dev/null").exists() {
@@ -507,7 +551,12 @@ fn a_results_file_must_be_a_regular_file() {
             .results_file("/dev/null")
             .run(run)
             .expect_err("device");
-        assert!(matches!(error, Error::Sweep(_)), "{error:?}");
+        assert_eq!(
+            error,
+            Error::Sweep(SweepError::NotARegularFile {
+                path: "/dev/null".into()
+            })
+        );
     }
 }
 
@@ -562,32 +611,28 @@ fn a_panicking_run_stops_the_sweep_after_the_runs_in_flight() {
 #[test]
 fn duplicate_points_and_seeds_and_no_workers_are_refused() {
     let run = |x: &f64, _| Ok(*x);
-    assert!(matches!(
-        Sweep::new([1.0, 2.0, 1.0], 1).run(run),
-        Err(Error::Sweep(_))
-    ));
-    assert!(matches!(
-        Sweep::with_seeds([1.0], [4, 4]).run(run),
-        Err(Error::Sweep(_))
-    ));
-    assert!(matches!(
-        Sweep::new([1.0], 1).workers(0).run(run),
-        Err(Error::Sweep(_))
-    ));
-    let unwritable = std::collections::HashMap::from([(vec![1], 2)]);
+    let refused = |error: SweepError| Some(Error::Sweep(error));
+    let same = SweepError::SamePoints {
+        first: 0,
+        second: 2,
+        point: "1.0".into(),
+    };
+    assert_eq!(Sweep::new([1.0, 2.0, 1.0], 1).run(run).err(), refused(same));
     assert_eq!(
-        Sweep::new([unwritable], 1)
-            .run(|_, _| Ok(0))
-            .expect_err("not JSON")
-            .to_string(),
-        "sweep: point 0 cannot be written as JSON: key must be a string"
+        Sweep::with_seeds([1.0], [4, 4]).run(run).err(),
+        refused(SweepError::SeedTwice { seed: 4 })
     );
     assert_eq!(
-        Sweep::new([1.0, 2.0, 1.0], 1)
-            .run(run)
-            .expect_err("twice")
-            .to_string(),
-        "sweep: points 0 and 2 are the same, 1.0"
+        Sweep::new([1.0], 1).workers(0).run(run).err(),
+        refused(SweepError::NoWorkers)
+    );
+    let unwritable = std::collections::HashMap::from([(vec![1], 2)]);
+    assert_eq!(
+        Sweep::new([unwritable], 1).run(|_, _| Ok(0)).err(),
+        refused(SweepError::PointNotJson {
+            index: 0,
+            reason: "key must be a string".into()
+        })
     );
     // -0.0 and 0.0 are different points; an empty sweep is done at once.
     assert_eq!(

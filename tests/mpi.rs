@@ -17,6 +17,7 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use dpd::ensemble::{Sweep, SweepResults};
+use dpd::error::SweepError;
 use dpd::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -149,7 +150,8 @@ fn mpi_rank() {
         Ok(results) => results,
         Err(error) => {
             let file = folder.join(format!("error.{}", rank_from_launcher()));
-            fs::write(file, error.to_string()).expect("error file");
+            // As the variant with its fields, so that the test can compare it with one.
+            fs::write(file, format!("{error:?}")).expect("error file");
             return;
         }
     };
@@ -285,16 +287,14 @@ fn ranks_given_different_sweeps_refuse_before_running() {
     let error = |rank: u32| {
         fs::read_to_string(folder.path().join(format!("error.{rank}"))).expect("error file")
     };
-    assert!(
-        error(0).starts_with("sweep: rank 1 has other points or seeds than rank 0"),
-        "{}",
-        error(0)
-    );
-    assert!(
-        error(1).starts_with("on MPI rank 0: sweep: rank 1 has other"),
-        "{}",
-        error(1)
-    );
+    let refusal = Error::Sweep(SweepError::RanksDisagree { rank: 1 });
+    assert_eq!(error(0), format!("{refusal:?}"));
+    // Rank 0's error reaches rank 1 as its text.
+    let remote = Error::Remote {
+        rank: 0,
+        message: refusal.to_string(),
+    };
+    assert_eq!(error(1), format!("{remote:?}"));
     // Nothing ran: the results file is empty.
     let results = fs::read(folder.path().join("results.jsonl")).unwrap_or_default();
     assert!(results.is_empty());

@@ -4,6 +4,7 @@
 //! error, stated where it is used. Run with `--nocapture` to see the measured numbers.
 
 use dpd::Error;
+use dpd::error::FitError;
 use dpd::observe::Measured;
 use dpd::rheology::{
     INTRINSIC_VISCOSITY_DISC, INTRINSIC_VISCOSITY_SPHERE, KriegerDoughertyFit, ViscosityPoint,
@@ -379,21 +380,18 @@ fn invalid_inputs_are_typed_errors() {
     ));
     // Fits.
     let good = synthetic(0.91, 2.0, None);
-    assert!(matches!(
-        fit_max_packing(&good[..1], 2.0),
-        Err(Error::Fit(_))
-    ));
-    assert!(matches!(fit_max_packing(&[], 2.0), Err(Error::Fit(_))));
-    assert!(matches!(
-        fit_krieger_dougherty(&good[..2]),
-        Err(Error::Fit(_))
-    ));
+    let too_few =
+        |points, parameters| Err(Error::Fit(FitError::TooFewPoints { points, parameters }));
+    assert_eq!(fit_max_packing(&good[..1], 2.0), too_few(1, 1));
+    assert_eq!(fit_max_packing(&[], 2.0), too_few(0, 1));
+    assert_eq!(fit_krieger_dougherty(&good[..2]), too_few(2, 2));
     // The dense points determine phi_m; two dilute ones (phi = 0.05, 0.1) would not.
     assert!(fit_max_packing(&good[10..], 2.0).is_ok());
-    assert!(matches!(
-        fit_max_packing(&good[..2], 2.0),
-        Err(Error::Fit(_))
-    ));
+    let dilute = fit_max_packing(&good[..2], 2.0);
+    assert!(
+        matches!(dilute, Err(Error::Fit(FitError::Undetermined { .. }))),
+        "{dilute:?}"
+    );
     assert!(fit_krieger_dougherty(&good[9..]).is_ok());
     assert!(matches!(
         fit_max_packing(&good, 0.0),
@@ -444,7 +442,10 @@ fn invalid_inputs_are_typed_errors() {
         );
         4
     ];
-    assert!(matches!(fit_max_packing(&zeros, 2.0), Err(Error::Fit(_))));
+    assert_eq!(
+        fit_max_packing(&zeros, 2.0),
+        Err(Error::Fit(FitError::AllAtZero))
+    );
     // Data below every Krieger-Dougherty curve with phi_m <= 1: the best phi_m would be
     // beyond 1, so there is no minimum inside (max phi, 1].
     let flat: Vec<ViscosityPoint> = volume_fractions()
@@ -461,9 +462,15 @@ fn invalid_inputs_are_typed_errors() {
         .collect();
     let err = fit_max_packing(&flat, 2.0).unwrap_err();
     eprintln!("flat data: {err}");
-    assert!(matches!(err, Error::Fit(_)));
+    assert!(
+        matches!(err, Error::Fit(FitError::NoMinimumInside { .. })),
+        "{err:?}"
+    );
     // Two parameters: [eta] -> 0 fits them, and phi_m is then not determined.
     let err = fit_krieger_dougherty(&flat).unwrap_err();
     eprintln!("flat data, two parameters: {err}");
-    assert!(matches!(err, Error::Fit(_)));
+    assert!(
+        matches!(err, Error::Fit(FitError::Undetermined { .. })),
+        "{err:?}"
+    );
 }

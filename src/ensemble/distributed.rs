@@ -46,7 +46,7 @@ use serde::de::DeserializeOwned;
 
 use super::ledger::{Job, Jobs, Ledger, Queue, Record, run_job};
 use super::{Progress, SweepResults};
-use crate::error::Error;
+use crate::error::{Error, SweepError};
 
 /// The tag of a slot's ask for a job (with its last job's outcome).
 const TAG_ASK: i32 = 17;
@@ -94,12 +94,7 @@ impl Mpi {
 pub(super) fn attach() -> Result<Option<Mpi>, Error> {
     if environment::is_finalized() {
         return if launched() {
-            Err(Error::Sweep(
-                "MPI was finalised at the end of an earlier sweep of this process and cannot be \
-                 initialised again; to run several sweeps in one MPI program, hold a \
-                 dpd::ensemble::MpiSession over all of them"
-                    .into(),
-            ))
+            Err(Error::Sweep(SweepError::MpiFinalised))
         } else {
             Ok(None)
         };
@@ -159,9 +154,7 @@ impl MpiSession {
     /// ```
     pub fn start() -> Result<Self, Error> {
         if environment::is_finalized() {
-            return Err(Error::Sweep(
-                "MPI was finalised already in this process and cannot be initialised again".into(),
-            ));
+            return Err(Error::Sweep(SweepError::MpiFinalised));
         }
         let universe =
             environment::initialize_with_threading(Threading::Serialized).map(|(u, _)| u);
@@ -260,10 +253,7 @@ where
         root.gather_into_root(&mine[..], &mut all[..]);
         let threads: Vec<usize> = all.chunks(2).map(|c| c[0] as usize).collect();
         let opened = match all.chunks(2).position(|c| c[1] != mine[1]) {
-            Some(other) => Err(Error::Sweep(format!(
-                "rank {other} has other points or seeds than rank 0: every rank must be given \
-                 the same sweep"
-            ))),
+            Some(rank) => Err(Error::Sweep(SweepError::RanksDisagree { rank })),
             None => Ledger::<R>::open(jobs, results_file, started),
         };
         let mut header = Writer::default();
@@ -627,7 +617,7 @@ fn decode_record(reader: &mut Reader<'_>) -> Result<Record, Error> {
 /// The error of a message between the ranks that does not read: a bug, or ranks of different
 /// builds of the crate.
 fn malformed() -> Error {
-    Error::Sweep("a malformed message between the MPI ranks".into())
+    Error::Sweep(SweepError::MalformedMessage { reason: None })
 }
 
 /// Writes a message: little-endian `u64`s and byte strings prefixed by their length.

@@ -15,7 +15,7 @@ use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
 use super::{Failure, Finished, Progress, SweepResults};
-use crate::error::Error;
+use crate::error::{Error, SweepError};
 
 /// One job: which point (an index into the sweep's points) with which seed, and its place in
 /// job order.
@@ -92,19 +92,24 @@ impl Jobs {
         let mut point_of_key = HashMap::with_capacity(points.len());
         for (index, point) in points.iter().enumerate() {
             let key = canonical_json(point).map_err(|e| {
-                Error::Sweep(format!("point {index} cannot be written as JSON: {e}"))
+                Error::Sweep(SweepError::PointNotJson {
+                    index,
+                    reason: e.to_string(),
+                })
             })?;
             if let Some(first) = point_of_key.insert(key.clone(), index) {
-                return Err(Error::Sweep(format!(
-                    "points {first} and {index} are the same, {key}"
-                )));
+                return Err(Error::Sweep(SweepError::SamePoints {
+                    first,
+                    second: index,
+                    point: key,
+                }));
             }
             keys.push(key);
         }
         let mut seed_index = HashMap::with_capacity(seeds.len());
         for (index, &seed) in seeds.iter().enumerate() {
             if seed_index.insert(seed, index).is_some() {
-                return Err(Error::Sweep(format!("seed {seed} is given twice")));
+                return Err(Error::Sweep(SweepError::SeedTwice { seed }));
             }
         }
         Ok(Self {
@@ -203,8 +208,14 @@ where
     F: Fn(&P, u64) -> Result<R, Error>,
 {
     let result = run(point, seed)?;
-    serde_json::to_string(&result)
-        .map_err(|e| Error::Sweep(format!("a result cannot be written as JSON: {e}")))
+    serde_json::to_string(&result).map_err(result_not_json)
+}
+
+/// A run's result that cannot be written as JSON.
+fn result_not_json(error: serde_json::Error) -> Error {
+    Error::Sweep(SweepError::ResultNotJson {
+        reason: error.to_string(),
+    })
 }
 
 /// A line of the results file.
@@ -278,7 +289,7 @@ impl<R: DeserializeOwned> Ledger<R> {
     /// Opens, locks and reads the results file, marks the jobs it holds as finished and cuts
     /// an incomplete last line; returns the file, ready to append to.
     fn read_file(&mut self, path: &Path) -> Result<File, Error> {
-        let io = |e: std::io::Error| Error::io(path, &e);
+        let io = |e: std::io::Error| Error::io(path, e);
         let existed = path.exists();
         let mut file = OpenOptions::new()
             .read(true)
@@ -288,18 +299,16 @@ impl<R: DeserializeOwned> Ledger<R> {
             .map_err(io)?;
         // A pipe or device would block the reading or never end it.
         if !file.metadata().map_err(io)?.is_file() {
-            return Err(Error::Sweep(format!(
-                "the results file {} is not a regular file",
-                path.display()
-            )));
+            return Err(Error::Sweep(SweepError::NotARegularFile {
+                path: path.to_path_buf(),
+            }));
         }
         match file.try_lock() {
             Ok(()) => {}
             Err(TryLockError::WouldBlock) => {
-                return Err(Error::Sweep(format!(
-                    "the results file {} is in use by another sweep",
-                    path.display()
-                )));
+                return Err(Error::Sweep(SweepError::FileInUse {
+                    path: path.to_path_buf(),
+                }));
             }
             Err(TryLockError::Error(e)) => return Err(io(e)),
         }
@@ -426,18 +435,17 @@ impl<R: DeserializeOwned> Ledger<R> {
             let line = compose_line(key, job.seed, &result);
             match serde_json::from_str::<Line<R>>(&line) {
                 Ok(read) => Ok((line, read.result)),
-                Err(e) => Err(Error::Sweep(format!(
-                    "the result of point {key} with seed {} does not read back from its JSON: \
-                     {} (serde_json writes NaN and infinite floats as null)",
-                    job.seed,
-                    json_message(&e)
-                ))),
+                Err(e) => Err(Error::Sweep(SweepError::ResultDoesNotReadBack {
+                    point: key.clone(),
+                    seed: job.seed,
+                    reason: json_message(&e),
+                })),
             }
         });
         match outcome {
             Ok((line, result)) => {
                 if let Some((path, file)) = &mut self.file {
-                    let io = |e: std::io::Error| Error::io(path, &e);
+                    let io = |e: std::io::Error| Error::io(path, e);
                     // One write of the whole line, then to the disk, so that a kill leaves at
                     // most a fragment of this line, which the next sweep cuts off.
                     file.write_all(line.as_bytes()).map_err(io)?;
@@ -486,9 +494,7 @@ impl<R: Serialize> Ledger<R> {
                 Ok(match slot {
                     Slot::Pending => Record::Pending,
                     Slot::Finished { result, resumed } => Record::Finished {
-                        result: serde_json::to_string(result).map_err(|e| {
-                            Error::Sweep(format!("a result cannot be written as JSON: {e}"))
-                        })?,
+                        result: serde_json::to_string(result).map_err(result_not_json)?,
                         resumed: *resumed,
                     },
                     Slot::Failed(error) => Record::Failed(error.clone()),
@@ -514,10 +520,12 @@ impl<R: DeserializeOwned> Ledger<R> {
                 resumed: true,
             } => {
                 let result = serde_json::from_str(&result).map_err(|e| {
-                    Error::Sweep(format!(
-                        "a result from rank 0 does not read back: {}",
-                        json_message(&e)
-                    ))
+                    Error::Sweep(SweepError::MalformedMessage {
+                        reason: Some(format!(
+                            "a result from rank 0 does not read back: {}",
+                            json_message(&e)
+                        )),
+                    })
                 })?;
                 self.resume(id, result);
                 Ok(())

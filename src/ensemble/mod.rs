@@ -178,7 +178,7 @@ use std::time::{Duration, Instant};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
-use crate::error::Error;
+use crate::error::{Error, SweepError};
 #[cfg(feature = "mpi")]
 pub use distributed::MpiSession;
 use ledger::{Jobs, Ledger, Queue, run_job};
@@ -324,7 +324,8 @@ where
     /// use dpd::Error;
     /// use dpd::ensemble::Sweep;
     /// let results = Sweep::new([1.0, -1.0, 4.0], 1).run(|x: &f64, _| {
-    ///     if *x < 0.0 { Err(Error::NotPositive { name: "x", value: *x }) } else { Ok(x.sqrt()) }
+    ///     // The run's own error, a message here, as `Error::External`.
+    ///     if *x < 0.0 { Err(Error::external(format!("{x} has no real root"))) } else { Ok(x.sqrt()) }
     /// })?;
     /// assert_eq!(results.finished.iter().map(|f| f.result).collect::<Vec<_>>(), [1.0, 2.0]);
     /// assert_eq!(results.failures.len(), 1);
@@ -345,7 +346,7 @@ where
             mut on_progress,
         } = self;
         let workers = match workers {
-            Some(0) => return Err(Error::Sweep("a sweep needs at least one worker".into())),
+            Some(0) => return Err(Error::Sweep(SweepError::NoWorkers)),
             Some(workers) => workers,
             None => std::thread::available_parallelism().map_or(1, NonZeroUsize::get),
         };

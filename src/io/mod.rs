@@ -268,14 +268,14 @@ impl<W: Write> FrameOutput<W> {
         let path = self.path;
         self.out
             .into_inner()
-            .map_err(|e| Error::io(&path, e.error()))
+            .map_err(|e| Error::io(&path, e.into_error()))
     }
 
     fn finish(&mut self, written: std::io::Result<()>) -> Result<(), Error> {
         written.and_then(|()| self.out.flush()).map_err(|e| {
             match e.get_ref().and_then(|inner| inner.downcast_ref::<Error>()) {
                 Some(inner) => inner.clone(),
-                None => Error::io(&self.path, &e),
+                None => Error::io(&self.path, e),
             }
         })
     }
@@ -495,7 +495,7 @@ impl<R: BufRead> Lines<R> {
                     format!("line {}: not UTF-8 text", self.number + 1),
                 )
             } else {
-                Error::io(&self.path, &e)
+                Error::io(&self.path, e)
             }
         })?;
         if read > 0 {
@@ -544,12 +544,12 @@ impl Line<'_> {
 pub(crate) fn open(path: &Path) -> Result<std::io::BufReader<std::fs::File>, Error> {
     std::fs::File::open(path)
         .map(std::io::BufReader::new)
-        .map_err(|e| Error::io(path, &e))
+        .map_err(|e| Error::io(path, e))
 }
 
 /// Creates (or truncates) `path` for writing.
 pub(crate) fn create(path: &Path) -> Result<std::fs::File, Error> {
-    std::fs::File::create(path).map_err(|e| Error::io(path, &e))
+    std::fs::File::create(path).map_err(|e| Error::io(path, e))
 }
 
 /// The vector with the first `S::DIM` of `components`; in 2D the third must be zero.

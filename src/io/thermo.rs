@@ -119,7 +119,7 @@ impl<W: Write> ThermoLog<W> {
             header += &format!(",p_{}{}", axis[row], axis[column]);
         }
         header += ",kinetic_energy,potential_energy";
-        let io = |e: std::io::Error| Error::io(&log.path, &e);
+        let io = |e: std::io::Error| Error::io(&log.path, e);
         writeln!(log.out, "{comment}\n{header}").map_err(io)?;
         log.out.flush().map_err(io)?;
         Ok(log)
@@ -135,7 +135,7 @@ impl<W: Write> ThermoLog<W> {
         sim: &Simulation<S, F, T, I, B>,
         pressure: &PressureTensor<S>,
     ) -> Result<(), Error> {
-        let io = |e: std::io::Error| Error::io(&self.path, &e);
+        let io = |e: std::io::Error| Error::io(&self.path, e);
         let out = &mut self.out;
         write!(
             out,
@@ -167,7 +167,7 @@ impl<W: Write> ThermoLog<W> {
         let path = self.path;
         self.out
             .into_inner()
-            .map_err(|e| Error::io(&path, e.error()))
+            .map_err(|e| Error::io(&path, e.into_error()))
     }
 }
 
@@ -203,6 +203,6 @@ where
     }
 
     fn flush(&mut self) -> Result<(), Error> {
-        self.out.flush().map_err(|e| Error::io(&self.path, &e))
+        self.out.flush().map_err(|e| Error::io(&self.path, e))
     }
 }

@@ -220,7 +220,7 @@ impl<S: Space, F: Serialize, T: Serialize, I: Serialize, B: Serialize> Checkpoin
     /// not serialise.
     pub fn save(&self, path: &Path) -> Result<(), Error> {
         let bytes = self.to_bytes().map_err(|e| Error::file_format(path, e))?;
-        let io = |e: std::io::Error| Error::io(path, &e);
+        let io = |e: std::io::Error| Error::io(path, e);
         let directory = match path.parent() {
             Some(parent) if !parent.as_os_str().is_empty() => parent,
             _ => Path::new("."),
@@ -289,7 +289,7 @@ where
     /// corrupt (checksum), is of another dimension or other force, thermostat or integrator
     /// types, or does not decode (including a part that fails its constructor's checks).
     pub fn load(path: &Path) -> Result<Self, Error> {
-        let bytes = std::fs::read(path).map_err(|e| Error::io(path, &e))?;
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
         Self::from_bytes(&bytes).map_err(|reason| Error::file_format(path, reason))
     }
 

@@ -78,7 +78,8 @@ pub trait Observer<S: Space, F, T, I, B = HarmonicTether> {
     /// this observer asked for [`Needs::Pressure`].
     ///
     /// # Errors
-    /// Any error: it stops the run, which returns it after calling [`flush`](Self::flush).
+    /// Any error: it stops the run, which returns it after calling [`flush`](Self::flush). An
+    /// error of the observer's own type goes in [`Error::external`].
     fn observe(
         &mut self,
         sim: &Simulation<S, F, T, I, B>,
