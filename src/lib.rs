@@ -60,6 +60,9 @@ pub mod thermostat;
 pub mod weight;
 
 pub use error::Error;
+/// glam, whose vectors and matrices (`DVec2`, `DVec3`, `DMat2`, `DMat3`) are the positions,
+/// velocities and tensors of every signature: re-exported so that a user's glam is this one.
+pub use glam;
 
 /// The README's code, compiled and run as a doctest so that it stays true.
 #[doc = include_str!("../README.md")]
@@ -67,8 +70,44 @@ pub use error::Error;
 pub struct ReadmeDoctests;
 pub use simulation::{Simulation, SimulationBuilder};
 
+/// The common simulation: DPD's soft repulsion (eq 2), the DPD thermostat with a power-law
+/// weight (eqs 3-10) and velocity Verlet (eq 11), with or without colloids (harmonic tethers).
+/// It is the paper's solvent and suspensions, and Groot and Warren's fluid; a function that
+/// takes or returns one names it in one word.
+///
+/// ```
+/// use dpd::prelude::*;
+///
+/// /// The Groot-Warren fluid (rho = 3, a = 25, gamma = 4.5, kT = 1) in a box of edge `l`.
+/// fn groot_warren(l: f64, seed: u64) -> Result<DpdSimulation<D3>, Error> {
+///     let b = PeriodicBox::<D3>::cubic(l)?;
+///     let weight = PowerLaw::new(2.0)?; // w_D = (1 - r)^2
+///     Simulation::builder(b)
+///         .particles(ParticleSet::random_fluid(&b, 3.0, 1.0, seed)?)
+///         .pair_force(SoftRepulsion::new(25.0, 1.0)?)
+///         .thermostat(DpdThermostat::from_gamma_and_temperature(4.5, 1.0, 1.0, weight)?)
+///         .integrator(VelocityVerlet::groot_warren(0.65)?)
+///         .time_step(0.04)
+///         .seed(seed)
+///         .build()
+/// }
+///
+/// let mut sim = groot_warren(5.0, 7)?;
+/// sim.run(200)?;
+/// let p = sim.step_with_pressure()?.pressure();
+/// assert!(p > 20.0 && p < 28.0); // Groot and Warren's equation of state gives 23.8
+/// # Ok::<(), dpd::Error>(())
+/// ```
+pub type DpdSimulation<S> = Simulation<
+    S,
+    force::SoftRepulsion,
+    thermostat::DpdThermostat<weight::PowerLaw>,
+    integrate::VelocityVerlet,
+>;
+
 /// The types most simulations use.
 pub mod prelude {
+    pub use crate::DpdSimulation;
     pub use crate::boundary::PeriodicBox;
     pub use crate::error::Error;
     pub use crate::force::{NoForce, PairForce, SoftRepulsion, SpeciesPairTable};

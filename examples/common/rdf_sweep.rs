@@ -171,7 +171,7 @@ pub trait Curve {
 }
 
 /// The simulation of every sweep: the paper's solvent (and bodies, for the colloids).
-pub type Solvent = Simulation<D2, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet>;
+pub type Solvent = DpdSimulation<D2>;
 
 /// What a curve of the solvent measured.
 pub struct SolventCurve {
