@@ -144,6 +144,18 @@ pub enum Error {
     /// without a moment of inertia.
     #[error("body shape: {0}")]
     BodyShape(&'static str),
+    /// A filled or shell colloid is smaller than the spacing of its sites, so that it would
+    /// hold too few of them to stand for its shape (a filled one: the lattice spacing at its
+    /// density; a shell: the spacing asked for).
+    #[error("a {shape} of radius {radius} is smaller than its site spacing {spacing}")]
+    RadiusBelowSpacing {
+        /// The shape, in words (`"filled disc"`, `"shell sphere"`, ...).
+        shape: &'static str,
+        /// The radius asked for (DPD length units).
+        radius: f64,
+        /// The spacing of its sites.
+        spacing: f64,
+    },
     /// The bodies do not fit the particles: a constituent id out of range or shared by two
     /// bodies, a site count that differs from the shape's, an unknown shape, a non-finite
     /// body state.

@@ -1182,3 +1182,205 @@ fn body_stress_is_the_springs_and_the_bodies_links() {
         body_stress::<D3>(coupling);
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// 7. Resolved colloids: the filled and shell shapes.
+
+/// The smallest distance between two of `sites`.
+fn nearest_neighbour_distance<S: Space>(sites: &[S::Vector]) -> f64 {
+    let mut nearest = f64::INFINITY;
+    for (i, &a) in sites.iter().enumerate() {
+        for &b in &sites[i + 1..] {
+            nearest = nearest.min(S::dot(a - b, a - b).sqrt());
+        }
+    }
+    nearest
+}
+
+/// A filled shape against the lattice's geometry: `spacing` its nearest-neighbour distance
+/// and `covering` its covering radius. Each site owns a Voronoi cell of volume `1 / n`
+/// within `covering` of it, so the cells of the sites inside lie within `radius + covering`,
+/// and every point within `radius - covering` is within `covering` of a site inside: `n
+/// V(radius - covering) <= sites <= n V(radius + covering)`.
+fn check_filled<S: Space>(
+    shape: &BodyShape<S>,
+    radius: f64,
+    density: f64,
+    spacing: f64,
+    covering: f64,
+) -> Result<(), proptest::test_runner::TestCaseError> {
+    use proptest::prop_assert;
+    let count = shape.len() as f64;
+    let low = density * S::shell_volume(0.0, (radius - covering).max(0.0));
+    let high = density * S::shell_volume(0.0, radius + covering);
+    prop_assert!(
+        (low..=high).contains(&count),
+        "{count} not in [{low}, {high}]"
+    );
+    prop_assert!(
+        shape
+            .sites()
+            .iter()
+            .all(|&s| S::dot(s, s) <= radius * radius)
+    );
+    let nearest = nearest_neighbour_distance::<S>(shape.sites());
+    prop_assert!(nearest >= spacing * (1.0 - 1e-12), "{nearest} < {spacing}");
+    prop_assert!(shape.excluded_radius() == Some(radius));
+    Ok(())
+}
+
+proptest::proptest! {
+    #![proptest_config(common::config(64, 18))]
+
+    #[test]
+    fn a_filled_disc_holds_the_density_times_its_area(
+        density in 1.0..12.0f64,
+        radius_in_spacings in 1.0..8.0f64,
+    ) {
+        // The hexagonal lattice of one site per area 1 / n: a^2 sqrt(3) / 2 = 1 / n; its
+        // covering radius is the circumradius of its triangles, a / sqrt(3).
+        let a = (2.0 / (3f64.sqrt() * density)).sqrt();
+        let radius = radius_in_spacings * a;
+        let disc = BodyShape::<D2>::filled_disc(radius, density).expect("disc");
+        check_filled(&disc, radius, density, a, a / 3f64.sqrt())?;
+    }
+
+    #[test]
+    fn a_filled_sphere_holds_the_density_times_its_volume(
+        density in 1.0..10.0f64,
+        radius_in_spacings in 1.0..4.0f64,
+    ) {
+        // fcc: four sites per cubic cell c^3 = 4 / n, neighbours c / sqrt(2) apart; the
+        // farthest points from every site are the octahedral holes, c / 2 away.
+        let c = (4.0 / density).cbrt();
+        let radius = radius_in_spacings * c / 2f64.sqrt();
+        let sphere = BodyShape::<D3>::filled_sphere(radius, density).expect("sphere");
+        check_filled(&sphere, radius, density, c / 2f64.sqrt(), c / 2.0)?;
+    }
+
+    #[test]
+    fn a_shell_disc_is_a_ring_at_most_the_spacing_apart(
+        spacing in 0.05..1.0f64,
+        radius_in_spacings in 1.0..40.0f64,
+    ) {
+        let radius = radius_in_spacings * spacing;
+        let ring = BodyShape::<D2>::shell_disc(radius, spacing).expect("ring");
+        // m sites evenly on the circle: chords 2 r sin(pi / m), at most the spacing, and
+        // m = ceil(2 pi r / spacing) the fewest that are.
+        let m = ring.len() as f64;
+        let chord = |m: f64| 2.0 * radius * (std::f64::consts::PI / m).sin();
+        proptest::prop_assert!(chord(m) <= spacing * (1.0 + 1e-12));
+        proptest::prop_assert!(std::f64::consts::TAU * radius / (m - 1.0) > spacing);
+        proptest::prop_assert!(ring.sites().iter().all(|s| (s.length() - radius).abs() <= 1e-12 * radius));
+        let nearest = nearest_neighbour_distance::<D2>(ring.sites());
+        proptest::prop_assert!((nearest - chord(m)).abs() <= 1e-9 * spacing);
+    }
+
+    #[test]
+    fn a_shell_sphere_covers_its_surface_at_the_spacing(
+        spacing in 0.2..1.0f64,
+        radius_in_spacings in 1.0..12.0f64,
+    ) {
+        let radius = radius_in_spacings * spacing;
+        let shell = BodyShape::<D3>::shell_sphere(radius, spacing).expect("shell");
+        proptest::prop_assert!(shell.sites().iter().all(|s| (s.length() - radius).abs() <= 1e-12 * radius));
+        // J circles, h = sqrt(3)/2 spacing apart, of round(2 pi r sin(theta_j) / spacing)
+        // sites: sum_j sin((j + 1/2) pi / J) = 1 / sin(pi / 2J), within [2J / pi,
+        // 2J / pi (1 + (pi / 2J)^2 / 4)], and each circle rounds by at most 1/2 (or is raised
+        // to one site from below 1/2).
+        let h = 0.5 * 3f64.sqrt() * spacing;
+        let circles = (std::f64::consts::PI * radius / h).ceil();
+        let ideal = 4.0 * radius * circles / spacing;
+        let x = std::f64::consts::PI / (2.0 * circles);
+        let (low, high) = (ideal - 0.5 * circles, ideal * (1.0 + x * x / 4.0) + 0.5 * circles);
+        let count = shell.len() as f64;
+        proptest::prop_assert!((low..=high).contains(&count), "{count} not in [{low}, {high}]");
+        let nearest = nearest_neighbour_distance::<D3>(shell.sites());
+        proptest::prop_assert!(nearest >= 0.6 * spacing && nearest <= spacing, "{nearest}");
+    }
+}
+
+#[test]
+fn filled_and_shell_shapes_refuse_bad_sizes() {
+    // Below its lattice's spacing (a = 0.358 at n = 9; fcc's 0.779 at n = 3).
+    let Err(Error::RadiusBelowSpacing {
+        shape,
+        radius,
+        spacing,
+    }) = BodyShape::<D2>::filled_disc(0.3, 9.0)
+    else {
+        panic!("a disc below its spacing was built")
+    };
+    assert_eq!((shape, radius), ("filled disc", 0.3));
+    assert!((spacing - (2.0 / (3f64.sqrt() * 9.0)).sqrt()).abs() < 1e-15);
+    assert!(matches!(
+        BodyShape::<D3>::filled_sphere(0.7, 3.0),
+        Err(Error::RadiusBelowSpacing {
+            shape: "filled sphere",
+            radius: 0.7,
+            ..
+        })
+    ));
+    assert!(matches!(
+        BodyShape::<D2>::shell_disc(0.2, 0.3),
+        Err(Error::RadiusBelowSpacing {
+            shape: "shell disc",
+            radius: 0.2,
+            spacing: 0.3
+        })
+    ));
+    assert!(matches!(
+        BodyShape::<D3>::shell_sphere(0.2, 0.3),
+        Err(Error::RadiusBelowSpacing {
+            shape: "shell sphere",
+            radius: 0.2,
+            spacing: 0.3
+        })
+    ));
+    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        for result in [
+            BodyShape::<D2>::filled_disc(bad, 9.0),
+            BodyShape::<D2>::shell_disc(bad, 0.3),
+        ] {
+            assert!(matches!(
+                result,
+                Err(Error::NotPositive {
+                    name: "colloid radius",
+                    ..
+                })
+            ));
+        }
+        assert!(matches!(
+            BodyShape::<D3>::filled_sphere(2.0, bad),
+            Err(Error::NotPositive {
+                name: "number density n",
+                ..
+            })
+        ));
+        assert!(matches!(
+            BodyShape::<D3>::shell_sphere(2.0, bad),
+            Err(Error::NotPositive {
+                name: "site spacing",
+                ..
+            })
+        ));
+        assert!(matches!(
+            BodyShape::<D2>::disc(4, 0.1)
+                .expect("disc")
+                .excluding_solvent(bad),
+            Err(Error::NotPositive {
+                name: "excluded radius",
+                ..
+            })
+        ));
+    }
+    // More sites than particle ids: refused before they are allocated.
+    assert!(matches!(
+        BodyShape::<D3>::filled_sphere(1e4, 3.0),
+        Err(Error::ParticleCount(_))
+    ));
+    assert!(matches!(
+        BodyShape::<D2>::shell_disc(1e12, 1e-3),
+        Err(Error::ParticleCount(_))
+    ));
+}

@@ -5,6 +5,7 @@ use crate::params::mean_spacing;
 use crate::space::{D2, D3, Space};
 use glam::{DVec2, DVec3};
 use serde::{Deserialize, Serialize};
+use std::f64::consts::{PI, TAU};
 
 /// The paper's ratio `alpha` of a colloid's site radius to the mean solvent spacing `d_bar`
 /// (section 5).
@@ -41,6 +42,7 @@ pub struct BodyShape<S: Space> {
     /// The principal moments of unit masses at the sites.
     unit_inertia: S::Inertia,
     radius: f64,
+    excluded_radius: Option<f64>,
 }
 
 impl<S: Space> BodyShape<S> {
@@ -92,6 +94,7 @@ impl<S: Space> BodyShape<S> {
             sites,
             unit_inertia,
             radius,
+            excluded_radius: None,
         })
     }
 
@@ -118,6 +121,86 @@ impl<S: Space> BodyShape<S> {
     /// The principal moments of inertia of particles of mass `mass` at the sites.
     pub fn inertia(&self, mass: f64) -> S::Inertia {
         S::scale_inertia(self.unit_inertia, mass)
+    }
+
+    /// This shape, keeping the solvent out of the ball of radius `radius` around its centre
+    /// when a [`Suspension`](crate::body::Suspension) is built (DPD length units): the solvent
+    /// particles are then drawn outside every colloid's ball, and there are as many as the
+    /// density fills the volume left with, `round(n (V - K V_ball))`. The filled and shell
+    /// shapes ([`filled_disc`](BodyShape::filled_disc), [`shell_sphere`](BodyShape::shell_sphere),
+    /// ...) exclude their radius already; the paper's point-like colloids exclude nothing, so
+    /// their solvent starts anywhere in the box.
+    ///
+    /// ```
+    /// use dpd::body::BodyShape;
+    /// use dpd::space::D2;
+    /// let disc = BodyShape::<D2>::disc(7, 0.5)?;
+    /// assert_eq!(disc.excluded_radius(), None);
+    /// assert_eq!(disc.excluding_solvent(0.8)?.excluded_radius(), Some(0.8));
+    /// # Ok::<(), dpd::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// [`Error::NotPositive`] for a radius that is not positive and finite.
+    pub fn excluding_solvent(mut self, radius: f64) -> Result<Self, Error> {
+        self.excluded_radius = Some(positive("excluded radius", radius)?);
+        Ok(self)
+    }
+
+    /// The radius of the ball kept free of solvent when a suspension is built, if any (see
+    /// [`excluding_solvent`](Self::excluding_solvent)).
+    ///
+    /// ```
+    /// use dpd::body::BodyShape;
+    /// use dpd::space::D3;
+    /// let sphere = BodyShape::<D3>::filled_sphere(2.0, 3.0)?;
+    /// assert_eq!(sphere.excluded_radius(), Some(2.0));
+    /// # Ok::<(), dpd::Error>(())
+    /// ```
+    pub fn excluded_radius(&self) -> Option<f64> {
+        self.excluded_radius
+    }
+
+    /// The sites of the densest lattice at `density` sites per unit volume (see
+    /// [`CloseLattice`]) within `radius` of a site at the origin, excluding the solvent from
+    /// that ball; `shape` names it in errors.
+    fn filled(shape: &'static str, radius: f64, density: f64) -> Result<Self, Error> {
+        let radius = positive("colloid radius", radius)?;
+        let density = positive("number density n", density)?;
+        let lattice = CloseLattice::<S>::new(density);
+        if radius < lattice.spacing {
+            return Err(Error::RadiusBelowSpacing {
+                shape,
+                radius,
+                spacing: lattice.spacing,
+            });
+        }
+        check_site_count(density * S::shell_volume(0.0, radius))?;
+        Self::from_sites(lattice.sites_within(radius))?.excluding_solvent(radius)
+    }
+
+    /// The sites `place(radius, spacing)` on a sphere of radius `radius` (a circle in 2D),
+    /// about `spacing` apart, as a shape that excludes the solvent from the ball inside;
+    /// `shape` names it in errors.
+    fn shell(
+        shape: &'static str,
+        radius: f64,
+        spacing: f64,
+        place: impl Fn(f64, f64) -> Vec<S::Vector>,
+    ) -> Result<Self, Error> {
+        let radius = positive("colloid radius", radius)?;
+        let spacing = positive("site spacing", spacing)?;
+        if radius < spacing {
+            return Err(Error::RadiusBelowSpacing {
+                shape,
+                radius,
+                spacing,
+            });
+        }
+        // Fewer than twice the sphere's area over spacing^(d-1) sites.
+        let area = S::shell_volume(0.0, radius) * S::DIM as f64 / radius;
+        check_site_count(2.0 * area / spacing.powi(S::DIM as i32 - 1))?;
+        Self::from_sites(place(radius, spacing))?.excluding_solvent(radius)
     }
 }
 
@@ -154,6 +237,75 @@ impl BodyShape<D2> {
             constituents,
             PAPER_SITE_RADIUS_RATIO * mean_spacing::<D2>(density)?,
         )
+    }
+
+    /// A disc of radius `radius` filled with sites at the number density `density` of the
+    /// solvent it will be suspended in (DPD units): the sites of a hexagonal lattice, one at
+    /// the centre, of nearest-neighbour distance `a = (2 / (sqrt(3) n))^(1/2) = 1.075 d_bar`,
+    /// within `radius` of the centre. It keeps the solvent out of its disc when a suspension
+    /// is built ([`excluded_radius`](Self::excluded_radius) is `radius`).
+    ///
+    /// A colloid *resolved* on the scale of the solvent, for hydrodynamics: a frozen piece of
+    /// the fluid, as dense as the solvent around it, so that a solvent particle at its surface
+    /// is pushed by as many sites from inside as by solvent particles from outside. The
+    /// hexagonal lattice is the densest packing in 2D (every site as far from its neighbours
+    /// as the density allows) and its cells all have area `1 / n`, so the count is the
+    /// density times the area to the lattice's rounding at the rim: with the covering radius
+    /// `rho = a / sqrt(3)` (the farthest any point is from a site), the Voronoi cells of the
+    /// sites inside lie within `radius + rho` and cover the disc of `radius - rho`, so
+    /// `n pi (radius - rho)^2 <= sites <= n pi (radius + rho)^2`.
+    ///
+    /// Cost: about `n pi radius^2` constituents (254 at `radius = 3`, `n = 9`), each a
+    /// particle of the pair loop and tethered to its site.
+    ///
+    /// ```
+    /// use dpd::body::BodyShape;
+    /// use dpd::space::D2;
+    /// let disc = BodyShape::<D2>::filled_disc(3.0, 9.0)?;
+    /// let ideal = 9.0 * std::f64::consts::PI * 9.0; // 254.5
+    /// assert!((disc.len() as f64 - ideal).abs() < 12.0, "{}", disc.len());
+    /// assert!(disc.radius() <= 3.0);
+    /// assert_eq!(disc.excluded_radius(), Some(3.0));
+    /// # Ok::<(), dpd::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// [`Error::NotPositive`] for a radius or density that is not positive and finite;
+    /// [`Error::RadiusBelowSpacing`] for a radius below the lattice spacing `a`;
+    /// [`Error::ParticleCount`] for more sites than particle ids.
+    pub fn filled_disc(radius: f64, density: f64) -> Result<Self, Error> {
+        Self::filled("filled disc", radius, density)
+    }
+
+    /// A ring of sites on the circle of radius `radius`, at most `spacing` apart along it
+    /// (DPD length units): `ceil(2 pi radius / spacing)` sites spaced uniformly, the first on
+    /// the x axis, their chords at most `spacing`. It keeps the solvent out of its disc when
+    /// a suspension is built.
+    ///
+    /// A resolved colloid of surface sites only, about `2 pi radius / spacing` constituents
+    /// against the `n pi radius^2` of a [`filled_disc`](Self::filled_disc): a spacing below
+    /// `d_bar` makes a surface the solvent crosses less readily than a filled disc's.
+    ///
+    /// ```
+    /// use dpd::body::BodyShape;
+    /// use dpd::space::D2;
+    /// let ring = BodyShape::<D2>::shell_disc(3.0, 0.25)?;
+    /// assert_eq!(ring.len(), 76); // ceil(6 pi / 0.25) = ceil(75.4)
+    /// assert!((ring.radius() - 3.0).abs() < 1e-12);
+    /// # Ok::<(), dpd::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// [`Error::NotPositive`] for a radius or spacing that is not positive and finite;
+    /// [`Error::RadiusBelowSpacing`] for a radius below the spacing; [`Error::ParticleCount`]
+    /// for more sites than particle ids.
+    pub fn shell_disc(radius: f64, spacing: f64) -> Result<Self, Error> {
+        Self::shell("shell disc", radius, spacing, |radius, spacing| {
+            let count = (TAU * radius / spacing).ceil() as usize;
+            (0..count)
+                .map(|k| DVec2::from_angle(TAU * k as f64 / count as f64) * radius)
+                .collect()
+        })
     }
 }
 
@@ -199,23 +351,175 @@ impl BodyShape<D3> {
         }
         Self::from_sites(sites)
     }
+
+    /// A sphere of radius `radius` filled with sites at the number density `density` of the
+    /// solvent (DPD units): the sites of a face-centred cubic lattice, one at the centre, of
+    /// cubic cell `c = (4 / n)^(1/3)` and nearest-neighbour distance `c / sqrt(2) = 1.122
+    /// d_bar`, within `radius` of the centre. It keeps the solvent out of its ball when a
+    /// suspension is built.
+    ///
+    /// The 3D counterpart of [`filled_disc`](BodyShape::filled_disc): fcc is the densest
+    /// packing, its cells have volume `1 / n`, and with its covering radius `rho = c / 2`
+    /// (the octahedral holes), `n 4/3 pi (radius - rho)^3 <= sites <= n 4/3 pi (radius +
+    /// rho)^3`. Cost: about `n 4/3 pi radius^3` constituents (339 at `radius = 3`, `n = 3`).
+    ///
+    /// ```
+    /// use dpd::body::BodyShape;
+    /// use dpd::space::D3;
+    /// let sphere = BodyShape::<D3>::filled_sphere(3.0, 3.0)?;
+    /// let ideal = 3.0 * 4.0 / 3.0 * std::f64::consts::PI * 27.0; // 339.3
+    /// assert!((sphere.len() as f64 - ideal).abs() < 40.0, "{}", sphere.len());
+    /// assert!(sphere.radius() <= 3.0);
+    /// # Ok::<(), dpd::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// As [`filled_disc`](BodyShape::filled_disc).
+    pub fn filled_sphere(radius: f64, density: f64) -> Result<Self, Error> {
+        Self::filled("filled sphere", radius, density)
+    }
+
+    /// Sites on the sphere of radius `radius` at about the surface density of a hexagonal
+    /// lattice of spacing `spacing`, `2 / (sqrt(3) spacing^2)` (DPD length units): on
+    /// `J = ceil(pi radius / h)` circles of latitude `h = sqrt(3)/2 spacing` apart (the rows of
+    /// that lattice), at polar angles `(j + 1/2) pi / J`, each holding `round(2 pi radius
+    /// sin(theta) / spacing)` sites (at least one) evenly spaced, every circle turned by half a
+    /// site from the one before. The southern circles are the northern ones' mirror images
+    /// through the centre, so the sites come in antipodal pairs (with the equator's circle, for
+    /// odd `J`), their centroid is the centre, and they stay on the sphere. Nearest neighbours
+    /// are 0.7 to 1 times `spacing` apart; the count is within a few percent of `8 pi radius^2
+    /// / (sqrt(3) spacing^2)`. It keeps the solvent out of its ball when a suspension is
+    /// built.
+    ///
+    /// ```
+    /// use dpd::body::BodyShape;
+    /// use dpd::space::D3;
+    /// let shell = BodyShape::<D3>::shell_sphere(2.0, 0.4)?;
+    /// assert_eq!(shell.len(), 383); // 8 pi 4 / (0.16 sqrt 3) = 362.8
+    /// assert!(shell.sites().iter().all(|s| (s.length() - 2.0).abs() < 1e-12));
+    /// # Ok::<(), dpd::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// As [`shell_disc`](BodyShape::shell_disc).
+    pub fn shell_sphere(radius: f64, spacing: f64) -> Result<Self, Error> {
+        Self::shell("shell sphere", radius, spacing, |radius, spacing| {
+            let circles = (PI * radius / (0.5 * 3f64.sqrt() * spacing)).ceil() as usize;
+            let mut sites = Vec::new();
+            for j in 0..circles.div_ceil(2) {
+                let theta = (j as f64 + 0.5) * PI / circles as f64;
+                let (sin, cos) = theta.sin_cos();
+                let count = (TAU * radius * sin / spacing).round().max(1.0) as usize;
+                let equator = 2 * j + 1 == circles;
+                for k in 0..count {
+                    let phi = TAU * (k as f64 + 0.5 * j as f64) / count as f64;
+                    let r = DVec3::new(sin * phi.cos(), sin * phi.sin(), cos) * radius;
+                    sites.push(r);
+                    if !equator {
+                        sites.push(-r);
+                    }
+                }
+            }
+            sites
+        })
+    }
 }
 
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields, bound = "S: Space")]
 struct BodyShapeData<S: Space> {
     sites: Vec<S::Vector>,
+    /// Absent for shapes that exclude no solvent, so that their form is the one from before
+    /// the field (checkpoints of version 2 and parameter files load unchanged).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    excluded_radius: Option<f64>,
 }
 
 impl<S: Space> TryFrom<BodyShapeData<S>> for BodyShape<S> {
     type Error = Error;
     fn try_from(data: BodyShapeData<S>) -> Result<Self, Error> {
-        Self::from_sites(data.sites)
+        let shape = Self::from_sites(data.sites)?;
+        match data.excluded_radius {
+            Some(radius) => shape.excluding_solvent(radius),
+            None => Ok(shape),
+        }
     }
 }
 
 impl<S: Space> From<BodyShape<S>> for BodyShapeData<S> {
     fn from(shape: BodyShape<S>) -> Self {
-        Self { sites: shape.sites }
+        Self {
+            sites: shape.sites,
+            excluded_radius: shape.excluded_radius,
+        }
+    }
+}
+
+/// The densest lattice of points in 2D (hexagonal) or 3D (face-centred cubic) at a number
+/// density `n`: the integer points `m` with `m_x + m_y (+ m_z)` even, scaled by `unit` along
+/// each axis (`a / 2` along x and `a sqrt(3) / 2` along y in 2D, `a` the nearest-neighbour
+/// distance; `c / 2` along every axis in 3D, `c` the cubic cell).
+struct CloseLattice<S: Space> {
+    unit: S::Vector,
+    /// The nearest-neighbour distance.
+    spacing: f64,
+}
+
+impl<S: Space> CloseLattice<S> {
+    fn new(density: f64) -> Self {
+        if S::DIM == 2 {
+            // A hexagonal lattice of spacing a has one site per sqrt(3)/2 a^2.
+            let a = (2.0 / (3f64.sqrt() * density)).sqrt();
+            Self {
+                unit: S::from_components(&[0.5 * a, 0.5 * 3f64.sqrt() * a]),
+                spacing: a,
+            }
+        } else {
+            // A cubic cell of edge c holds four sites, each c / sqrt(2) from its neighbours.
+            let c = (4.0 / density).cbrt();
+            Self {
+                unit: S::splat(0.5 * c),
+                spacing: c / 2f64.sqrt(),
+            }
+        }
+    }
+
+    /// The sites within `radius` of the origin (a site), in rows along x.
+    fn sites_within(&self, radius: f64) -> Vec<S::Vector> {
+        let reach: [i64; 3] = std::array::from_fn(|axis| {
+            if axis < S::DIM {
+                (radius / self.unit[axis]).floor() as i64
+            } else {
+                0
+            }
+        });
+        let mut sites = Vec::new();
+        for z in -reach[2]..=reach[2] {
+            for y in -reach[1]..=reach[1] {
+                for x in (-reach[0]..=reach[0]).filter(|x| (x + y + z).rem_euclid(2) == 0) {
+                    let m = [x as f64, y as f64, z as f64];
+                    let mut r = S::zero();
+                    for axis in 0..S::DIM {
+                        r[axis] = m[axis] * self.unit[axis];
+                    }
+                    if S::dot(r, r) <= radius * radius {
+                        sites.push(r);
+                    }
+                }
+            }
+        }
+        sites
+    }
+}
+
+/// [`Error::ParticleCount`] for a shape of more sites than particle ids (`expected`, about
+/// what the shape would hold), before anything is allocated for them.
+fn check_site_count(expected: f64) -> Result<(), Error> {
+    if expected <= f64::from(u32::MAX) {
+        Ok(())
+    } else {
+        Err(Error::ParticleCount(
+            expected.min(usize::MAX as f64) as usize
+        ))
     }
 }
