@@ -258,7 +258,7 @@ fn starting_point<S: Space>(
             .build()
         };
         let suspension = match suspension(Placement::default()) {
-            Err(Error::Suspension(random)) => {
+            Err(random @ Error::ColloidsDoNotFit { .. }) => {
                 let lattice = suspension(Placement::Lattice).map_err(text)?;
                 eprintln!("random placement failed ({random}); the colloids are on a lattice");
                 lattice

@@ -179,6 +179,26 @@ pub enum Error {
     /// reached in this box, or random insertion found no room.
     #[error("suspension: {0}")]
     Suspension(String),
+    /// The colloids asked for do not fit in the box with their centres at least `min_distance`
+    /// apart: random insertion found no room for the next one in 10 000 draws in a row, or
+    /// even on the lattice that keeps them farthest apart two are closer, or (for shapes that
+    /// exclude the solvent) their solvent-free balls alone would fill the box.
+    #[error(
+        "{colloids} colloids with centres at least {min_distance} apart do not fit in this box (balls of that diameter around them would fill a fraction {packing_fraction} of it): {placed} placed by {placement:?}; use Placement::Lattice, fewer or smaller colloids, or a larger box"
+    )]
+    ColloidsDoNotFit {
+        /// The number of colloids asked for.
+        colloids: usize,
+        /// How many were placed before the first that found no room.
+        placed: usize,
+        /// The smallest centre distance that keeps them apart (DPD length units).
+        min_distance: f64,
+        /// `K V_ball(min_distance / 2) / V`, the volume fraction of the balls that must not
+        /// overlap (random insertion jams near 0.55 in 2D and 0.38 in 3D).
+        packing_fraction: f64,
+        /// How the centres were being placed.
+        placement: crate::body::Placement,
+    },
     /// A colloid is too large for the box: its diameter plus the interaction cutoff exceeds
     /// half the shortest edge, so it would meet its own periodic image.
     #[error(

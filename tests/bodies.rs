@@ -1384,3 +1384,136 @@ fn filled_and_shell_shapes_refuse_bad_sizes() {
         Err(Error::ParticleCount(_))
     ));
 }
+
+/// A suspension of `colloids` filled colloids of radius `radius` at density `n`: no solvent
+/// inside a colloid, the solvent filling the volume left at density `n`, the constituents of
+/// species 1.
+fn check_resolved_suspension<S: Space>(
+    edge: f64,
+    shape: BodyShape<S>,
+    density: f64,
+    colloids: usize,
+    seed: u64,
+) -> Result<(), proptest::test_runner::TestCaseError> {
+    use proptest::{prop_assert, prop_assert_eq};
+    let b = PeriodicBox::<S>::cubic(edge).expect("box");
+    let radius = shape.excluded_radius().expect("a resolved shape");
+    let p = shape.len();
+    let s = Suspension::builder(b, shape, density)
+        .colloids(colloids)
+        .constituent_species(1)
+        .cutoff(1.0)
+        .seed(seed)
+        .build()
+        .expect("suspension");
+    let free = b.volume() - colloids as f64 * S::shell_volume(0.0, radius);
+    let solvent = (density * free).round() as usize;
+    prop_assert_eq!(s.particles.len(), colloids * p + solvent);
+    prop_assert!(s.particles.species[..colloids * p].iter().all(|&k| k == 1));
+    prop_assert!(s.particles.species[colloids * p..].iter().all(|&k| k == 0));
+    for &r in &s.particles.positions[colloids * p..] {
+        for body in &s.bodies.bodies {
+            let d = b.minimum_image(r - body.position);
+            prop_assert!(
+                S::dot(d, d) >= radius * radius,
+                "solvent {:?} inside a colloid",
+                r
+            );
+        }
+    }
+    Ok(())
+}
+
+proptest::proptest! {
+    #![proptest_config(common::config(16, 19))]
+
+    #[test]
+    fn a_suspension_of_filled_discs_has_no_solvent_inside_them(
+        radius in 1.0..3.0f64,
+        density in 3.0..9.0f64,
+        colloids in 1usize..6,
+        seed in 0u64..1000,
+    ) {
+        let disc = BodyShape::<D2>::filled_disc(radius, density).expect("disc");
+        check_resolved_suspension(20.0, disc, density, colloids, seed)?;
+    }
+
+    #[test]
+    fn a_suspension_of_shell_spheres_has_no_solvent_inside_them(
+        radius in 1.0..1.5f64,
+        colloids in 1usize..4,
+        seed in 0u64..1000,
+    ) {
+        let sphere = BodyShape::<D3>::shell_sphere(radius, 0.5).expect("shell");
+        check_resolved_suspension(8.0, sphere, 3.0, colloids, seed)?;
+    }
+}
+
+#[test]
+fn resolved_colloids_that_do_not_fit_are_refused() {
+    let b = PeriodicBox::<D2>::cubic(20.0).expect("box");
+    let disc = |radius| BodyShape::<D2>::filled_disc(radius, 9.0).expect("disc");
+    // Larger than half the box with the cutoff: its solvent-free disc counts, 2 x 4.6 + 1 > 10.
+    let Err(Error::ColloidTooLarge {
+        diameter, cutoff, ..
+    }) = Suspension::builder(b, disc(4.6), 9.0)
+        .colloids(1)
+        .cutoff(1.0)
+        .build()
+    else {
+        panic!("a colloid larger than half the box was built")
+    };
+    assert_eq!((diameter, cutoff), (9.2, 1.0));
+    // phi = 0.7 of discs of radius 3 (about 254 sites each): K = round(0.7 x 3600 / p) = 10,
+    // whose balls of diameter 2 x 3 + d_bar would fill 10 pi 3.17^2 / 400 = 0.79 of the box,
+    // far beyond random insertion's jamming near 0.55.
+    let p = disc(3.0).len() as f64;
+    let colloids = (0.7 * 3600.0 / p).round() as usize;
+    let e = Suspension::builder(b, disc(3.0), 9.0)
+        .volume_fraction(0.7)
+        .build()
+        .unwrap_err();
+    let Error::ColloidsDoNotFit {
+        colloids: k,
+        min_distance,
+        packing_fraction,
+        ..
+    } = e
+    else {
+        panic!("expected Error::ColloidsDoNotFit, got {e:?}")
+    };
+    assert_eq!(k, colloids);
+    assert!((min_distance - (6.0 + 1.0 / 3.0)).abs() < 1e-12);
+    let expected = colloids as f64 * std::f64::consts::PI * (0.5 * min_distance).powi(2) / 400.0;
+    assert!((packing_fraction - expected).abs() < 1e-12);
+    // 13 discs of radius 3 cover 0.92 of the box, more than the densest packing of discs
+    // (0.907): not even the lattice places them. 15 cover more than the box, leaving no room
+    // for the solvent, which is refused before placing any.
+    let lattice = Suspension::builder(b, disc(3.0), 9.0)
+        .colloids(13)
+        .placement(Placement::Lattice)
+        .build();
+    assert!(
+        matches!(
+            lattice,
+            Err(Error::ColloidsDoNotFit {
+                colloids: 13,
+                min_distance: 6.0,
+                placement: Placement::Lattice,
+                ..
+            })
+        ),
+        "{:?}",
+        lattice.err()
+    );
+    let full = Suspension::builder(b, disc(3.0), 9.0).colloids(15).build();
+    let Err(Error::ColloidsDoNotFit {
+        placed: 0,
+        packing_fraction,
+        ..
+    }) = full
+    else {
+        panic!("expected Error::ColloidsDoNotFit, got {:?}", full.err())
+    };
+    assert!((packing_fraction - 15.0 * std::f64::consts::PI * 9.0 / 400.0).abs() < 1e-12);
+}

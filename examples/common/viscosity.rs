@@ -170,7 +170,7 @@ fn run_in<S: Space>(
         };
         // Random insertion finds no room in concentrated suspensions: a lattice then.
         let suspension = match suspension(Placement::default()) {
-            Err(Error::Suspension(_)) => suspension(Placement::Lattice)?,
+            Err(Error::ColloidsDoNotFit { .. }) => suspension(Placement::Lattice)?,
             other => other?,
         };
         builder

@@ -118,6 +118,12 @@ impl<S: Space> BodyShape<S> {
         self.radius
     }
 
+    /// How far the colloid reaches from its centre: its farthest site or its solvent-free
+    /// ball, whichever is larger.
+    pub(crate) fn reach(&self) -> f64 {
+        self.radius.max(self.excluded_radius.unwrap_or(0.0))
+    }
+
     /// The principal moments of inertia of particles of mass `mass` at the sites.
     pub fn inertia(&self, mass: f64) -> S::Inertia {
         S::scale_inertia(self.unit_inertia, mass)

@@ -37,7 +37,7 @@ pub enum Placement {
     ///
     /// Random insertion cannot fill the box beyond its jamming limit (an area fraction of the
     /// exclusion discs of about 0.55 in 2D, 0.38 in 3D) and slows well before it: when
-    /// 10 000 draws in a row find no room, the build fails and names [`Placement::Lattice`].
+    /// 10 000 draws in a row find no room, the build fails with [`Error::ColloidsDoNotFit`].
     Random {
         /// The smallest centre distance; `None` for `2 r + d_bar`.
         min_distance: Option<f64>,
@@ -71,9 +71,18 @@ impl Default for Placement {
 /// `phi = K p / N`, so a requested `phi` is met to the nearest whole colloid,
 /// `K = round(phi N / p)`.
 ///
+/// *Resolved colloids.* A shape with a solvent-free ball of radius `R_x`
+/// ([`BodyShape::excluded_radius`]: the filled and shell shapes) keeps the solvent out of it:
+/// the solvent is then `round(n (V - K V_ball(R_x)))` particles, drawn uniformly outside every
+/// colloid's ball, so that it has the density `n` in the volume left to it. `K` is still
+/// `round(phi N / p)`; for a filled shape, `p` about `n V_ball`, eq 23's fraction is then
+/// about the colloids' share of the volume, `K V_ball / V`.
+///
 /// - *Ids.* Body `k`'s constituents are the particles `k p .. (k + 1) p`, in the order of the
 ///   shape's sites, each exactly at its site (wrapped into the box); the solvent particles
-///   follow, at uniformly random positions.
+///   follow, at uniformly random positions (outside the solvent-free balls). The solvent is
+///   species 0, the constituents species 0 too unless
+///   [`constituent_species`](SuspensionBuilder::constituent_species) says otherwise.
 /// - *Centres.* [`Placement::Random`] draws centres uniformly, refusing one closer than a
 ///   minimum distance to those already placed (random sequential insertion), and fails when
 ///   the box is too full for that; [`Placement::Lattice`] puts them on the lattice that keeps
@@ -122,12 +131,13 @@ impl Default for Placement {
 /// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct Suspension<S: Space> {
-    /// All `N = round(n V)` particles, of unit mass and species 0: the constituents of body
-    /// `k` are ids `k p .. (k + 1) p`, the solvent ids `K p .. N`.
+    /// All particles, of unit mass (`N = round(n V)` of them unless the shape excludes the
+    /// solvent from a ball): the constituents of body `k` are ids `k p .. (k + 1) p`, the
+    /// solvent (species 0) the ids from `K p` on.
     pub particles: ParticleSet<S>,
     /// The colloids: one shape, and a body per colloid.
     pub bodies: BodySet<S>,
-    /// The volume fraction reached, `K p / N` (eq 23, dimensionless).
+    /// The volume fraction reached, `K p / N` (eq 23, dimensionless; `N` all the particles).
     pub volume_fraction: f64,
     /// The number of colloids `K`.
     pub colloids: usize,
@@ -165,6 +175,7 @@ impl<S: Space> Suspension<S> {
             kt: 1.0,
             seed: 0,
             cutoff: None,
+            constituent_species: 0,
         }
     }
 }
@@ -202,6 +213,7 @@ pub struct SuspensionBuilder<S: Space> {
     kt: f64,
     seed: u64,
     cutoff: Option<f64>,
+    constituent_species: u32,
 }
 
 impl<S: Space> SuspensionBuilder<S> {
@@ -324,6 +336,29 @@ impl<S: Space> SuspensionBuilder<S> {
         self
     }
 
+    /// The species of the colloids' constituents (default 0, the solvent's), so that the
+    /// colloid-solvent pairs can have their own parameters through a
+    /// [`SpeciesPairTable`](crate::force::SpeciesPairTable) (a stronger repulsion keeps the
+    /// solvent out of a resolved colloid). The solvent is species 0.
+    ///
+    /// ```
+    /// use dpd::body::{BodyShape, Suspension};
+    /// use dpd::boundary::PeriodicBox;
+    /// use dpd::space::D2;
+    /// let b = PeriodicBox::<D2>::cubic(10.0)?;
+    /// let s = Suspension::builder(b, BodyShape::<D2>::paper_disc(4, 9.0)?, 9.0)
+    ///     .colloids(2)
+    ///     .constituent_species(1)
+    ///     .build()?;
+    /// assert_eq!(s.particles.species[..8], [1; 8]);
+    /// assert!(s.particles.species[8..].iter().all(|&k| k == 0));
+    /// # Ok::<(), dpd::Error>(())
+    /// ```
+    pub fn constituent_species(mut self, species: u32) -> Self {
+        self.constituent_species = species;
+        self
+    }
+
     /// Checks the settings and builds the suspension.
     ///
     /// ```
@@ -346,11 +381,14 @@ impl<S: Space> SuspensionBuilder<S> {
     /// - [`Error::ParticleCount`]: the box holds fewer than 2 particles (or more than
     ///   `u32::MAX`) at this density;
     /// - [`Error::Suspension`]: the volume fraction is outside `[0, 1)` or positive but rounds
-    ///   to no colloid; the colloids need all the particles or more, leaving no solvent; a
-    ///   given minimum distance is below the colloid diameter; random insertion finds no room
-    ///   (use [`Placement::Lattice`]); or even the lattice leaves colloids overlapping;
-    /// - [`Error::ColloidTooLarge`]: with at least one colloid, its diameter `2 r` plus the
-    ///   cutoff exceeds half the shortest box edge.
+    ///   to no colloid; the colloids need all the particles or more, leaving no solvent; or a
+    ///   given minimum distance is below the colloid diameter;
+    /// - [`Error::ColloidsDoNotFit`]: random insertion finds no room (use
+    ///   [`Placement::Lattice`]), even the lattice leaves colloids overlapping, or the
+    ///   colloids' solvent-free balls leave no room for one solvent particle;
+    /// - [`Error::ColloidTooLarge`]: with at least one colloid, its diameter `2 r` (`r` its
+    ///   farthest site or its solvent-free ball, whichever is larger) plus the cutoff exceeds
+    ///   half the shortest box edge.
     pub fn build(self) -> Result<Suspension<S>, Error> {
         let density = positive("number density n", self.density)?;
         let kt = positive("temperature kT", self.kt)?;
@@ -370,7 +408,7 @@ impl<S: Space> SuspensionBuilder<S> {
         if !(2.0..=f64::from(u32::MAX)).contains(&count) {
             return Err(Error::ParticleCount(count as usize));
         }
-        let total = count as usize;
+        let capacity = count as usize;
         let p = self.shape.len();
         let colloids = match amount {
             Amount::Colloids(k) => k,
@@ -380,30 +418,58 @@ impl<S: Space> SuspensionBuilder<S> {
                         "the volume fraction phi = {phi} must lie in [0, 1)"
                     )));
                 }
-                let k = (phi * total as f64 / p as f64).round() as usize;
+                let k = (phi * capacity as f64 / p as f64).round() as usize;
                 if k == 0 && phi > 0.0 {
                     return Err(Error::Suspension(format!(
                         "a volume fraction of {phi} rounds to zero colloids of {p} particles among \
-                         {total}: the smallest positive volume fraction in this box is one \
+                         {capacity}: the smallest positive volume fraction in this box is one \
                          colloid's, {}; ask for more, or for a larger box or density",
-                        p as f64 / total as f64
+                        p as f64 / capacity as f64
                     )));
                 }
                 k
             }
         };
         let constituents = colloids.saturating_mul(p);
-        if constituents >= total {
-            return Err(Error::Suspension(format!(
-                "{colloids} colloids of {p} particles need {constituents} of the {total} particles \
-                 the box holds at density {density}, leaving no solvent; at most {} colloids fit",
-                (total - 1) / p
-            )));
+        // The solvent fills the box at density n, less each colloid's solvent-free ball if
+        // its shape has one.
+        let reach = self.shape.reach();
+        let solvent = match self.shape.excluded_radius() {
+            None => {
+                if constituents >= capacity {
+                    return Err(Error::Suspension(format!(
+                        "{colloids} colloids of {p} particles need {constituents} of the {capacity} \
+                         particles the box holds at density {density}, leaving no solvent; at \
+                         most {} colloids fit",
+                        (capacity - 1) / p
+                    )));
+                }
+                capacity - constituents
+            }
+            Some(excluded) => {
+                let ball = S::shell_volume(0.0, excluded) / self.periodic_box.volume();
+                let filled = colloids as f64 * ball;
+                let solvent = (density * self.periodic_box.volume() * (1.0 - filled)).round();
+                if solvent < 1.0 {
+                    return Err(Error::ColloidsDoNotFit {
+                        colloids,
+                        placed: 0,
+                        min_distance: 2.0 * excluded,
+                        packing_fraction: filled,
+                        placement: self.placement,
+                    });
+                }
+                solvent as usize
+            }
+        };
+        let total = constituents.saturating_add(solvent);
+        if total > u32::MAX as usize {
+            return Err(Error::ParticleCount(total));
         }
-        let diameter = 2.0 * self.shape.radius();
         if colloids > 0 {
-            check_colloid_size(&self.periodic_box, self.shape.radius(), cutoff)?;
+            check_colloid_size(&self.periodic_box, reach, cutoff)?;
         }
+        let diameter = 2.0 * reach;
         let b = &self.periodic_box;
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(self.seed);
         let centres = match self.placement {
@@ -443,19 +509,16 @@ impl<S: Space> SuspensionBuilder<S> {
             bodies,
         };
         if matches!(self.placement, Placement::Lattice) {
-            check_overlaps(b, &set).map_err(|e| match e {
-                Error::Overlap {
-                    first,
-                    second,
-                    distance,
-                    minimum,
-                } => Error::Suspension(format!(
-                    "{colloids} colloids of diameter {minimum} do not fit in this box: on the \
-                     lattice that keeps them farthest apart, colloids {first} and {second} are \
-                     {distance} apart"
-                )),
-                other => other,
-            })?;
+            let radii = vec![reach; colloids];
+            if let Some((_, second, _, _)) = first_overlap(b, &set, &radii) {
+                return Err(Error::ColloidsDoNotFit {
+                    colloids,
+                    placed: second,
+                    min_distance: diameter,
+                    packing_fraction: packing_fraction(b, colloids, diameter),
+                    placement: Placement::Lattice,
+                });
+            }
         }
 
         // The particles: constituents at their sites, moving with their bodies, then solvent.
@@ -473,28 +536,46 @@ impl<S: Space> SuspensionBuilder<S> {
                     .map(|&s| body.velocity + S::angular_cross(omega, S::rotate(q, s))),
             );
         }
+        let excluded = shape.excluded_radius().map(|radius| {
+            let mut grid = CentreGrid::new(b, radius, colloids);
+            set.bodies
+                .iter()
+                .for_each(|body| grid.insert(body.position));
+            (grid, radius)
+        });
         let edges = b.edges();
-        for _ in constituents..total {
-            let mut r = S::zero();
-            for axis in 0..S::DIM {
-                let u: f64 = StandardUniform.sample(&mut rng);
-                r[axis] = u * edges[axis];
-            }
-            positions.push(b.wrap(r));
+        for _ in 0..solvent {
+            // Uniform in the box outside every solvent-free ball (which leave room: the
+            // solvent count is positive and the balls do not overlap).
+            let r = loop {
+                let mut r = S::zero();
+                for axis in 0..S::DIM {
+                    let u: f64 = StandardUniform.sample(&mut rng);
+                    r[axis] = u * edges[axis];
+                }
+                let r = b.wrap(r);
+                match &excluded {
+                    Some((grid, radius)) if grid.first_closer(r, |_| *radius).is_some() => {}
+                    _ => break r,
+                }
+            };
+            positions.push(r);
             velocities.push(normal_vector::<S>(&mut rng) * kt.sqrt());
         }
         let mean = velocities.iter().fold(S::zero(), |acc, &v| acc + v) * (1.0 / total as f64);
         velocities.iter_mut().for_each(|v| *v -= mean);
         set.bodies.iter_mut().for_each(|body| body.velocity -= mean);
+        let mut species = vec![self.constituent_species; constituents];
+        species.resize(total, 0);
 
         Ok(Suspension {
             particles: ParticleSet {
                 positions,
                 velocities,
-                species: vec![0; total],
+                species,
             },
             bodies: set,
-            volume_fraction: volume_fraction(constituents, total - constituents)?,
+            volume_fraction: volume_fraction(constituents, solvent)?,
             colloids,
         })
     }
@@ -555,7 +636,7 @@ pub fn check_overlaps<S: Space>(
     periodic_box: &PeriodicBox<S>,
     bodies: &BodySet<S>,
 ) -> Result<(), Error> {
-    let radii = bodies
+    let radii: Vec<f64> = bodies
         .bodies
         .iter()
         .enumerate()
@@ -572,7 +653,25 @@ pub fn check_overlaps<S: Space>(
                     ))
                 })
         })
-        .collect::<Result<Vec<f64>, Error>>()?;
+        .collect::<Result<_, Error>>()?;
+    match first_overlap(periodic_box, bodies, &radii) {
+        Some((first, second, distance, minimum)) => Err(Error::Overlap {
+            first,
+            second,
+            distance,
+            minimum,
+        }),
+        None => Ok(()),
+    }
+}
+
+/// The overlapping pair `(first, second, distance, minimum)` of [`check_overlaps`] for bodies
+/// of radii `radii`, if any.
+fn first_overlap<S: Space>(
+    periodic_box: &PeriodicBox<S>,
+    bodies: &BodySet<S>,
+    radii: &[f64],
+) -> Option<(usize, usize, f64, f64)> {
     let reach = 2.0 * radii.iter().copied().fold(0.0, f64::max);
     let mut grid = CentreGrid::new(periodic_box, reach, radii.len());
     for (second, body) in bodies.bodies.iter().enumerate() {
@@ -580,16 +679,16 @@ pub fn check_overlaps<S: Space>(
         if let Some((first, distance, minimum)) =
             grid.first_closer(position, |j| radii[j] + radii[second])
         {
-            return Err(Error::Overlap {
-                first,
-                second,
-                distance,
-                minimum,
-            });
+            return Some((first, second, distance, minimum));
         }
         grid.insert(position);
     }
-    Ok(())
+    None
+}
+
+/// The volume fraction of `count` balls of diameter `diameter` in the box.
+fn packing_fraction<S: Space>(periodic_box: &PeriodicBox<S>, count: usize, diameter: f64) -> f64 {
+    count as f64 * S::shell_volume(0.0, 0.5 * diameter) / periodic_box.volume()
 }
 
 /// `count` centres uniformly at random in the box, each at least `min_distance` from the
@@ -617,13 +716,15 @@ fn random_centres<S: Space>(
             }
             attempts += 1;
             if attempts == INSERTION_ATTEMPTS {
-                return Err(Error::Suspension(format!(
-                    "random insertion placed {} of {count} colloids at least {min_distance} apart, \
-                     then found no room in {INSERTION_ATTEMPTS} draws in a row; use \
-                     Placement::Lattice for a suspension this concentrated (or a smaller \
-                     minimum distance)",
-                    grid.centres.len()
-                )));
+                return Err(Error::ColloidsDoNotFit {
+                    colloids: count,
+                    placed: grid.centres.len(),
+                    min_distance,
+                    packing_fraction: packing_fraction(periodic_box, count, min_distance),
+                    placement: Placement::Random {
+                        min_distance: Some(min_distance),
+                    },
+                });
             }
         }
     }

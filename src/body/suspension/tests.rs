@@ -3,6 +3,7 @@
 use super::*;
 use crate::space::{D2, D3};
 use glam::{DVec2, DVec3};
+use std::f64::consts::PI;
 
 /// The paper's 2D system: 4-constituent discs at n = 9 in a 20 x 20 box (N = 3600).
 fn paper_builder() -> SuspensionBuilder<D2> {
@@ -470,8 +471,19 @@ fn errors() {
         })
         .build()
         .unwrap_err();
-    let message = suspension_message(e);
-    assert!(message.contains("Placement::Lattice"), "{message}");
+    // 40 discs of diameter 5 would fill 40 pi 2.5^2 / 400 = 1.96 of the box.
+    let Error::ColloidsDoNotFit {
+        colloids: 40,
+        placed,
+        min_distance: 5.0,
+        packing_fraction,
+        placement: Placement::Random { .. },
+    } = e
+    else {
+        panic!("expected Error::ColloidsDoNotFit, got {e:?}")
+    };
+    assert!((10..40).contains(&placed), "{placed}");
+    assert!((packing_fraction - 40.0 * PI * 6.25 / 400.0).abs() < 1e-12);
     // Nor does the lattice: 200 discs of radius 1 in 20 x 20 (at most about 115 fit).
     let big = BodyShape::<D2>::disc(4, 1.0).unwrap();
     let e = Suspension::builder(b, big.clone(), 9.0)
@@ -479,8 +491,18 @@ fn errors() {
         .placement(Placement::Lattice)
         .build()
         .unwrap_err();
-    let message = suspension_message(e);
-    assert!(message.contains("do not fit"), "{message}");
+    assert!(
+        matches!(
+            e,
+            Error::ColloidsDoNotFit {
+                colloids: 200,
+                min_distance: 2.0,
+                placement: Placement::Lattice,
+                ..
+            }
+        ),
+        "{e:?}"
+    );
     assert!(
         Suspension::builder(b, big, 9.0)
             .colloids(100)
