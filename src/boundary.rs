@@ -304,7 +304,54 @@ impl<S: Space> PeriodicBox<S> {
     /// `v_a - v_b - k gamma_dot L_y e_x`.
     #[inline(always)]
     pub fn separation_and_image(&self, a: S::Vector, b: S::Vector) -> (S::Vector, f64) {
+        if self.is_sheared() {
+            self.separation_and_image_of::<true>(a, b)
+        } else {
+            self.separation_and_image_of::<false>(a, b)
+        }
+    }
+
+    /// Whether a pair of the particle at `position` (inside the box) closer than `cutoff` may
+    /// cross a sheared boundary (`y = 0` or `L_y`): never in a box that is not sheared, nor for
+    /// a particle further than `cutoff` from both. For the others the periodic minimum image
+    /// ([`separation_and_image_of::<false>`](Self::separation_and_image_of)) gives the pairs
+    /// within `cutoff` bit for bit, and leaves every other pair at least `cutoff` apart in y.
+    #[inline(always)]
+    pub(crate) fn near_sheared_boundary(&self, position: S::Vector, cutoff: f64) -> bool {
+        // The margin beyond the cutoff keeps rounding from bringing a pair across it.
+        let (y, ly) = (position[1], self.edges[1]);
+        let margin = cutoff + 1e-9 * ly;
+        self.is_sheared() && !(y >= margin && y < ly - margin)
+    }
+
+    /// [`separation_and_image`](Self::separation_and_image) for a box known to be sheared
+    /// (`SHEARED`) or not. The pair loops are compiled for both and pick one per particle
+    /// ([`near_sheared_boundary`](Self::near_sheared_boundary)), so that a periodic run, and
+    /// most particles of a sheared one, fold each axis on its own: the sheared fold takes the
+    /// y image first and folds x after it, a chain of dependent operations on every candidate
+    /// pair. At shear rate zero both give the same bits.
+    #[inline(always)]
+    pub(crate) fn separation_and_image_of<const SHEARED: bool>(
+        &self,
+        a: S::Vector,
+        b: S::Vector,
+    ) -> (S::Vector, f64) {
         let mut d = a - b;
+        let fold = |x: f64, l: f64, h: f64| {
+            if x > h {
+                x - l
+            } else if x < -h {
+                x + l
+            } else {
+                x
+            }
+        };
+        if !SHEARED {
+            for axis in 0..S::DIM {
+                d[axis] = fold(d[axis], self.edges[axis], self.half_edges[axis]);
+            }
+            return (d, 0.0);
+        }
         // The y image first: it carries the x shift of a sheared box, which the x fold then
         // takes in (`|dx - k delta| < 3 L_x / 2`, one fold).
         let (y, ly, hy) = (d[1], self.edges[1], self.half_edges[1]);
@@ -318,14 +365,7 @@ impl<S: Space> PeriodicBox<S> {
         d[1] = y - image * ly;
         d[0] -= image * self.shear_offset;
         for axis in (0..S::DIM).filter(|&axis| axis != 1) {
-            let (x, l, h) = (d[axis], self.edges[axis], self.half_edges[axis]);
-            d[axis] = if x > h {
-                x - l
-            } else if x < -h {
-                x + l
-            } else {
-                x
-            };
+            d[axis] = fold(d[axis], self.edges[axis], self.half_edges[axis]);
         }
         (d, image)
     }
@@ -356,4 +396,73 @@ fn fold(x: f64, l: f64) -> f64 {
         }
     }
     w
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::space::{D2, D3};
+
+    /// Away from the sheared boundaries the periodic minimum image is the sheared one: the same
+    /// bits for every pair within the cutoff, and every other pair left beyond it. The oracle is
+    /// the sheared image itself, over a lattice of points (spacing incommensurate with the
+    /// box) at several offsets, both signs included.
+    fn periodic_image_away_from_sheared_boundaries<S: Space>() {
+        let cutoff = 1.3;
+        let mut edges = S::splat(6.1);
+        edges[1] = 5.3;
+        let base = PeriodicBox::<S>::new(edges)
+            .unwrap()
+            .with_shear_rate(0.7)
+            .unwrap();
+        let points: Vec<S::Vector> = (0..400)
+            .map(|k| {
+                let mut p = S::zero();
+                for axis in 0..S::DIM {
+                    let phase = (k as f64 * [0.618_034, 0.414_214, 0.732_051][axis]).fract();
+                    p[axis] = phase * edges[axis];
+                }
+                p
+            })
+            .collect();
+        let (mut interior, mut near) = (0, 0);
+        for dt in [0.0, 0.9, 2.3, -1.7] {
+            let mut b = base;
+            b.advance_shear(dt);
+            for &a in &points {
+                if b.near_sheared_boundary(a, cutoff) {
+                    near += 1;
+                    continue;
+                }
+                interior += 1;
+                for &c in &points {
+                    let (sheared, image) = b.separation_and_image_of::<true>(a, c);
+                    let (periodic, _) = b.separation_and_image_of::<false>(a, c);
+                    if S::dot(sheared, sheared) < cutoff * cutoff {
+                        assert_eq!(image, 0.0);
+                        assert_eq!(sheared, periodic);
+                    } else {
+                        assert!(S::dot(periodic, periodic) >= cutoff * cutoff);
+                    }
+                }
+            }
+        }
+        assert!(interior > 0 && near > 0, "{interior} {near}");
+        let unsheared = PeriodicBox::<S>::new(edges).unwrap();
+        assert!(
+            points
+                .iter()
+                .all(|&a| !unsheared.near_sheared_boundary(a, cutoff))
+        );
+    }
+
+    #[test]
+    fn periodic_image_away_from_sheared_boundaries_2d() {
+        periodic_image_away_from_sheared_boundaries::<D2>();
+    }
+
+    #[test]
+    fn periodic_image_away_from_sheared_boundaries_3d() {
+        periodic_image_away_from_sheared_boundaries::<D3>();
+    }
 }

@@ -124,14 +124,26 @@ where
         &mut work.segments,
         |segment, segment_work| {
             let start = std::time::Instant::now();
-            evaluate_segment::<S, F, T, VIRIAL>(
-                periodic_box,
-                list,
-                segment,
-                inputs,
-                interactions,
-                segment_work,
-            );
+            // Compiled for each kind of box, so that a periodic one pays nothing for shear.
+            if periodic_box.is_sheared() {
+                evaluate_segment::<S, F, T, VIRIAL, true>(
+                    periodic_box,
+                    list,
+                    segment,
+                    inputs,
+                    interactions,
+                    segment_work,
+                );
+            } else {
+                evaluate_segment::<S, F, T, VIRIAL, false>(
+                    periodic_box,
+                    list,
+                    segment,
+                    inputs,
+                    interactions,
+                    segment_work,
+                );
+            }
             segment_work.busy += start.elapsed().as_secs_f64();
         },
     );
@@ -186,7 +198,7 @@ where
     })
 }
 
-fn evaluate_segment<S, F, T, const VIRIAL: bool>(
+fn evaluate_segment<S, F, T, const VIRIAL: bool, const SHEARED: bool>(
     periodic_box: &PeriodicBox<S>,
     list: &VerletList<S>,
     segment: &Segment,
@@ -234,55 +246,77 @@ fn evaluate_segment<S, F, T, const VIRIAL: bool>(
         };
         for i in own.clone() {
             let (ri, vi, id_i, species_i) = (positions[i], velocities[i], ids[i], species[i]);
-            // First the candidates within the cutoff (coincident particles have no direction
-            // to push along and are left out), then the forces.
-            let bounds = 0.0..cutoff2;
-            let r2 = |j: usize| {
-                let d = periodic_box.separation(ri, positions[j]);
-                S::dot(d, d)
-            };
-            let count = if lists_pairs {
-                let listed = segment.neighbors_of(i - segment.particles.start);
-                let listed = listed.iter().map(|&j| j as usize);
-                gather_within(r2, listed, bounds, close, 0)
-            } else {
-                let mut count = gather_within(r2, i + 1..own.end, bounds.clone(), close, 0);
-                for range in forward.iter().flat_map(|f| f.iter()) {
-                    count = gather_within(r2, range, bounds.clone(), close, count);
-                }
-                count
-            };
-            let mut fi = S::Fixed::default();
-            let mut bad = false;
-            for &j in &close[..count] {
-                let j = j as usize;
-                let (separation, image) = periodic_box.separation_and_image(ri, positions[j]);
-                let PairTerms {
-                    e,
-                    conservative,
-                    thermal,
-                    fij,
-                    total,
-                } = pair_terms::<S, F, T>(
-                    separation,
-                    relative_velocity::<S>(vi, velocities[j], image, velocity_jump),
-                    (species_i, species[j]),
-                    (id_i, ids[j]),
-                    interactions,
-                );
-                bad |= total.is_nan() || total.abs() >= PAIR_FORCE_LIMIT;
-                fi = S::fixed_add(fi, fij);
-                match own_sums.get_mut(j.wrapping_sub(first)) {
-                    Some(sum) => *sum = S::fixed_sub(*sum, fij),
-                    None => spill.push((j as u32, S::fixed_sub(S::Fixed::default(), fij))),
-                }
-                if VIRIAL {
-                    let re = S::outer(separation, e);
-                    cell_virial[0] += S::scale_tensor(re, conservative);
-                    cell_virial[1] += S::scale_tensor(re, thermal.dissipative);
-                    cell_virial[2] += S::scale_tensor(re, thermal.random);
-                }
+            // The candidates within the cutoff (coincident particles have no direction to push
+            // along and are left out), then their forces; `$sheared`: whether a pair may cross
+            // a sheared boundary, compiled both ways so that the choice is made per particle.
+            macro_rules! particle_pairs {
+                ($sheared:literal) => {{
+                    let separation = |j: usize| {
+                        periodic_box.separation_and_image_of::<$sheared>(ri, positions[j])
+                    };
+                    let bounds = 0.0..cutoff2;
+                    let r2 = |j: usize| {
+                        let (d, _) = separation(j);
+                        S::dot(d, d)
+                    };
+                    let count = if lists_pairs {
+                        let listed = segment.neighbors_of(i - segment.particles.start);
+                        let listed = listed.iter().map(|&j| j as usize);
+                        gather_within(r2, listed, bounds, close, 0)
+                    } else {
+                        let mut count = gather_within(r2, i + 1..own.end, bounds.clone(), close, 0);
+                        for range in forward.iter().flat_map(|f| f.iter()) {
+                            count = gather_within(r2, range, bounds.clone(), close, count);
+                        }
+                        count
+                    };
+                    let mut fi = S::Fixed::default();
+                    let mut bad = false;
+                    for &j in &close[..count] {
+                        let j = j as usize;
+                        let (separation, image) = separation(j);
+                        let PairTerms {
+                            e,
+                            conservative,
+                            thermal,
+                            fij,
+                            total,
+                        } = pair_terms::<S, F, T>(
+                            separation,
+                            relative_velocity::<S, $sheared>(
+                                vi,
+                                velocities[j],
+                                image,
+                                velocity_jump,
+                            ),
+                            (species_i, species[j]),
+                            (id_i, ids[j]),
+                            interactions,
+                        );
+                        bad |= total.is_nan() || total.abs() >= PAIR_FORCE_LIMIT;
+                        fi = S::fixed_add(fi, fij);
+                        match own_sums.get_mut(j.wrapping_sub(first)) {
+                            Some(sum) => *sum = S::fixed_sub(*sum, fij),
+                            None => spill.push((j as u32, S::fixed_sub(S::Fixed::default(), fij))),
+                        }
+                        if VIRIAL {
+                            let re = S::outer(separation, e);
+                            cell_virial[0] += S::scale_tensor(re, conservative);
+                            cell_virial[1] += S::scale_tensor(re, thermal.dissipative);
+                            cell_virial[2] += S::scale_tensor(re, thermal.random);
+                        }
+                    }
+                    (fi, bad)
+                }};
             }
+            // In a sheared box only a particle within the cutoff of a sheared boundary has pairs
+            // across it; the others take the periodic minimum image, which gives them the same
+            // bits.
+            let (fi, bad) = if SHEARED && periodic_box.near_sheared_boundary(ri, cutoff) {
+                particle_pairs!(true)
+            } else {
+                particle_pairs!(false)
+            };
             own_sums[i - first] = S::fixed_add(own_sums[i - first], fi);
             if bad && work.bad.is_none() {
                 work.bad = Some(i);
@@ -304,16 +338,19 @@ fn evaluate_segment<S, F, T, const VIRIAL: bool>(
 /// The velocity of `i` relative to the image of `j` that `image` names
 /// ([`PeriodicBox::separation_and_image`]): across a sheared boundary the image moves
 /// `image * velocity_jump` faster along x than `j`. Skipping this is a known pitfall: the
-/// dissipative force would then brake the imposed flow at the boundary.
+/// dissipative force would then brake the imposed flow at the boundary. In a box that is not
+/// sheared (`SHEARED` false) there is no jump.
 #[inline(always)]
-fn relative_velocity<S: Space>(
+fn relative_velocity<S: Space, const SHEARED: bool>(
     vi: S::Vector,
     vj: S::Vector,
     image: f64,
     velocity_jump: f64,
 ) -> S::Vector {
     let mut v = vi - vj;
-    v[0] -= image * velocity_jump;
+    if SHEARED {
+        v[0] -= image * velocity_jump;
+    }
     v
 }
 
@@ -395,7 +432,7 @@ pub(crate) fn subtract_pairs<S, F, T, const VIRIAL: bool>(
         }
         let terms = pair_terms::<S, F, T>(
             separation,
-            relative_velocity::<S>(
+            relative_velocity::<S, true>(
                 p.velocities[i],
                 p.velocities[j],
                 image,

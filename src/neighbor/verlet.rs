@@ -66,6 +66,21 @@ impl Segment {
         positions: &[S::Vector],
         list_pairs: bool,
     ) {
+        // Compiled for each kind of box, so that a periodic one pays nothing for shear.
+        if periodic_box.is_sheared() {
+            self.build_in::<S, true>(cells, periodic_box, positions, list_pairs);
+        } else {
+            self.build_in::<S, false>(cells, periodic_box, positions, list_pairs);
+        }
+    }
+
+    fn build_in<S: Space, const SHEARED: bool>(
+        &mut self,
+        cells: &CellList<S>,
+        periodic_box: &PeriodicBox<S>,
+        positions: &[S::Vector],
+        list_pairs: bool,
+    ) {
         self.start.clear();
         self.start.push(0);
         if !list_pairs {
@@ -87,23 +102,33 @@ impl Segment {
                 self.neighbors.resize(room + room / 8, 0);
             }
             for i in own.clone() {
-                let ri = positions[i];
                 let begin = cursor;
-                let mut gather = |range: std::ops::Range<usize>| {
-                    cursor = gather_within(
-                        |j| {
-                            let d = periodic_box.separation(ri, positions[j]);
-                            S::dot(d, d)
-                        },
-                        range,
-                        // From -1, so that coincident pairs are listed as well.
-                        -1.0..cutoff2,
+                let candidates = std::iter::once(i + 1..own.end).chain(forward.iter());
+                // Only a particle near a sheared boundary takes the sheared minimum image
+                // (see `PeriodicBox::near_sheared_boundary`).
+                cursor = if SHEARED
+                    && periodic_box.near_sheared_boundary(positions[i], cells.cutoff())
+                {
+                    list_within::<S, true>(
+                        periodic_box,
+                        positions,
+                        i,
+                        candidates,
+                        cutoff2,
                         &mut self.neighbors,
                         cursor,
-                    );
+                    )
+                } else {
+                    list_within::<S, false>(
+                        periodic_box,
+                        positions,
+                        i,
+                        candidates,
+                        cutoff2,
+                        &mut self.neighbors,
+                        cursor,
+                    )
                 };
-                gather(i + 1..own.end);
-                forward.iter().for_each(&mut gather);
                 max_neighbors = max_neighbors.max(cursor - begin);
                 self.start.push(cursor as u32);
             }
@@ -130,6 +155,30 @@ pub(crate) fn gather_within(
         count += usize::from(r2 < bounds.end && r2 > bounds.start);
     }
     count
+}
+
+/// Appends to `out[cursor..]` the candidates in the slot ranges `candidates` closer to slot
+/// `i` than `sqrt(cutoff2)`, coincident ones included; the new cursor.
+#[inline(always)]
+fn list_within<S: Space, const SHEARED: bool>(
+    periodic_box: &PeriodicBox<S>,
+    positions: &[S::Vector],
+    i: usize,
+    candidates: impl Iterator<Item = std::ops::Range<usize>>,
+    cutoff2: f64,
+    out: &mut [u32],
+    mut cursor: usize,
+) -> usize {
+    let ri = positions[i];
+    let r2 = |j: usize| {
+        let (d, _) = periodic_box.separation_and_image_of::<SHEARED>(ri, positions[j]);
+        S::dot(d, d)
+    };
+    for range in candidates {
+        // From -1, so that coincident pairs are listed as well.
+        cursor = gather_within(r2, range, -1.0..cutoff2, out, cursor);
+    }
+    cursor
 }
 
 impl<S: Space> VerletList<S> {
@@ -273,21 +322,25 @@ impl<S: Space> VerletList<S> {
             }
         };
         let strain = self.strain(periodic_box);
+        let sheared = periodic_box.is_sheared();
         threads.map_reduce(
             positions.len(),
             |range| {
-                positions[range.clone()]
-                    .iter()
-                    .zip(&self.reference[range])
-                    .map(|(&p, &q)| {
-                        let d = if periodic_box.is_sheared() {
-                            self.shear_frame_displacement(periodic_box, strain, p, q)
-                        } else {
-                            periodic_box.separation(p, q)
-                        };
-                        S::dot(d, d)
-                    })
-                    .fold(0.0, largest)
+                let pairs = positions[range.clone()].iter().zip(&self.reference[range]);
+                let moved2 = |d: S::Vector| S::dot(d, d);
+                if sheared {
+                    pairs
+                        .map(|(&p, &q)| {
+                            moved2(self.shear_frame_displacement(periodic_box, strain, p, q))
+                        })
+                        .fold(0.0, largest)
+                } else {
+                    pairs
+                        .map(|(&p, &q)| {
+                            moved2(periodic_box.separation_and_image_of::<false>(p, q).0)
+                        })
+                        .fold(0.0, largest)
+                }
             },
             largest,
             || 0.0,
