@@ -8,7 +8,7 @@ repeats=${1:-2}
 threads=${2:-1}
 peers=../shared/peers/lammps
 cargo build --release --example fluid >&2
-fluid=target/release/examples/fluid
+fluid=${CARGO_TARGET_DIR:-target}/release/examples/fluid
 ours() { "$fluid" "$@" --threads "$threads" 2>/dev/null | sed -n 's/^summary //p'; }
 theirs() {
   "$peers/run.sh" "$@" "$threads" | awk '
