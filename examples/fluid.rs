@@ -376,7 +376,7 @@ fn run<S: Space>(args: &Args) -> Result<String, String> {
     // The throughput is that of the simulation alone.
     let seconds = (elapsed - rdf_time - files_time).as_secs_f64();
     eprintln!(
-        "neighbour skin {:.3}, list builds {}",
+        "neighbor skin {:.3}, list builds {}",
         sim.neighbor_skin(),
         sim.neighbor_builds()
     );

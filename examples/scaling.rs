@@ -18,7 +18,7 @@
 //! Both use plain velocity Verlet and the default (automatic) Verlet-list skin. The targets are
 //! 1e3, 3e3, 1e4, 3e4, 1e5, 3e5 and 1e6 particles, those below `--max-particles` and then
 //! `--max-particles` itself (default 1e6). Each point builds a simulation, runs between 10 and
-//! 50 untimed equilibration steps (which also settle the neighbour list and the thread pool),
+//! 50 untimed equilibration steps (which also settle the neighbor list and the thread pool),
 //! then times `Simulation::run` for `max(20, budget / N)` steps (rounded up to a multiple of
 //! 10), so that every point costs about `--steps-budget` particle-steps (default 2e7). For the
 //! largest thread count `T > 1` the same system is also run as `T` one-thread copies side by
@@ -28,7 +28,7 @@
 //! on all alike; each line printed ends with the speed-up over the first thread count, from the
 //! total times and from the fastest blocks (what the machine gives when no other tenant gets in
 //! the way). A particle-step is one particle advanced by one time step: pair forces,
-//! thermostat, integration and neighbour-list upkeep.
+//! thermostat, integration and neighbor-list upkeep.
 //!
 //! Each point is printed as it is measured; the results go to `DIR/scaling.csv` (default
 //! `docs/figures`), header `dim,threads,particles,steps,seconds,particle_steps_per_s,

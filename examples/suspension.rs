@@ -377,7 +377,7 @@ fn run<S: Space>(args: &Args, shape: BodyShape<S>) -> Result<String, String> {
     // The throughput is that of the simulation alone.
     let seconds = (elapsed - observed).as_secs_f64();
     eprintln!(
-        "a={a} neighbour skin {:.3}, list builds {}",
+        "a={a} neighbor skin {:.3}, list builds {}",
         sim.neighbor_skin(),
         sim.neighbor_builds()
     );

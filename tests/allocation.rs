@@ -166,7 +166,7 @@ fn stepping_does_not_allocate() {
     assert_eq!(green_kubo_allocations::<D3>(6.0, 3.0), 0, "3D Green-Kubo");
     // On several threads a run starts the pool's threads spinning for work, which allocates
     // their jobs once per call of `run`. Beyond that, a segment's buffers (force sums, spills,
-    // candidates, neighbour list and its offsets: 5) may grow when the balance moves the cut
+    // candidates, neighbor list and its offsets: 5) may grow when the balance moves the cut
     // between the threads; a segment is never more than 1.5 times an equal share, so each
     // buffer doubles at most once: 10 allocations in all for two segments, however long the
     // run. One allocation per step would be 1000.

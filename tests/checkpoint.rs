@@ -65,7 +65,7 @@ fn path_in(dir: &tempfile::TempDir, name: &str) -> PathBuf {
     dir.path().join(name)
 }
 
-/// Steps `sim` on to the first step that keeps the neighbour list, so that a checkpoint there
+/// Steps `sim` on to the first step that keeps the neighbor list, so that a checkpoint there
 /// falls in the middle of a list's life: the continuous run keeps using that list, the resumed
 /// one builds anew.
 fn step_to_a_kept_list<S: Space, I: Integrator, B: Tether>(

@@ -1,4 +1,4 @@
-//! Bit-identical trajectories at any thread count and any neighbour-list skin (and so on any
+//! Bit-identical trajectories at any thread count and any neighbor-list skin (and so on any
 //! machine with the same build): forces are summed in fixed point, so neither the split of the
 //! pair loop across threads nor the order of the pair visits (which the skin and the cell-sorted
 //! reordering change) alters a bit. The state is compared by `state_hash` (FNV-1a of

@@ -212,7 +212,7 @@ fn design_formulas_refuse_results_they_cannot_represent() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// boxes and neighbour lists
+// boxes and neighbor lists
 // ---------------------------------------------------------------------------------------------
 
 /// Regression (found by tests/fuzz.rs): `x - L floor(x / L)` lost every digit of a coordinate
@@ -287,12 +287,12 @@ fn box_smaller_than_twice_the_cutoff<S: Space>() {
     }
 }
 
-fn neighbour_list_arguments<S: Space>() {
+fn neighbor_list_arguments<S: Space>() {
     let b = PeriodicBox::<S>::cubic(5.0).unwrap();
     for bad in NOT_POSITIVE {
         assert!(is_not_positive(
             CellList::new(&b, bad),
-            "neighbour cutoff",
+            "neighbor cutoff",
             bad
         ));
     }
@@ -307,7 +307,7 @@ fn neighbour_list_arguments<S: Space>() {
             matches!(
                 built,
                 Err(Error::OutOfRange {
-                    name: "neighbour skin",
+                    name: "neighbor skin",
                     ..
                 })
             ),
@@ -888,8 +888,8 @@ macro_rules! dimension_tests {
             }
 
             #[test]
-            fn neighbour_list_arguments_checked() {
-                neighbour_list_arguments::<$space>();
+            fn neighbor_list_arguments_checked() {
+                neighbor_list_arguments::<$space>();
             }
 
             #[test]

@@ -772,7 +772,7 @@ fn noise_moments_gaussian_and_uniform() {
     let mut uniform = Vec::with_capacity(DRAWS as usize);
     let bound = 3f64.sqrt();
     for k in 0..DRAWS {
-        // 200 steps x 1000 pairs of structured, neighbouring ids.
+        // 200 steps x 1000 pairs of structured, neighboring ids.
         let step = stream.at_step(u64::from(k / 1000), 0.01);
         let pair = step.pair(k % 1000, k % 1000 + 1 + (k % 7));
         gaussian.push(pair.gaussian());
@@ -814,20 +814,20 @@ fn noise_is_uncorrelated_between_steps_pairs_and_seeds() {
     for uniform in [false, true] {
         let x = series(stream, 3, 4, uniform);
         let lag1 = correlation(&x[..n], &x[1..]);
-        let neighbour_pair = correlation(&x[..n], &series(stream, 3, 5, uniform)[..n]);
-        let neighbour_seed = correlation(&x[..n], &series(NoiseStream::new(6), 3, 4, uniform)[..n]);
+        let neighbor_pair = correlation(&x[..n], &series(stream, 3, 5, uniform)[..n]);
+        let neighbor_seed = correlation(&x[..n], &series(NoiseStream::new(6), 3, 4, uniform)[..n]);
         println!(
-            "uniform = {uniform}: lag-1 {lag1:.5}, pair (3,4)-(3,5) {neighbour_pair:.5}, \
-             seed 5-6 {neighbour_seed:.5}, limit {limit:.5}"
+            "uniform = {uniform}: lag-1 {lag1:.5}, pair (3,4)-(3,5) {neighbor_pair:.5}, \
+             seed 5-6 {neighbor_seed:.5}, limit {limit:.5}"
         );
         assert!(lag1.abs() < limit, "lag-1 correlation {lag1}");
         assert!(
-            neighbour_pair.abs() < limit,
-            "pair correlation {neighbour_pair}"
+            neighbor_pair.abs() < limit,
+            "pair correlation {neighbor_pair}"
         );
         assert!(
-            neighbour_seed.abs() < limit,
-            "seed correlation {neighbour_seed}"
+            neighbor_seed.abs() < limit,
+            "seed correlation {neighbor_seed}"
         );
     }
 }

@@ -1,4 +1,4 @@
-//! Neighbour search and the periodic box, against brute force.
+//! Neighbor search and the periodic box, against brute force.
 //!
 //! * `CellList::for_each_pair` must visit exactly the unordered pairs closer than the cutoff,
 //!   each once, with `r_ij = r_i - r_j` (minimum image) and `r_ij^2`, for boxes of any aspect

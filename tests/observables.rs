@@ -584,7 +584,7 @@ fn colloid_rdf_errors() {
 /// Free flight: with `a = 0` and no thermostat the velocities never change, so every particle
 /// moves `v t` and `MSD(t) = <|v|^2> t^2` up to round-off (the tolerance, 1e-10 relative, is
 /// far above the ~1e-14 of summing wrapped minimum-image steps). The simulation reorders its
-/// arrays at each neighbour-list build, so this also checks that particles are followed by id.
+/// arrays at each neighbor-list build, so this also checks that particles are followed by id.
 fn ballistic_msd<S: Space>() {
     let b = PeriodicBox::<S>::cubic(8.0).unwrap();
     let set = ParticleSet::random_fluid(&b, 3.0, 1.0, 11).unwrap();

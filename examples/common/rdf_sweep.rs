@@ -418,7 +418,7 @@ impl Point for StatePoint {
 
 impl SolventCurve {
     /// The exclusion radius ([`exclusion_radius`]) and the first maximum `(q, g)` (the
-    /// largest `g` below `1.5 rc`, where the first shell of neighbours lies).
+    /// largest `g` below `1.5 rc`, where the first shell of neighbors lies).
     fn landmarks(&self) -> (f64, (f64, f64)) {
         (
             exclusion_radius(&self.q, &self.g),

@@ -1,4 +1,4 @@
-//! Neighbour search: cell lists and Verlet lists in a periodic box.
+//! Neighbor search: cell lists and Verlet lists in a periodic box.
 //!
 //! [`CellList`] bins particles into cells at least one cutoff wide (or at least half a cutoff
 //! wide, searched two cells out, when such cells hold a particle or more on average), sorted by
@@ -6,10 +6,10 @@
 //! coincident particles (`r = 0`) included. The simulation's Verlet list (crate-private) keeps,
 //! for every particle, the later particles within the list cutoff `cutoff + skin` (at most half
 //! the shortest box edge); it is rebuilt as soon as some particle has moved more than
-//! `skin / 2` since the last build, so most steps do no neighbour search at all. Without a skin
+//! `skin / 2` since the last build, so most steps do no neighbor search at all. Without a skin
 //! there is no list: the pair loop takes its candidates straight from the cells, rebuilt every
 //! step. The simulation sorts its particles by cell whenever it rebuilds, so a particle's
-//! neighbours lie close to it in memory.
+//! neighbors lie close to it in memory.
 //!
 //! An axis too short for the search stencil (fewer than three cells a cutoff wide) is treated
 //! as a single cell (every pair along it is a candidate), which keeps the search exact down to
@@ -71,7 +71,7 @@ pub struct CellList<S: Space> {
     /// Scratch for the counting sort: the next free slot of each cell.
     next_slot: Vec<u32>,
     /// The rows of cells whose pairs with a cell are visited from it (half of the
-    /// neighbouring cells, so each pair of cells is visited once), as `[dy, dz, x_from, x_to]`
+    /// neighboring cells, so each pair of cells is visited once), as `[dy, dz, x_from, x_to]`
     /// offsets: cells of one row are consecutive in memory, so a row is one range of slots.
     forward_rows: Vec<[isize; 4]>,
     /// Whether the box is sheared: rows wrapping in y are then shifted along x.
@@ -115,7 +115,7 @@ impl<S: Space> CellList<S> {
     /// [`Error::NotPositive`] for a bad cutoff; [`Error::BoxTooSmall`] if an edge is shorter
     /// than twice the cutoff.
     pub fn new(periodic_box: &PeriodicBox<S>, cutoff: f64) -> Result<Self, Error> {
-        positive("neighbour cutoff", cutoff)?;
+        positive("neighbor cutoff", cutoff)?;
         periodic_box.check_cutoff(cutoff)?;
         let mut cells = Self {
             cutoff,

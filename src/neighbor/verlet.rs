@@ -33,21 +33,21 @@ pub(crate) struct Segment {
     pub(crate) cells: std::ops::Range<usize>,
     /// The particle slots it covers: those in `cells`.
     pub(crate) particles: std::ops::Range<usize>,
-    /// `neighbors[start[k]..start[k + 1]]` are the neighbours of slot `particles.start + k`.
+    /// `neighbors[start[k]..start[k + 1]]` are the neighbors of slot `particles.start + k`.
     start: Vec<u32>,
-    /// The neighbour slots, followed by unused capacity.
+    /// The neighbor slots, followed by unused capacity.
     neighbors: Vec<u32>,
     max_neighbors: usize,
 }
 
 impl Segment {
-    /// The neighbours of slot `particles.start + k`.
+    /// The neighbors of slot `particles.start + k`.
     #[inline(always)]
     pub(crate) fn neighbors_of(&self, k: usize) -> &[u32] {
         &self.neighbors[self.start[k] as usize..self.start[k + 1] as usize]
     }
 
-    /// The most neighbours any of its particles has.
+    /// The most neighbors any of its particles has.
     pub(crate) fn max_neighbors(&self) -> usize {
         self.max_neighbors
     }
@@ -143,7 +143,7 @@ impl<S: Space> VerletList<S> {
         positive("interaction cutoff", cutoff)?;
         if !(skin.is_finite() && skin >= 0.0) {
             return Err(Error::OutOfRange {
-                name: "neighbour skin",
+                name: "neighbor skin",
                 value: skin,
                 range: "[0, inf)",
             });
@@ -172,7 +172,7 @@ impl<S: Space> VerletList<S> {
         self.cells.cutoff()
     }
 
-    /// Sorts `particles` by cell (all their arrays, so that a particle's neighbours lie near it
+    /// Sorts `particles` by cell (all their arrays, so that a particle's neighbors lie near it
     /// in memory) and rebuilds the list from their positions, in one segment per thread, of
     /// the sizes `balance` gives.
     pub(crate) fn rebuild(
@@ -247,7 +247,7 @@ impl<S: Space> VerletList<S> {
     }
 
     #[cfg(test)]
-    /// The most neighbours any particle has in the list (zero without a list).
+    /// The most neighbors any particle has in the list (zero without a list).
     pub fn max_neighbors(&self) -> usize {
         self.segments
             .iter()
@@ -353,7 +353,7 @@ impl<S: Space> VerletList<S> {
             || strain * edges[1] > 0.25 * edges[0]
     }
 
-    /// Calls `visit(j)` for every candidate partner `j` of slot `i`: its listed neighbours,
+    /// Calls `visit(j)` for every candidate partner `j` of slot `i`: its listed neighbors,
     /// or without a list every later particle of its cell and of the cells after it (the
     /// caller checks the distance). Each pair is a candidate of one of its particles only.
     pub(crate) fn for_each_candidate(&self, i: usize, mut visit: impl FnMut(usize)) {

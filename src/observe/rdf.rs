@@ -15,7 +15,7 @@ use std::io::Write;
 /// A colloid is represented by its centre (the body's centre of mass,
 /// [`Bodies::positions`](crate::body::Bodies::positions)); the *solvent* is every particle that
 /// belongs to no body, so a colloid's own constituents, and every other colloid's, are never
-/// counted as its neighbours.
+/// counted as its neighbors.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ColloidPair {
     /// Solvent particles around colloid centres: the colloid's exclusion zone (the paper's
@@ -105,7 +105,7 @@ enum Selection {
 /// assert!((bins[0].0 - 0.025).abs() < 1e-12);
 /// let tail: f64 = bins[40..].iter().map(|&(_, g)| g).sum::<f64>() / 20.0; // q in [2, 3)
 /// assert!((tail - 1.0).abs() < 0.1);
-/// // The exclusion zone: fewer neighbours than in an ideal gas at q -> 0 (about 0.35 in the
+/// // The exclusion zone: fewer neighbors than in an ideal gas at q -> 0 (about 0.35 in the
 /// // paper and in long runs), none missing beyond the first shell.
 /// assert!(bins[0].1 > 0.1 && bins[0].1 < 0.7);
 /// let mut csv = Vec::new();

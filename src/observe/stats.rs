@@ -216,7 +216,7 @@ pub struct BlockLevel {
     /// The lag-1 autocorrelation `r = c_1 / s^2` of the block means, with
     /// `c_1 = sum (b_m - mean)(b_(m+1) - mean) / (n - 1)`.
     pub autocorrelation: f64,
-    /// The estimate with the correlation of neighbouring blocks included,
+    /// The estimate with the correlation of neighboring blocks included,
     /// `sqrt((s^2 + 2 c_1) / n)` (clamped at zero): it removes the leading, `1 / block_size`,
     /// bias of `standard_error` for a series whose correlations decay fast enough.
     pub corrected_standard_error: f64,
@@ -260,7 +260,7 @@ impl BlockLevel {
 /// coarser levels above it, or there is no reliable answer and
 /// [`TimeSeries::block_average`] fails. The error reported is that level's
 /// [`corrected_standard_error`](BlockLevel::corrected_standard_error), which also counts the
-/// correlation between neighbouring blocks and so removes the residual bias of the first
+/// correlation between neighboring blocks and so removes the residual bias of the first
 /// uncorrelated-looking level.
 ///
 /// Tested on AR(1) series (`x' = rho x + noise`, 200 seeds each), with `N / tau` the length in

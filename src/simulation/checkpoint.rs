@@ -6,7 +6,7 @@
 //! integrators carry into the next step: velocity Verlet's dissipative forces were evaluated
 //! at the half-step or predicted velocities, so they cannot be recomputed from the final
 //! ones), the step counter, the time step, the noise seed (the noise is counter-based, so the
-//! seed and the step are its whole state), the neighbour skin, the species masses and the
+//! seed and the step are its whole state), the neighbor skin, the species masses and the
 //! physics (force, thermostat, integrator). Floating-point values are stored as their exact
 //! bit patterns. The thread count is not stored: a run continues bit for bit on any number.
 //!

@@ -769,7 +769,7 @@ impl<S: Space, F, T, I, B> Simulation<S, F, T, I, B> {
         self.threads.count()
     }
 
-    /// How many times the neighbour list was built (a measure of the skin's efficiency).
+    /// How many times the neighbor list was built (a measure of the skin's efficiency).
     pub fn neighbor_builds(&self) -> u64 {
         self.neighbor_builds
     }
@@ -928,7 +928,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
     ///
     /// # Errors
     /// [`Error::Unstable`] if a position or velocity became non-finite, a particle moved more
-    /// than `cutoff + skin / 2` from where it was at the last neighbour build (so more than the
+    /// than `cutoff + skin / 2` from where it was at the last neighbor build (so more than the
     /// cutoff in this step), a pair force is not finite or beyond `2^16`, or a particle is fast
     /// enough to cross the cutoff in one step. The state is then that of the failed step.
     pub fn step(&mut self) -> Result<(), Error> {
@@ -1006,7 +1006,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
         );
     }
 
-    /// The largest squared displacement since the last neighbour build, or the error of `step`
+    /// The largest squared displacement since the last neighbor build, or the error of `step`
     /// if a particle moved further than the list can follow (or a position is not finite).
     fn check_displacements(&self, step: u64) -> Result<f64, Error> {
         let moved2 = self.neighbors.max_displacement_squared(
@@ -1021,7 +1021,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
         Ok(moved2)
     }
 
-    /// Rebuilds the neighbour structure (sorting the particles) if some particle moved more
+    /// Rebuilds the neighbor structure (sorting the particles) if some particle moved more
     /// than half the skin (`moved2` is the largest squared displacement).
     fn rebuild_if_needed(&mut self, moved2: f64) {
         if self.neighbors.needs_rebuild(&self.periodic_box, moved2) {

@@ -47,7 +47,7 @@ pub enum Placement {
     /// In 2D the lattice is square or centred rectangular (hexagonal when the box's aspect
     /// allows), in 3D simple cubic, body-centred or face-centred cubic, with whole numbers of
     /// cells along every edge so that it is periodic with the box. Of all such lattices with at
-    /// least `K` sites, the one with the largest nearest-neighbour distance is taken (on a
+    /// least `K` sites, the one with the largest nearest-neighbor distance is taken (on a
     /// tie, the one with fewest sites); when it has more than `K` sites, `K` of them spread
     /// evenly through it are used. The whole lattice is shifted by a random vector. The build
     /// fails if two colloids overlap even so.
@@ -640,7 +640,7 @@ const LATTICES_3D: [&[[f64; 3]]; 3] = [
     &[[0.0; 3], [0.5, 0.5, 0.0], [0.5, 0.0, 0.5], [0.0, 0.5, 0.5]],
 ];
 
-/// `count` centres on the periodic lattice with the largest nearest-neighbour distance (see
+/// `count` centres on the periodic lattice with the largest nearest-neighbor distance (see
 /// [`Placement::Lattice`]).
 fn lattice_centres<S: Space>(
     periodic_box: &PeriodicBox<S>,
@@ -713,7 +713,7 @@ fn lattice_centres<S: Space>(
 
 /// A periodic lattice that [`Placement::Lattice`] considers.
 struct LatticeChoice {
-    /// The nearest-neighbour distance.
+    /// The nearest-neighbor distance.
     nearest: f64,
     /// The number of sites.
     sites: usize,
@@ -731,7 +731,7 @@ impl LatticeChoice {
     }
 }
 
-/// The nearest-neighbour distance of the periodic lattice with `counts` cells of `basis` along
+/// The nearest-neighbor distance of the periodic lattice with `counts` cells of `basis` along
 /// the edges `edges` (infinite for a lattice of one site).
 fn nearest_distance<S: Space>(edges: S::Vector, basis: &[[f64; 3]], counts: [usize; 3]) -> f64 {
     let cell: [f64; 3] = std::array::from_fn(|a| {
