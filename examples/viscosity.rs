@@ -5,14 +5,18 @@
 //! ```text
 //! cargo run --release --example viscosity -- [--dim 2|3] [--density N] [--box L] [--rc RC]
 //!     [--kt KT] [--sigma S] [--s S] [--dt DT] [--shear-rate G] [--phi PHI]
-//!     [--constituents P] [--steps N] [--equil N] [--seeds K] [--seed N] [--threads T]
-//!     [--results FILE]
+//!     [--constituents P] [--colloid paper|filled|shell] [--radius R] [--steps N] [--equil N]
+//!     [--seeds K] [--seed N] [--threads T] [--results FILE]
 //! ```
 //!
 //! Defaults are the paper's 2D suspension: n = 9, box 20 x 20, rc = 1, kT = 1, sigma = 3,
 //! s = 1/2, dt = 0.01, `a` from water's compressibility (eq 30), discs of 4 constituents at
 //! phi = 0.1, sheared at gamma_dot = 0.1 (the paper's rate for its "zero-shear" viscosity at
-//! phi <= 0.1). Each of the `--seeds` runs (seeds `--seed`, `--seed` + 1, ...) starts in the
+//! phi <= 0.1). `--colloid filled` (or `resolved`) takes resolved colloids instead, discs (3D:
+//! spheres) of radius `--radius` (default 3) filled with sites at the solvent's density, and
+//! `--colloid shell` rings (spherical shells) of that radius with sites `d_bar / 2` apart; the
+//! solvent is kept out of them, and `--phi` is still eq 23's number fraction, for a filled
+//! colloid about the share of the volume. Each of the `--seeds` runs (seeds `--seed`, `--seed` + 1, ...) starts in the
 //! imposed flow, equilibrates for `--equil` steps and samples `P_xy` every 5 steps over
 //! `--steps` steps; `eta = -<P_xy> / gamma_dot` with its block-averaged error (with
 //! `--shear-rate 0`, the zero-shear viscosity at equilibrium by Green-Kubo instead), the seeds
@@ -34,7 +38,7 @@
 use clap::Parser;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use viscosity::{Ensemble, StatePoint};
+use viscosity::{ColloidArgs, Ensemble, StatePoint};
 
 #[path = "common/viscosity.rs"]
 mod viscosity;
@@ -75,9 +79,11 @@ struct Args {
     /// Volume fraction of colloids (eq 23); 0 for the pure solvent.
     #[arg(long, default_value_t = 0.1)]
     phi: f64,
-    /// Constituents per colloid (2D discs; 3D colloids are octahedra of 6).
+    /// Constituents per colloid of the paper's (2D discs; 3D colloids are octahedra of 6).
     #[arg(long, default_value_t = 4)]
     constituents: usize,
+    #[command(flatten)]
+    colloid: ColloidArgs,
     /// Sampled steps per seed.
     #[arg(long, default_value_t = 20_000)]
     steps: u64,
@@ -113,6 +119,7 @@ fn main() -> ExitCode {
         shear_rate: args.shear_rate,
         phi: args.phi,
         constituents,
+        colloid: args.colloid.colloid(),
         equil: args.equil,
         steps: args.steps,
     };

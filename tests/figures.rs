@@ -358,6 +358,10 @@ fn figure_args(out: &std::path::Path) -> FigureArgs {
         edge: None,
         threads: None,
         results: None,
+        colloid: viscosity::ColloidArgs {
+            colloid: viscosity::ColloidKind::Paper,
+            radius: 3.0,
+        },
     }
 }
 

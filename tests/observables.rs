@@ -4,7 +4,10 @@
 //! are deterministic.
 
 use dpd::body::{BodyShape, Suspension};
-use dpd::observe::{ColloidPair, MeanSquaredDisplacement, RadialDistribution, TimeSeries};
+use dpd::observe::{
+    ColloidPair, EffectiveRadius, MeanSquaredDisplacement, RadialDistribution,
+    SolventDensityProfile, TimeSeries,
+};
 use dpd::prelude::*;
 use rand::SeedableRng;
 use rand::distr::{Distribution, StandardUniform};
@@ -984,4 +987,190 @@ fn block_average_errors() {
     // So is an AR(1) series only ~8 correlation times long.
     let series = ar1(0.999, 1 << 14, 0.0, &mut rng);
     assert!(series.block_average().is_err());
+}
+
+// ---------------------------------------------------------------------------------------------
+// The solvent's density around colloid centres and the effective radius.
+
+/// The density profile of uniform independent solvent around centres is the bulk density in
+/// every bin within its counting error, and equals the centre-solvent RDF times `N_s / V` (an
+/// independent count, by cell list) exactly.
+fn ideal_density_profile<S: Space>(edge: f64, density: f64, r_max: f64) {
+    let b = PeriodicBox::<S>::cubic(edge).unwrap();
+    let mut profile = SolventDensityProfile::new(&b, r_max, 0.1).unwrap();
+    let mut rdf = RadialDistribution::new(&b, r_max, 0.1)
+        .unwrap()
+        .around_colloids(ColloidPair::CentreSolvent);
+    let mut solvent = 0;
+    // One centre per sample and fresh positions: the bin counts are binomial, their variance
+    // below the Poisson error's.
+    for seed in 0..40 {
+        let set = ParticleSet::random_fluid(&b, density, 1.0, 7000 + seed).unwrap();
+        let (c, s) = set.positions.split_at(1);
+        profile.sample_positions(c, s).unwrap();
+        rdf.sample_colloid_positions(c, s).unwrap();
+        solvent = s.len();
+    }
+    let bulk = solvent as f64 / b.volume();
+    let (n, errors) = (
+        profile.density().unwrap(),
+        profile.density_errors().unwrap(),
+    );
+    let mut chi2 = 0.0;
+    for (k, (&n, &e)) in n.iter().zip(&errors).enumerate() {
+        // The Poisson error of the expected count, bulk V_k per sample over 40 samples (the
+        // measured error is that of the measured count, sqrt(h_k), in the same units).
+        let inner = k as f64 * 0.1;
+        let sigma = (bulk / (40.0 * S::shell_volume(inner, inner + 0.1))).sqrt();
+        assert!((e * e - n * sigma * sigma / bulk).abs() <= 1e-9 * sigma * sigma);
+        let z = (n - bulk) / sigma;
+        assert!(
+            z.abs() < 5.0,
+            "{}D bin {k}: n = {n}, bulk {bulk}, error {sigma}",
+            S::DIM
+        );
+        chi2 += z * z;
+    }
+    // chi^2 over B bins has mean B and standard deviation sqrt(2 B) (less with binomial
+    // counts): B + 5 sqrt(2 B) is 5 deviations above it.
+    let bins = n.len() as f64;
+    let bound = bins + 5.0 * (2.0 * bins).sqrt();
+    assert!(chi2 < bound, "{}D: chi^2 = {chi2} over {bins} bins", S::DIM);
+    for (n, g) in n.iter().zip(rdf.g().unwrap()) {
+        assert!(
+            (n - g * bulk).abs() <= 1e-12 * bulk,
+            "{n} against {}",
+            g * bulk
+        );
+    }
+}
+
+#[test]
+fn density_profile_of_ideal_solvent_is_flat_2d() {
+    ideal_density_profile::<D2>(10.0, 20.0, 4.0);
+}
+
+#[test]
+fn density_profile_of_ideal_solvent_is_flat_3d() {
+    ideal_density_profile::<D3>(6.0, 10.0, 3.0);
+}
+
+/// A step profile, no solvent within `radius` and the bulk density beyond, binned exactly:
+/// its Gibbs radius is `radius` to round-off whatever the bins, its half-density radius within
+/// a bin of it.
+fn step_profile_radius<S: Space>() {
+    let (dr, bulk) = (0.1, 7.0);
+    for radius in [0.15, 0.3, 1.0, 1.234, 2.95] {
+        let density: Vec<f64> = (0..40)
+            .map(|k| {
+                let (inner, outer) = (k as f64 * dr, (k + 1) as f64 * dr);
+                let full = S::shell_volume(inner, outer);
+                bulk * S::shell_volume(inner.max(radius).min(outer), outer) / full
+            })
+            .collect();
+        let r = EffectiveRadius::from_profile::<S>(&density, dr, 3.0).unwrap();
+        assert!((r.bulk_density - bulk).abs() < 1e-12 * bulk);
+        assert!(
+            (r.gibbs - radius).abs() < 1e-12,
+            "{}D {radius}: {r:?}",
+            S::DIM
+        );
+        assert!(
+            (r.half_density - radius).abs() <= dr,
+            "{}D {radius}: {r:?}",
+            S::DIM
+        );
+    }
+}
+
+#[test]
+fn step_profile_gives_its_radius_2d() {
+    step_profile_radius::<D2>();
+}
+
+#[test]
+fn step_profile_gives_its_radius_3d() {
+    step_profile_radius::<D3>();
+}
+
+#[test]
+fn density_profile_follows_the_sheared_box() {
+    // Lees-Edwards: crossing y = 0 downwards shifts x by -offset, so a solvent particle at
+    // (x + offset, L - 0.3) is 0.5 below a centre at (x, 0.2).
+    let mut b = PeriodicBox::<D2>::cubic(10.0)
+        .unwrap()
+        .with_shear_rate(0.3)
+        .unwrap();
+    b.advance_shear(1.0);
+    let offset = b.shear_offset();
+    assert!(offset.abs() > 1.0, "{offset}");
+    let mut profile = SolventDensityProfile::new(&b, 1.0, 0.1).unwrap();
+    let centre = glam::DVec2::new(3.0, 0.2);
+    let solvent = b.wrap(glam::DVec2::new(3.0 + offset, 9.7));
+    profile.sample_positions(&[centre], &[solvent]).unwrap();
+    let n = profile.density().unwrap();
+    assert!(
+        n[5] > 0.0 && n.iter().filter(|&&n| n > 0.0).count() == 1,
+        "{n:?}"
+    );
+}
+
+#[test]
+fn density_profile_errors() {
+    let b = PeriodicBox::<D2>::cubic(10.0).unwrap();
+    for bad in [0.0, -1.0, f64::NAN] {
+        assert!(matches!(
+            SolventDensityProfile::new(&b, bad, 0.1),
+            Err(Error::NotPositive {
+                name: "profile r_max",
+                ..
+            })
+        ));
+    }
+    assert!(matches!(
+        SolventDensityProfile::new(&b, 5.5, 0.1),
+        Err(Error::OutOfRange {
+            name: "profile r_max",
+            ..
+        })
+    ));
+    assert!(matches!(
+        SolventDensityProfile::new(&b, 2.0, 3.0),
+        Err(Error::OutOfRange {
+            name: "profile bin width dr",
+            ..
+        })
+    ));
+    let mut profile = SolventDensityProfile::new(&b, 4.0, 0.5).unwrap();
+    assert!(matches!(profile.density(), Err(Error::Observable(_))));
+    let nan = glam::DVec2::new(f64::NAN, 1.0);
+    assert!(matches!(
+        profile.sample_positions(&[glam::DVec2::ONE], &[glam::DVec2::ONE, nan]),
+        Err(Error::PositionOutsideBox { index: 2, .. })
+    ));
+    assert_eq!(profile.samples(), 0);
+    // A flat profile has no exclusion zone to measure.
+    let flat = [3.0; 8];
+    assert!(matches!(
+        EffectiveRadius::from_profile::<D2>(&flat, 0.5, 2.0),
+        Err(Error::Observable(_))
+    ));
+    // The bulk must leave bins on both sides.
+    let step = [0.0, 0.0, 3.0, 3.0];
+    for bulk_from in [0.1, 2.0, 5.0] {
+        assert!(matches!(
+            EffectiveRadius::from_profile::<D2>(&step, 0.5, bulk_from),
+            Err(Error::OutOfRange {
+                name: "bulk_from",
+                ..
+            })
+        ));
+    }
+    assert!(matches!(
+        EffectiveRadius::from_profile::<D2>(&[0.0, 0.0, 0.0], 0.5, 1.0),
+        Err(Error::NotPositive {
+            name: "bulk density",
+            ..
+        })
+    ));
 }

@@ -50,8 +50,12 @@ pub struct StatePoint {
     pub shear_rate: f64,
     /// Volume fraction of colloids (eq 23); 0 for the solvent.
     pub phi: f64,
-    /// Constituents per colloid (2D discs; 3D colloids are octahedra of 6).
+    /// Constituents per colloid of the paper's (2D discs; 3D colloids are octahedra of 6).
     pub constituents: usize,
+    /// The colloids' shape; absent (the paper's) in the results files of paper colloids, so
+    /// that they read as before.
+    #[serde(default, skip_serializing_if = "Colloid::is_paper")]
+    pub colloid: Colloid,
     /// Steps before sampling.
     pub equil: u64,
     /// Steps sampled.
@@ -66,12 +70,82 @@ impl StatePoint {
         Self {
             phi: 0.0,
             constituents: 0,
+            colloid: Colloid::Paper,
             ..self.clone()
         }
     }
 
     fn total_steps(&self) -> u64 {
         self.equil + self.steps
+    }
+}
+
+/// The colloids of a state point (DPD length units).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum Colloid {
+    /// The paper's spring model: `constituents` sites at `0.25 d_bar` (2D discs; 3D
+    /// octahedra of 6).
+    #[default]
+    Paper,
+    /// A disc (sphere in 3D) of this radius filled at the solvent's density
+    /// (`BodyShape::filled_disc`, `filled_sphere`).
+    Filled { radius: f64 },
+    /// A ring (spherical shell in 3D) of this radius, its sites `d_bar / 2` apart
+    /// (`BodyShape::shell_disc`, `shell_sphere`).
+    Shell { radius: f64 },
+}
+
+/// The colloid options of the examples: `--colloid paper|filled|shell` (`resolved` is
+/// `filled`) and `--radius R`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ColloidArgs {
+    /// The colloids: the paper's spring model, or resolved ones (a disc or sphere filled at
+    /// the solvent's density; `resolved` is `filled`), or a shell of sites d_bar / 2 apart.
+    #[arg(long, value_enum, default_value_t = ColloidKind::Paper)]
+    pub colloid: ColloidKind,
+    /// Radius of a filled or shell colloid (rc units).
+    #[arg(long, default_value_t = 3.0)]
+    pub radius: f64,
+}
+
+/// The kinds of colloid on the command line.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq)]
+pub enum ColloidKind {
+    Paper,
+    #[value(alias = "resolved")]
+    Filled,
+    Shell,
+}
+
+impl ColloidArgs {
+    /// The colloid the options ask for.
+    pub fn colloid(&self) -> Colloid {
+        match self.colloid {
+            ColloidKind::Paper => Colloid::Paper,
+            ColloidKind::Filled => Colloid::Filled {
+                radius: self.radius,
+            },
+            ColloidKind::Shell => Colloid::Shell {
+                radius: self.radius,
+            },
+        }
+    }
+}
+
+impl Colloid {
+    fn is_paper(&self) -> bool {
+        *self == Colloid::Paper
+    }
+
+    /// A name for file names and summaries: `paper`, `filled3`, `shell2.5`.
+    #[allow(dead_code)] // the figures' (viscosity_figure.rs)
+    pub fn name(&self) -> String {
+        match self {
+            Colloid::Paper => "paper".to_string(),
+            Colloid::Filled { radius } => format!("filled{radius}"),
+            Colloid::Shell { radius } => format!("shell{radius}"),
+        }
     }
 }
 
@@ -109,13 +183,26 @@ pub fn run(
 ) -> Result<RunResult, Error> {
     match point.dim {
         2 => {
-            let shape = |p: &StatePoint| BodyShape::<D2>::paper_disc(p.constituents, p.density);
+            let shape = |p: &StatePoint| match p.colloid {
+                Colloid::Paper => BodyShape::<D2>::paper_disc(p.constituents, p.density),
+                Colloid::Filled { radius } => BodyShape::<D2>::filled_disc(radius, p.density),
+                Colloid::Shell { radius } => {
+                    let d_bar = params::mean_spacing::<D2>(p.density)?;
+                    BodyShape::<D2>::shell_disc(radius, 0.5 * d_bar)
+                }
+            };
             run_in::<D2>(point, seed, threads, report, shape)
         }
         3 => {
             let shape = |p: &StatePoint| {
                 let d_bar = params::mean_spacing::<D3>(p.density)?;
-                BodyShape::<D3>::octahedron(PAPER_SITE_RADIUS_RATIO * d_bar, false)
+                match p.colloid {
+                    Colloid::Paper => {
+                        BodyShape::<D3>::octahedron(PAPER_SITE_RADIUS_RATIO * d_bar, false)
+                    }
+                    Colloid::Filled { radius } => BodyShape::<D3>::filled_sphere(radius, p.density),
+                    Colloid::Shell { radius } => BodyShape::<D3>::shell_sphere(radius, 0.5 * d_bar),
+                }
             };
             run_in::<D3>(point, seed, threads, report, shape)
         }

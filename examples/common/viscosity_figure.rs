@@ -8,7 +8,10 @@
 //!
 //! Every point is the paper's section 5 suspension ([`paper_point`]): a 20 x 20 box, `sigma =
 //! 3`, `s = 1/2`, `a` from water's compressibility (eq 30), discs of the spring model, sheared
-//! by Lees-Edwards boundaries; each figure changes what its caption changes.
+//! by Lees-Edwards boundaries; each figure changes what its caption changes. `--colloid
+//! resolved --radius R` (or `filled`, or `shell`) draws the same curves with resolved colloids
+//! instead of the paper's (`viscosity.rs`: discs of radius R filled at the solvent's density,
+//! the solvent kept out of them), the volume fraction still eq 23's.
 //!
 //! Statistics. The default (`FigureArgs`): [`DEFAULT_SEEDS`] seeds, the volume fractions
 //! [`DEFAULT_PHIS`], [`DEFAULT_EQUIL`] steps of equilibration and [`DEFAULT_STEPS`] sampled
@@ -37,7 +40,7 @@
 
 use crate::common::plot::{Figure, Panel, Series};
 use crate::common::{OutputArgs, cell, exit, write_rows};
-use crate::viscosity::{self, Ensemble, PointResult, StatePoint};
+use crate::viscosity::{self, ColloidArgs, Ensemble, PointResult, StatePoint};
 use dpd::rheology::{self, Measured, ViscosityPoint};
 use dpd::space::D2;
 use plotters::prelude::SeriesLabelPosition;
@@ -97,6 +100,8 @@ pub struct FigureArgs {
     /// target/figures/STEM[-options].jsonl].
     #[arg(long)]
     pub results: Option<PathBuf>,
+    #[command(flatten)]
+    pub colloid: ColloidArgs,
 }
 
 /// The paper's 2D suspension (section 5) at number density `density` with discs of
@@ -116,6 +121,7 @@ pub fn paper_point(density: f64, constituents: usize) -> StatePoint {
         shear_rate: SHEAR_RATE,
         phi: 0.0,
         constituents,
+        colloid: viscosity::Colloid::Paper,
         equil: DEFAULT_EQUIL,
         steps: DEFAULT_STEPS,
     }
@@ -173,6 +179,7 @@ impl FigureArgs {
         };
         let default_equil = if self.full { FULL_EQUIL } else { DEFAULT_EQUIL };
         StatePoint {
+            colloid: self.colloid.colloid(),
             edge: self.edge.unwrap_or(point.edge),
             equil: self.equil.unwrap_or(default_equil),
             steps: self.steps.unwrap_or(default_steps),
@@ -199,6 +206,10 @@ impl FigureArgs {
             ("-steps", self.steps.map(|s| s.to_string())),
             ("-equil", self.equil.map(|s| s.to_string())),
             ("-box", self.edge.map(|s| s.to_string())),
+            (
+                "-",
+                Some(self.colloid.colloid().name()).filter(|c| c != "paper"),
+            ),
         ];
         for (option, value) in options {
             if let Some(value) = value {

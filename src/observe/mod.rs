@@ -1,7 +1,7 @@
 //! Observables: temperature and energies (methods of [`Simulation`](crate::Simulation)), the
 //! pressure tensor, the radial distribution function, the mean squared displacement, time
-//! averages with error bars, the conservative force field around a colloid, and the shear
-//! viscosity.
+//! averages with error bars, the conservative force field around a colloid, the solvent's
+//! density around colloids, and the shear viscosity.
 //!
 //! | observable | type |
 //! |---|---|
@@ -13,11 +13,13 @@
 //! | shear viscosity of a sheared run, `-<P_xy> / gamma_dot`, and its combination over seeds | [`shear_viscosity`], [`combine_seeds`] |
 //! | zero-shear viscosity by Green-Kubo, without the random stress's lag-zero spike | [`GreenKubo`], [`DissipativeViscosity`] |
 //! | flow profile across the gap of a sheared box | [`VelocityProfile`] |
+//! | solvent density around colloid centres, a colloid's effective radius (half density, Gibbs dividing surface) | [`SolventDensityProfile`], [`EffectiveRadius`] |
 //!
 //! The viscosity estimators' derivations (the dissipative viscosity, the Green-Kubo formula
 //! for DPD and its lag-zero pitfall) are in the module docs of [`viscosity`], whose items are
 //! also re-exported here.
 
+mod density;
 mod force_field;
 mod msd;
 mod profile;
@@ -26,6 +28,7 @@ mod stats;
 mod stress;
 pub mod viscosity;
 
+pub use density::{EffectiveRadius, SolventDensityProfile};
 pub use force_field::{RadialForce, conservative_force_field, radial_force_profile};
 pub use msd::MeanSquaredDisplacement;
 pub use profile::VelocityProfile;

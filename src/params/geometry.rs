@@ -1,4 +1,5 @@
-//! Geometry: the mean interparticle spacing `d_bar` (section 5), the volume fraction (eq 23), and
+//! Geometry: the mean interparticle spacing `d_bar` (section 5), the volume fraction (eq 23) and
+//! that of balls of an effective radius, and
 //! the unit-sphere and Beta-function factors of the integrals over a ball of radius `rc`.
 
 use crate::error::{Error, positive};
@@ -54,6 +55,37 @@ pub fn volume_fraction(colloid_particles: usize, solvent_particles: usize) -> Re
     let total = colloid_particles as f64 + solvent_particles as f64;
     positive("particle count N_c + N_s", total)?;
     Ok(colloid_particles as f64 / total)
+}
+
+/// The volume fraction of `colloids` balls of radius `radius` in a box of volume `volume`
+/// (area in 2D): `phi_eff = K pi R^2 / A` in 2D, `K 4/3 pi R^3 / V` in 3D. With the effective
+/// radius a colloid's solvent measures
+/// ([`EffectiveRadius`](crate::observe::EffectiveRadius)) it is the volume fraction of
+/// hydrodynamics (Einstein's `eta_r = 1 + [eta] phi`), unlike eq 23's number fraction
+/// [`volume_fraction`], which counts particles. It is dimensionless and exceeds 1 when the
+/// balls overlap.
+///
+/// ```
+/// use dpd::params::effective_volume_fraction;
+/// use dpd::space::{D2, D3};
+/// // A disc of radius 3 in a 20 x 20 box; 8 spheres of radius 1 in a 10^3 box.
+/// let phi = effective_volume_fraction::<D2>(1, 3.0, 400.0)?;
+/// assert!((phi - 9.0 * std::f64::consts::PI / 400.0).abs() < 1e-15);
+/// let phi = effective_volume_fraction::<D3>(8, 1.0, 1000.0)?;
+/// assert!((phi - 8.0 * 4.0 / 3.0 * std::f64::consts::PI / 1000.0).abs() < 1e-15);
+/// # Ok::<(), dpd::Error>(())
+/// ```
+///
+/// # Errors
+/// [`Error::NotPositive`] for a radius or volume that is not positive and finite.
+pub fn effective_volume_fraction<S: Space>(
+    colloids: usize,
+    radius: f64,
+    volume: f64,
+) -> Result<f64, Error> {
+    let radius = positive("effective radius", radius)?;
+    let volume = positive("volume", volume)?;
+    Ok(colloids as f64 * S::shell_volume(0.0, radius) / volume)
 }
 
 /// The area of the unit sphere in `d` dimensions, `S_d = 2 pi^(d/2) / Gamma(d/2)` (2 in 1D,

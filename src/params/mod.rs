@@ -22,8 +22,9 @@
 //!   [`kinetic_viscosity`];
 //! - the Stokes-Einstein size [`stokes_einstein_radius`] (eq 32) and the solvent particle size
 //!   [`solvent_particle_size`] (eq 38, any `s`);
-//! - the mean interparticle spacing [`mean_spacing`] (section 5) and the volume fraction
-//!   [`volume_fraction`] (eq 23).
+//! - the mean interparticle spacing [`mean_spacing`] (section 5), the volume fraction
+//!   [`volume_fraction`] (eq 23) and that of balls of a colloid's effective radius,
+//!   [`effective_volume_fraction`].
 //!
 //! Invalid input (a non-positive or non-finite density, cutoff, `kT`, `gamma`, `sigma`, `s` or
 //! mass, or a compressibility that would need `a <= 0`) gives an [`Error`](crate::Error), never a NaN.
@@ -61,7 +62,7 @@ pub use compressibility::{
     repulsion_from_compressibility,
 };
 pub use fluctuation::{gamma_from_sigma, sigma_from_gamma};
-pub use geometry::{mean_spacing, volume_fraction};
+pub use geometry::{effective_volume_fraction, mean_spacing, volume_fraction};
 pub use kinetic::{
     kinetic_diffusivity, kinetic_viscosity, solvent_particle_size, stokes_einstein_radius,
     weight_integral, weight_second_moment,
