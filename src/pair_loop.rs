@@ -43,8 +43,10 @@ pub(crate) struct PairVirial<S: Space> {
     pub conservative: S::Tensor,
     pub dissipative: S::Tensor,
     pub random: S::Tensor,
-    /// The tethers' virial, which the simulation adds after the pair loop.
+    /// The tethers' virial and the bodies' links, which the simulation adds after the pair
+    /// loop.
     pub springs: S::Tensor,
+    pub links: S::Tensor,
 }
 
 /// The per-particle inputs of a force evaluation, in list order.
@@ -183,6 +185,7 @@ where
         dissipative: tensor(&virial[1]),
         random: tensor(&virial[2]),
         springs: S::zero_tensor(),
+        links: S::zero_tensor(),
     })
 }
 

@@ -1116,10 +1116,11 @@ fn leaving_out_pairs_within_a_body_is_exact() {
     assert!((excluded_energy - zero_energy).abs() <= 1e-12 * zero_energy.abs());
 }
 
-/// The pressure tensor of a lone body, against the sums written out here: the tethers' virial
-/// is `sum (r_i - R) (x) F_S` with the reaction coupling (the spring to the site and the rigid
-/// body's link from the site to its centre: the body's share of the stress, which carries
-/// momentum across a colloid) and `sum (r_i - r_site) (x) F_S` with the paper's; the kinetic
+/// The pressure tensor of a lone body, against the sums written out here: the springs' virial
+/// is `sum (r_i - r_site) (x) F_S` with either coupling; the links' `sum (r_site - R) (x) F_S`
+/// with the reaction coupling (the rigid body's link from the site to its centre: the body's
+/// share of the stress, which carries momentum across a colloid) and zero with the paper's;
+/// their sum is `sum (r_i - R) (x) F_S` with the reaction coupling; the kinetic
 /// part holds the body's `M V V` with the reaction coupling only (where the body carries
 /// momentum of its own). No pair forces, no thermostat; the state after the step is read back.
 fn body_stress<S: Fixture>(coupling: Coupling) {
@@ -1136,15 +1137,14 @@ fn body_stress<S: Fixture>(coupling: Coupling) {
     let p = sim.step_with_pressure().expect("step");
     let h = HarmonicTether::default().stiffness(0.0);
     let (particles, bodies) = (sim.particles(), sim.bodies());
-    let mut springs = S::zero_tensor();
+    let (mut springs, mut links) = (S::zero_tensor(), S::zero_tensor());
     for (site, &id) in bodies.sites(0).zip(bodies.constituents(0)) {
         let r = particles.positions()[particles.slot_of_id()[id as usize] as usize];
         let d = r - site;
-        let lever = match coupling {
-            Coupling::Paper => d,
-            Coupling::Reaction => r - bodies.positions()[0],
-        };
-        springs += S::outer(lever, d * -h);
+        springs += S::outer(d, d * -h);
+        if coupling == Coupling::Reaction {
+            links += S::outer(site - bodies.positions()[0], d * -h);
+        }
     }
     let n = particles.len() as f64;
     let mean = particles.velocities().iter().fold(S::zero(), |a, &v| a + v) * (1.0 / n);
@@ -1159,18 +1159,18 @@ fn body_stress<S: Fixture>(coupling: Coupling) {
     let volume = b.volume();
     for row in 0..S::DIM {
         for column in 0..S::DIM {
-            let [expected_springs, expected_kinetic] =
-                [springs, kinetic].map(|t| S::tensor_element(t, row, column) / volume);
-            let measured = S::tensor_element(p.springs, row, column);
-            assert!(
-                (measured - expected_springs).abs() < 1e-12 * (1.0 + expected_springs.abs()),
-                "springs ({row}, {column}): {measured} against {expected_springs}"
-            );
-            let measured = S::tensor_element(p.kinetic, row, column);
-            assert!(
-                (measured - expected_kinetic).abs() < 1e-12 * (1.0 + expected_kinetic.abs()),
-                "kinetic ({row}, {column}): {measured} against {expected_kinetic}"
-            );
+            for (name, part, expected) in [
+                ("springs", p.springs, springs),
+                ("links", p.links, links),
+                ("kinetic", p.kinetic, kinetic),
+            ] {
+                let measured = S::tensor_element(part, row, column);
+                let expected = S::tensor_element(expected, row, column) / volume;
+                assert!(
+                    (measured - expected).abs() < 1e-12 * (1.0 + expected.abs()),
+                    "{name} ({row}, {column}): {measured} against {expected}"
+                );
+            }
         }
     }
 }

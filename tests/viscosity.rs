@@ -234,7 +234,7 @@ fn observe_run<S: Space, F: PairForce>(
             let p = p.expect("asked for");
             full.push(shear_components::<S>(p.total()));
             non_dissipative.push(shear_components::<S>(
-                p.kinetic + p.conservative + p.springs,
+                p.kinetic + p.conservative + p.springs + p.links,
             ));
             dissipative.push(shear_components::<S>(p.dissipative));
             Ok(())
@@ -594,6 +594,12 @@ fn combining_seeds_gives_honest_errors() {
 /// Tolerances: against the paper, 4 standard errors of the sheared estimate plus 2% for the
 /// box size (the Green-Kubo test's allowance); against Green-Kubo, 3 combined standard errors
 /// `sqrt(s_1^2 + s_2^2)` of the two independent runs.
+///
+/// The same run without the random force's virial: its mean is zero (the noise of a step is
+/// drawn independently of the positions it acts at), within 4 of its block standard errors,
+/// and the viscosity without it (the estimator of figure 20) meets the paper within the same
+/// allowance as the whole one, with a smaller error (the random virial is most of the noise of
+/// `P_xy`; measured: 0.0xx against 0.065).
 #[test]
 fn sheared_solvent_viscosity_against_the_paper_and_green_kubo() {
     let a = repulsion_from_compressibility::<D2>(3.0, 1.0, 1.0, WATER_COMPRESSIBILITY).unwrap();
@@ -616,12 +622,17 @@ fn sheared_solvent_viscosity_against_the_paper_and_green_kubo() {
     let rate = 0.2;
     let mut sheared = solvent(Some(rate));
     sheared.run(2000).unwrap();
-    let mut pxy = TimeSeries::new();
+    let (mut pxy, mut random, mut without_random) =
+        (TimeSeries::new(), TimeSeries::new(), TimeSeries::new());
     {
         let mut sampler = dpd::simulation::every(
             5,
             observe_fn(|_, p: Option<&PressureTensor<D2>>| {
-                pxy.push(p.expect("asked for").element(0, 1));
+                let p = p.expect("asked for");
+                let noise = D2::tensor_element(p.random, 0, 1);
+                pxy.push(p.element(0, 1));
+                random.push(noise);
+                without_random.push(p.element(0, 1) - noise);
                 Ok(())
             })
             .with_pressure(),
@@ -630,6 +641,24 @@ fn sheared_solvent_viscosity_against_the_paper_and_green_kubo() {
         sheared.run_observed(100_000, &mut sampler).unwrap();
     }
     let nemd = shear_viscosity(&pxy, rate).unwrap();
+    let random = shear_viscosity(&random, rate).unwrap();
+    let quiet = shear_viscosity(&without_random, rate).unwrap();
+    eprintln!(
+        "random part {:.4} +- {:.4}; without it {:.4} +- {:.4}",
+        random.value, random.standard_error, quiet.value, quiet.standard_error
+    );
+    assert!(
+        random.value.abs() < 4.0 * random.standard_error,
+        "the random virial's mean {random:?} is not zero"
+    );
+    assert!(
+        (quiet.value - 1.8935).abs() < 4.0 * quiet.standard_error + 0.02 * 1.8935,
+        "without the random virial {quiet:?} against the paper's 1.8935"
+    );
+    assert!(
+        quiet.standard_error < nemd.standard_error,
+        "{quiet:?} against {nemd:?}"
+    );
 
     let mut equilibrium = solvent(None);
     equilibrium.run(2000).unwrap();

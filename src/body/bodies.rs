@@ -449,11 +449,11 @@ impl<S: Space> Bodies<S> {
 
     /// Computes each body's force and torque from the forces on its constituents (`forces`,
     /// the pair forces of this evaluation, by slot) and adds each constituent's tether force
-    /// to them. Returns the tethers' virial when `VIRIAL`: with the reaction coupling
-    /// `sum (r_i - R) (x) F_S`, the spring from the constituent to its site and the rigid body's
-    /// own link from the site to its centre (which carries the spring's force to the body, and
-    /// with it momentum across the colloid); with the paper's, `sum d (x) F_S`, the springs
-    /// alone (the body there carries no momentum of its own).
+    /// to them. Returns the tethers' virial when `VIRIAL`, in two parts, `(springs, links)`: the springs,
+    /// `sum d (x) F_S` with `d = r_i - r_site`, and, with the reaction coupling only, the rigid
+    /// body's own links from its sites to its centre, `sum (r_site - R) (x) F_S` (which carry
+    /// the springs' forces to the body, and with them momentum across the colloid; with the
+    /// paper's coupling the body carries no momentum of its own and the links are zero).
     pub(crate) fn couple<B: Tether, const VIRIAL: bool>(
         &mut self,
         periodic_box: &PeriodicBox<S>,
@@ -461,8 +461,8 @@ impl<S: Space> Bodies<S> {
         positions: &[S::Vector],
         forces: &mut [S::Vector],
         slot_of: &[u32],
-    ) -> S::Tensor {
-        let mut virial = S::zero_tensor();
+    ) -> (S::Tensor, S::Tensor) {
+        let (mut springs, mut links) = (S::zero_tensor(), S::zero_tensor());
         for k in 0..self.len() {
             let (centre, q) = (self.positions[k], self.orientations[k]);
             let mut force = S::zero();
@@ -486,17 +486,16 @@ impl<S: Space> Bodies<S> {
                 }
                 forces[slot] += spring;
                 if VIRIAL {
-                    let lever = match self.coupling {
-                        Coupling::Paper => d,
-                        Coupling::Reaction => d + arm,
-                    };
-                    virial += S::outer(lever, spring);
+                    springs += S::outer(d, spring);
+                    if self.coupling == Coupling::Reaction {
+                        links += S::outer(arm, spring);
+                    }
                 }
             }
             self.forces[k] = force;
             self.torques[k] = torque;
         }
-        virial
+        (springs, links)
     }
 
     /// The tether energy `sum U(|r_i - r_site|^2)`.

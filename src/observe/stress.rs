@@ -6,6 +6,7 @@ use crate::space::Space;
 ///
 /// `P = (1/V) [ sum_i m_i V_i (x) V_i + sum_(pairs) r_ij (x) (F_C + F_D + F_R)_ij ]`,
 ///
+/// plus, with rigid bodies, the virial of their tethers and links (below),
 /// with `V_i` the peculiar velocity ([`Simulation::peculiar_velocity`](crate::Simulation::peculiar_velocity) less its mean: relative to the
 /// centre-of-mass velocity, and to the imposed flow under shear). Each part is
 /// already divided by the volume (area in 2D), in DPD pressure units. Average many of them
@@ -26,8 +27,8 @@ use crate::space::Space;
 /// # Ok::<(), dpd::Error>(())
 /// ```
 ///
-/// More contributions may join (the virial of bonds and rigid bodies), so the struct cannot be
-/// built outside the crate; read its fields or use [`total`](Self::total).
+/// More contributions may join (the virial of bonds), so the struct cannot be built outside
+/// the crate; read its fields or use [`total`](Self::total).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[non_exhaustive]
 pub struct PressureTensor<S: Space> {
@@ -40,11 +41,14 @@ pub struct PressureTensor<S: Space> {
     pub dissipative: S::Tensor,
     /// The random-force virial.
     pub random: S::Tensor,
-    /// The virial of the tethers between constituents and their bodies (zero without bodies):
-    /// with the reaction coupling `sum (r_i - R) (x) F_S`, the spring to the site and the
-    /// rigid body's link from the site to its centre `R` (the body's share of the stress); with
-    /// the paper's coupling `sum (r_i - r_site) (x) F_S`.
+    /// The virial of the tethers between constituents and their sites, `sum (r_i - r_site)
+    /// (x) F_S` (zero without bodies).
     pub springs: S::Tensor,
+    /// The virial of the rigid bodies' links from their sites to their centres `R`,
+    /// `sum (r_site - R) (x) F_S`: the body's share of the stress, which carries the springs'
+    /// forces, and with them momentum, across a colloid. Zero without bodies and with the
+    /// paper's coupling (eqs 20-21), where a body carries no momentum of its own.
+    pub links: S::Tensor,
 }
 
 impl<S: Space> PressureTensor<S> {
@@ -55,6 +59,7 @@ impl<S: Space> PressureTensor<S> {
         dissipative: S::Tensor,
         random: S::Tensor,
         springs: S::Tensor,
+        links: S::Tensor,
     ) -> Self {
         Self {
             kinetic,
@@ -62,12 +67,18 @@ impl<S: Space> PressureTensor<S> {
             dissipative,
             random,
             springs,
+            links,
         }
     }
 
     /// The whole pressure tensor.
     pub fn total(&self) -> S::Tensor {
-        self.kinetic + self.conservative + self.dissipative + self.random + self.springs
+        self.kinetic
+            + self.conservative
+            + self.dissipative
+            + self.random
+            + self.springs
+            + self.links
     }
 
     /// The stress tensor `T = -P` of eq 17.

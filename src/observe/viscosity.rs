@@ -888,7 +888,8 @@ impl<S: Space> GreenKubo<S> {
         }
         self.last_step = Some(step);
         let eta_d = self.dissipative.sample(sim)?;
-        let non_dissipative = pressure.kinetic + pressure.conservative + pressure.springs;
+        let non_dissipative =
+            pressure.kinetic + pressure.conservative + pressure.springs + pressure.links;
         self.push(
             traceless_components::<S>(non_dissipative),
             traceless_components::<S>(pressure.dissipative),

@@ -932,7 +932,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
         self.rebuild_if_needed(moved2);
         self.step = step;
         let mut virial = self.pair_forces::<VIRIAL>(self.integrator.uses_predicted_velocities())?;
-        virial.springs = self.couple_bodies::<VIRIAL>();
+        (virial.springs, virial.links) = self.couple_bodies::<VIRIAL>();
         self.integrate_second_half();
         self.bodies.second_half(self.dt);
         self.check_velocities(step)?;
@@ -1046,7 +1046,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
 
     /// The bodies' forces and torques from the pair forces just evaluated, and the tether
     /// forces added to the constituents'; the tether virial when `VIRIAL`.
-    fn couple_bodies<const VIRIAL: bool>(&mut self) -> S::Tensor {
+    fn couple_bodies<const VIRIAL: bool>(&mut self) -> (S::Tensor, S::Tensor) {
         let p = &mut self.particles;
         self.bodies.couple::<B, VIRIAL>(
             &self.periodic_box,
@@ -1186,6 +1186,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
             S::scale_tensor(virial.dissipative, inverse_volume),
             S::scale_tensor(virial.random, inverse_volume),
             S::scale_tensor(virial.springs, inverse_volume),
+            S::scale_tensor(virial.links, inverse_volume),
         )
     }
 
