@@ -150,10 +150,37 @@ impl BodyShape<D2> {
     /// # Errors
     /// As [`disc`](Self::disc), and [`Error::NotPositive`] for a bad density.
     pub fn paper_disc(constituents: usize, density: f64) -> Result<Self, Error> {
-        Self::disc(
-            constituents,
-            PAPER_SITE_RADIUS_RATIO * mean_spacing::<D2>(density)?,
-        )
+        Self::paper_disc_with_ratio(constituents, density, PAPER_SITE_RADIUS_RATIO)
+    }
+
+    /// The paper's construction with another ring: [`disc`](Self::disc) with radius
+    /// `site_radius_ratio d_bar` (the paper's `alpha`, 0.25 in
+    /// [`paper_disc`](Self::paper_disc)), `d_bar` the mean spacing of solvent particles at
+    /// number density `density`.
+    ///
+    /// ```
+    /// use dpd::body::BodyShape;
+    /// use dpd::space::D2;
+    /// // At n = 9, d_bar = 1/3: a ring of radius 2 d_bar = 2/3.
+    /// let wide = BodyShape::<D2>::paper_disc_with_ratio(12, 9.0, 2.0)?;
+    /// assert!((wide.radius() - 2.0 / 3.0).abs() < 1e-15);
+    /// assert_eq!(
+    ///     BodyShape::<D2>::paper_disc_with_ratio(4, 9.0, 0.25)?,
+    ///     BodyShape::<D2>::paper_disc(4, 9.0)?
+    /// );
+    /// assert!(BodyShape::<D2>::paper_disc_with_ratio(4, 9.0, 0.0).is_err());
+    /// # Ok::<(), dpd::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// As [`paper_disc`](Self::paper_disc), and [`Error::NotPositive`] for a bad ratio.
+    pub fn paper_disc_with_ratio(
+        constituents: usize,
+        density: f64,
+        site_radius_ratio: f64,
+    ) -> Result<Self, Error> {
+        let ratio = positive("site radius ratio", site_radius_ratio)?;
+        Self::disc(constituents, ratio * mean_spacing::<D2>(density)?)
     }
 }
 
