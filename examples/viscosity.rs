@@ -78,6 +78,9 @@ struct Args {
     /// Constituents per colloid (2D discs; 3D colloids are octahedra of 6).
     #[arg(long, default_value_t = 4)]
     constituents: usize,
+    /// The colloid's site radius in mean spacings d_bar (the paper's alpha).
+    #[arg(long, default_value_t = dpd::body::PAPER_SITE_RADIUS_RATIO)]
+    site_radius_ratio: f64,
     /// Sampled steps per seed.
     #[arg(long, default_value_t = 20_000)]
     steps: u64,
@@ -113,6 +116,7 @@ fn main() -> ExitCode {
         shear_rate: args.shear_rate,
         phi: args.phi,
         constituents,
+        site_radius_ratio: args.site_radius_ratio,
         equil: args.equil,
         steps: args.steps,
     };
@@ -125,7 +129,7 @@ fn main() -> ExitCode {
         results_file: args.results.clone(),
     };
     let result = viscosity::measure(std::slice::from_ref(&point), &ensemble).map(|results| {
-        let r = results[0];
+        let r = &results[0];
         format!(
             "summary dim={} phi={:.3} shear_rate={} viscosity={:.4} stderr={:.4} kT={:.4}",
             args.dim, r.phi, args.shear_rate, r.viscosity.value, r.viscosity.standard_error, r.kt

@@ -358,6 +358,7 @@ fn figure_args(out: &std::path::Path) -> FigureArgs {
         edge: None,
         threads: None,
         results: None,
+        paper_statistics: true,
     }
 }
 
@@ -463,6 +464,12 @@ fn viscosity_figure_measures_writes_and_resumes() {
     // (3 points + their solvent) x 2 seeds.
     let runs = std::fs::read_to_string(args.results.as_ref().unwrap()).unwrap();
     assert_eq!(runs.lines().count(), 8);
+    // The colloids' runs have their centre-solvent RDF, the solvent's none.
+    for line in runs.lines() {
+        let record: serde_json::Value = serde_json::from_str(line).unwrap();
+        let run: viscosity::RunResult = serde_json::from_value(record["result"].clone()).unwrap();
+        assert_eq!(run.centre_solvent_rdf.is_some(), run.colloids > 0);
+    }
     let again = viscosity_figure::measure(&figure, &args).unwrap();
     for (a, b) in rows.iter().zip(&again) {
         assert_eq!(a.relative, b.relative);

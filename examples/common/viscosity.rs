@@ -10,13 +10,23 @@
 //! `eta = -<P_xy> / gamma_dot` with the block-averaged error (`observe::shear_viscosity`).
 //! At shear rate zero it measures the zero-shear viscosity at equilibrium instead, by
 //! Green-Kubo (`observe::GreenKubo`: every step, integrated to one time unit, ten blocks).
-//! Seeds are combined by `observe::combine_seeds`. Each run is a function of its state point
+//! Each sheared run also records every part of `-<P_xy> / gamma_dot`
+//! (`observe::PressureTensor`'s kinetic, conservative, dissipative, random, springs and links)
+//! and, with colloids, the solvent's RDF around their centres, and the viscosity without the
+//! random force's virial: its mean is zero (the noise of a step is drawn independently of the
+//! positions it acts at), and it is most of the noise of `P_xy` (five times the rest's in
+//! error, figure 20), so leaving it out estimates the same viscosity with a smaller error.
+//! Seeds are combined by
+//! `observe::combine_seeds`. Each run is a function of its state point
 //! and seed alone (one thread, counter-based noise), so an ensemble's numbers do not depend
 //! on how its runs were scheduled or resumed.
 
 use dpd::body::{BodyShape, PAPER_SITE_RADIUS_RATIO, Placement, Suspension};
 use dpd::ensemble::Sweep;
-use dpd::observe::{GreenKubo, TimeSeries, combine_seeds, shear_viscosity};
+use dpd::observe::{
+    ColloidPair, GreenKubo, PressureTensor, RadialDistribution, TimeSeries, combine_seeds,
+    shear_viscosity,
+};
 use dpd::params;
 use dpd::prelude::*;
 use dpd::rheology::Measured;
@@ -31,6 +41,13 @@ pub const SAMPLE_INTERVAL: u64 = 5;
 
 /// Steps between the progress reports of a run.
 const REPORT_INTERVAL: u64 = 100;
+
+/// The solvent's RDF around the colloids' centres: sampled every this many steps, out to
+/// [`RDF_RANGE`] in bins of [`RDF_BIN`] (DPD length units), enough for the effective radius of
+/// the largest spring-model disc (a ring of `2 d_bar` at `n = 3`: 1.15).
+const RDF_INTERVAL: u64 = 50;
+pub const RDF_RANGE: f64 = 2.5;
+pub const RDF_BIN: f64 = 0.025;
 
 /// Everything a run depends on besides its seed (DPD units).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -52,6 +69,13 @@ pub struct StatePoint {
     pub phi: f64,
     /// Constituents per colloid (2D discs; 3D colloids are octahedra of 6).
     pub constituents: usize,
+    /// The colloid's site radius in mean spacings `d_bar` (the paper's `alpha`); left out of
+    /// the results file at the paper's 0.25, so that files written before it stay valid.
+    #[serde(
+        default = "paper_site_radius_ratio",
+        skip_serializing_if = "is_paper_site_radius_ratio"
+    )]
+    pub site_radius_ratio: f64,
     /// Steps before sampling.
     pub equil: u64,
     /// Steps sampled.
@@ -66,6 +90,7 @@ impl StatePoint {
         Self {
             phi: 0.0,
             constituents: 0,
+            site_radius_ratio: PAPER_SITE_RADIUS_RATIO,
             ..self.clone()
         }
     }
@@ -75,8 +100,61 @@ impl StatePoint {
     }
 }
 
-/// What one run measured.
+fn paper_site_radius_ratio() -> f64 {
+    PAPER_SITE_RADIUS_RATIO
+}
+
+fn is_paper_site_radius_ratio(ratio: &f64) -> bool {
+    *ratio == PAPER_SITE_RADIUS_RATIO
+}
+
+/// A value and its standard error, as the results file holds it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Estimate {
+    pub value: f64,
+    pub stderr: f64,
+}
+
+impl Estimate {
+    fn of(m: Measured) -> Self {
+        Self {
+            value: m.value,
+            stderr: m.standard_error,
+        }
+    }
+
+    fn measured(self) -> Result<Measured, Error> {
+        Measured::new(self.value, self.stderr)
+    }
+}
+
+/// The parts of `PressureTensor` in the order of [`STRESS_PARTS`].
+pub const STRESS_PART_COUNT: usize = 6;
+/// Their names.
+pub const STRESS_PARTS: [&str; STRESS_PART_COUNT] = [
+    "kinetic",
+    "conservative",
+    "dissipative",
+    "random",
+    "springs",
+    "links",
+];
+
+/// The parts of `P_xy`, in the order of [`STRESS_PARTS`].
+fn shear_parts<S: Space>(p: &PressureTensor<S>) -> [f64; STRESS_PART_COUNT] {
+    [
+        p.kinetic,
+        p.conservative,
+        p.dissipative,
+        p.random,
+        p.springs,
+        p.links,
+    ]
+    .map(|t| S::tensor_element(t, 0, 1))
+}
+
+/// What one run measured.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunResult {
     /// `-<P_xy> / gamma_dot`.
     pub viscosity: f64,
@@ -87,16 +165,37 @@ pub struct RunResult {
     /// The volume fraction reached (whole colloids).
     pub phi: f64,
     pub colloids: usize,
+    /// Each part's `-<P_xy> / gamma_dot` ([`STRESS_PARTS`]) with its block error, in sheared
+    /// runs long enough to resolve every part (none in results files written before they were
+    /// recorded).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stress_parts: Option<[Estimate; STRESS_PART_COUNT]>,
+    /// `-<P_xy - P_xy,random> / gamma_dot` with its block error, in sheared runs.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub viscosity_without_random: Option<Estimate>,
+    /// The solvent's `g(q)` around the colloids' centres, bins of [`RDF_BIN`] from 0 (with
+    /// colloids in sheared runs).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub centre_solvent_rdf: Option<Vec<f64>>,
 }
 
 /// The combined result of a state point's seeds.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct PointResult {
     pub viscosity: Measured,
     pub kt: f64,
     pub phi: f64,
     #[allow(dead_code)] // the figures' (viscosity_figure.rs)
     pub colloids: usize,
+    /// Each part of the viscosity ([`STRESS_PARTS`]), where every seed recorded them.
+    #[allow(dead_code)] // figure 20's
+    pub stress_parts: Option<[Measured; STRESS_PART_COUNT]>,
+    /// The viscosity without the random virial, where every seed recorded it.
+    #[allow(dead_code)] // figure 20's
+    pub viscosity_without_random: Option<Measured>,
+    /// The seeds' mean centre-solvent RDF, where every seed recorded it.
+    #[allow(dead_code)] // figure 20's
+    pub centre_solvent_rdf: Option<Vec<f64>>,
 }
 
 /// One run of `point` with noise and initial state from `seed`, on `threads` threads;
@@ -109,13 +208,19 @@ pub fn run(
 ) -> Result<RunResult, Error> {
     match point.dim {
         2 => {
-            let shape = |p: &StatePoint| BodyShape::<D2>::paper_disc(p.constituents, p.density);
+            let shape = |p: &StatePoint| {
+                BodyShape::<D2>::paper_disc_with_ratio(
+                    p.constituents,
+                    p.density,
+                    p.site_radius_ratio,
+                )
+            };
             run_in::<D2>(point, seed, threads, report, shape)
         }
         3 => {
             let shape = |p: &StatePoint| {
                 let d_bar = params::mean_spacing::<D3>(p.density)?;
-                BodyShape::<D3>::octahedron(PAPER_SITE_RADIUS_RATIO * d_bar, false)
+                BodyShape::<D3>::octahedron(p.site_radius_ratio * d_bar, false)
             };
             run_in::<D3>(point, seed, threads, report, shape)
         }
@@ -186,6 +291,8 @@ fn run_in<S: Space>(
         }),
     )?;
     sim.run_observed(point.equil, &mut progress)?;
+    let (mut stress_parts, mut centre_solvent_rdf, mut viscosity_without_random) =
+        (None, None, None);
     let (viscosity, kt) = if point.shear_rate == 0.0 {
         // Lags to one time unit, which holds the plateau of the running integral.
         let lags = (1.0 / point.dt).round().max(1.0) as usize;
@@ -205,18 +312,52 @@ fn run_in<S: Space>(
         (gk.viscosity()?.viscosity, kt.mean()?)
     } else {
         let (mut pxy, mut kt) = (TimeSeries::new(), TimeSeries::new());
+        let mut without_random = TimeSeries::new();
+        let mut parts: [TimeSeries; STRESS_PART_COUNT] = Default::default();
+        let mut rdf = if sim.bodies().is_empty() {
+            None
+        } else {
+            Some(
+                RadialDistribution::new(sim.periodic_box(), RDF_RANGE, RDF_BIN)?
+                    .around_colloids(ColloidPair::CentreSolvent),
+            )
+        };
         {
             let sampler = observe_fn(|sim: &Simulation<S, _, _, _, _>, pressure| {
                 if let Some(p) = pressure {
                     pxy.push(p.element(0, 1));
+                    without_random.push(p.element(0, 1) - S::tensor_element(p.random, 0, 1));
+                    for (series, part) in parts.iter_mut().zip(shear_parts(p)) {
+                        series.push(part);
+                    }
                 }
                 kt.push(sim.kinetic_temperature());
                 Ok(())
             })
             .with_pressure();
             let mut sampler = every(SAMPLE_INTERVAL, sampler)?;
-            sim.run_observed(point.steps, &mut (&mut sampler, &mut progress))?;
+            let structure = observe_fn(|sim: &Simulation<S, _, _, _, _>, _| match &mut rdf {
+                Some(rdf) => rdf.sample(sim),
+                None => Ok(()),
+            });
+            let mut structure = every(RDF_INTERVAL, structure)?;
+            sim.run_observed(
+                point.steps,
+                &mut (&mut sampler, &mut structure, &mut progress),
+            )?;
         }
+        // A part too slow for the run to resolve (block averaging finds no uncorrelated block
+        // size) leaves the run without parts, not without its viscosity.
+        stress_parts = parts
+            .iter()
+            .map(|series| shear_viscosity(series, point.shear_rate).map(Estimate::of))
+            .collect::<Result<Vec<_>, _>>()
+            .ok()
+            .map(|parts| parts.try_into().expect("one estimate per part"));
+        centre_solvent_rdf = rdf.map(|rdf| rdf.g()).transpose()?;
+        viscosity_without_random = shear_viscosity(&without_random, point.shear_rate)
+            .ok()
+            .map(Estimate::of);
         (shear_viscosity(&pxy, point.shear_rate)?, kt.mean()?)
     };
     let n = sim.particles().len();
@@ -230,26 +371,66 @@ fn run_in<S: Space>(
         kt,
         phi: constituents as f64 / n as f64,
         colloids: bodies.len(),
+        stress_parts,
+        viscosity_without_random,
+        centre_solvent_rdf,
     })
+}
+
+/// The seeds' combination of the estimates `of` each run, if every run has one.
+fn combine_optional(
+    runs: &[RunResult],
+    of: impl Fn(&RunResult) -> Option<Estimate>,
+) -> Result<Option<Measured>, Error> {
+    let Some(estimates) = runs
+        .iter()
+        .map(|r| of(r).map(Estimate::measured))
+        .collect::<Option<Result<Vec<Measured>, Error>>>()
+        .transpose()?
+    else {
+        return Ok(None);
+    };
+    Ok(Some(match estimates.as_slice() {
+        [one] => *one,
+        _ => combine_seeds(&estimates)?.combined,
+    }))
 }
 
 /// The seeds' results combined: the weighted mean with the Birge-scaled error for several,
 /// the block error for one.
 pub fn combine(runs: &[RunResult]) -> Result<PointResult, Error> {
-    let estimates: Vec<Measured> = runs
-        .iter()
-        .map(|r| Measured::new(r.viscosity, r.stderr))
-        .collect::<Result<_, _>>()?;
-    let viscosity = match estimates.as_slice() {
-        [one] => *one,
-        _ => combine_seeds(&estimates)?.combined,
-    };
     let first = runs.first().ok_or(Error::Missing("a finished run"))?;
+    let viscosity = combine_optional(runs, |r| {
+        Some(Estimate {
+            value: r.viscosity,
+            stderr: r.stderr,
+        })
+    })?
+    .ok_or(Error::Missing("a finished run"))?;
+    let parts: Vec<Option<Measured>> = (0..STRESS_PART_COUNT)
+        .map(|k| combine_optional(runs, |r| r.stress_parts.map(|parts| parts[k])))
+        .collect::<Result<_, _>>()?;
+    let stress_parts = parts
+        .into_iter()
+        .collect::<Option<Vec<Measured>>>()
+        .map(|parts| parts.try_into().expect("one estimate per part"));
+    let centre_solvent_rdf = runs
+        .iter()
+        .map(|r| r.centre_solvent_rdf.as_deref())
+        .collect::<Option<Vec<&[f64]>>>()
+        .map(|seeds| {
+            (0..seeds[0].len())
+                .map(|k| seeds.iter().map(|g| g[k]).sum::<f64>() / seeds.len() as f64)
+                .collect()
+        });
     Ok(PointResult {
         viscosity,
         kt: runs.iter().map(|r| r.kt).sum::<f64>() / runs.len() as f64,
         phi: first.phi,
         colloids: first.colloids,
+        stress_parts,
+        viscosity_without_random: combine_optional(runs, |r| r.viscosity_without_random)?,
+        centre_solvent_rdf,
     })
 }
 
@@ -329,7 +510,7 @@ pub fn measure(points: &[StatePoint], ensemble: &Ensemble) -> Result<Vec<PointRe
     }
     (0..points.len())
         .map(|k| {
-            let runs: Vec<RunResult> = results.for_point(k).map(|f| f.result).collect();
+            let runs: Vec<RunResult> = results.for_point(k).map(|f| f.result.clone()).collect();
             combine(&runs).map_err(text)
         })
         .collect()

@@ -70,8 +70,9 @@ pub const FULL_RATES: [f64; 7] = [0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0];
 pub struct FigureArgs {
     #[command(flatten)]
     pub output: OutputArgs,
-    /// The paper's statistics: 10 seeds of 300 000 steps, its volume fractions, shear rate
-    /// 0.1 for phi <= 0.1 and 0.01 above (hours; see the example's docs).
+    /// The whole figure: for the paper's figures its statistics, 10 seeds of 300 000 steps,
+    /// its volume fractions, shear rate 0.1 for phi <= 0.1 and 0.01 above; for those beyond
+    /// the paper their whole grid (hours; see the example's docs).
     #[arg(long)]
     pub full: bool,
     /// Seeds per state point [default: 2, --full 10].
@@ -97,6 +98,10 @@ pub struct FigureArgs {
     /// target/figures/STEM[-options].jsonl].
     #[arg(long)]
     pub results: Option<PathBuf>,
+    /// Whether `--full` takes the paper's statistics (its figures) or keeps the default's (a
+    /// figure beyond the paper, whose `--full` widens its grid instead).
+    #[arg(skip = true)]
+    pub paper_statistics: bool,
 }
 
 /// The paper's 2D suspension (section 5) at number density `density` with discs of
@@ -116,6 +121,7 @@ pub fn paper_point(density: f64, constituents: usize) -> StatePoint {
         shear_rate: SHEAR_RATE,
         phi: 0.0,
         constituents,
+        site_radius_ratio: dpd::body::PAPER_SITE_RADIUS_RATIO,
         equil: DEFAULT_EQUIL,
         steps: DEFAULT_STEPS,
     }
@@ -163,15 +169,24 @@ impl FigureArgs {
             .collect()
     }
 
+    /// Whether the run takes the paper's statistics.
+    fn paper_run(&self) -> bool {
+        self.full && self.paper_statistics
+    }
+
     /// `point` with the box, equilibration and sampled steps of the run.
     fn statistics(&self, point: StatePoint) -> StatePoint {
-        let default_steps = if self.full {
+        let default_steps = if self.paper_run() {
             FULL_STEPS
         } else {
             let scale = (9.0 / point.density) * (SHEAR_RATE / point.shear_rate).min(1.0);
             (DEFAULT_STEPS as f64 * scale).round() as u64
         };
-        let default_equil = if self.full { FULL_EQUIL } else { DEFAULT_EQUIL };
+        let default_equil = if self.paper_run() {
+            FULL_EQUIL
+        } else {
+            DEFAULT_EQUIL
+        };
         StatePoint {
             edge: self.edge.unwrap_or(point.edge),
             equil: self.equil.unwrap_or(default_equil),
@@ -181,7 +196,11 @@ impl FigureArgs {
     }
 
     fn seeds(&self) -> u64 {
-        let default = if self.full { FULL_SEEDS } else { DEFAULT_SEEDS };
+        let default = if self.paper_run() {
+            FULL_SEEDS
+        } else {
+            DEFAULT_SEEDS
+        };
         self.seeds.unwrap_or(default)
     }
 
@@ -319,14 +338,14 @@ pub fn measure(figure: &ViscosityFigure, args: &FigureArgs) -> Result<Vec<Row>, 
     }
     let results = viscosity::measure(&points, &ensemble)?;
     let rows = pairs.into_iter().map(|(curve, s, r)| {
-        let (suspension, solvent) = (results[s], results[r]);
+        let (suspension, solvent) = (results[s].clone(), results[r].clone());
         Row {
             curve,
             point: points[s].clone(),
-            suspension,
-            solvent,
             relative: rheology::relative_viscosity(suspension.viscosity, solvent.viscosity)
                 .map_err(|e| e.to_string()),
+            suspension,
+            solvent,
         }
     });
     Ok(rows.collect())
@@ -591,11 +610,17 @@ pub fn run(figure: &ViscosityFigure, args: &FigureArgs) -> Result<(), String> {
     Ok(())
 }
 
-/// The `main` of a viscosity figure: parses its options ([`FigureArgs`], the help headed by
-/// `about`), builds the figure of those options and runs it ([`run`]).
-pub fn main(about: &'static str, figure: impl Fn(&FigureArgs) -> ViscosityFigure) -> ExitCode {
+/// The options of a viscosity figure from the command line, the help headed by `about`.
+pub fn parse(about: &'static str) -> FigureArgs {
     use clap::{Args, FromArgMatches};
     let command = FigureArgs::augment_args(clap::Command::new(env!("CARGO_PKG_NAME"))).about(about);
-    let args = FigureArgs::from_arg_matches(&command.get_matches()).unwrap_or_else(|e| e.exit());
+    FigureArgs::from_arg_matches(&command.get_matches()).unwrap_or_else(|e| e.exit())
+}
+
+/// The `main` of a viscosity figure: parses its options ([`parse`]), builds the figure of
+/// those options and runs it ([`run`]).
+#[allow(dead_code)] // the paper's figures'
+pub fn main(about: &'static str, figure: impl Fn(&FigureArgs) -> ViscosityFigure) -> ExitCode {
+    let args = parse(about);
     exit(run(&figure(&args), &args))
 }
