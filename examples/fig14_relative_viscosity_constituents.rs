@@ -10,8 +10,8 @@
 //! ```
 //!
 //! Default: phi = 0.1, 0.3, 0.5 for each colloid and their one solvent, 2 seeds each, all
-//! sheared at 0.1 (20 runs of 22 000 steps). Here it took 12.5 minutes on the two cores while
-//! other work shared them (11.6 minutes of CPU: about 6 minutes on two free cores). `--full`
+//! sheared at 0.1 (20 runs of 22 000 steps): 11.6 minutes of CPU, about 6 minutes on two free
+//! cores. `--full`
 //! (8 volume fractions per colloid and two solvents, 10 seeds of 320 000 steps: 260 runs) is
 //! about 36 core-hours: 18 hours on two cores, 2.2 on 16; the time falls as 1 / cores up to a
 //! core per run.

@@ -10,9 +10,8 @@
 //! ```
 //!
 //! Default: the shear rates 0.1, 0.2, 0.5, 1 with the solvent at each, 2 seeds each (32 runs;
-//! 22 000, 12 000, 6000, 4000 steps: the error of the viscosity falls as 1 / shear rate). Here it
-//! took 6.6 minutes on the two cores while other work shared them (8.2 minutes of CPU: about 4
-//! minutes on two free cores). `--full` (the shear rates 0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1,
+//! 22 000, 12 000, 6000, 4000 steps: the error of the viscosity falls as 1 / shear rate): 8.2
+//! minutes of CPU, about 4 minutes on two free cores. `--full` (the shear rates 0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1,
 //! 10 seeds of 320 000 steps: 280 runs) is about 39 core-hours: 19 hours on two cores, 2.4 on
 //! 16; the time falls as 1 / cores up to a core per run.
 //!
