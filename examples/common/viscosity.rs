@@ -153,6 +153,38 @@ fn shear_parts<S: Space>(p: &PressureTensor<S>) -> [f64; STRESS_PART_COUNT] {
     .map(|t| S::tensor_element(t, 0, 1))
 }
 
+/// One part's `-<P_xy> / gamma_dot` with its block-averaged error; where block averaging finds
+/// no uncorrelated block size (the conservative part of a concentrated suspension, whose
+/// structure relaxes slowly), the error of [`PART_BLOCKS`] block means instead, each of 1/16
+/// of the run (7 time units at the share points of figure 20, several times the stress's
+/// relaxation time). None for a run too short for 16 blocks of 4 samples.
+fn part_viscosity(series: &TimeSeries, shear_rate: f64) -> Result<Estimate, Error> {
+    if let Ok(estimate) = shear_viscosity(series, shear_rate) {
+        return Ok(Estimate::of(estimate));
+    }
+    let x = series.samples();
+    let size = x.len() / PART_BLOCKS;
+    if size < 4 {
+        return Err(Error::TooFewSamples {
+            what: "samples of a stress part for block means",
+            got: x.len(),
+            needed: 4 * PART_BLOCKS,
+        });
+    }
+    let blocks: TimeSeries = x
+        .chunks_exact(size)
+        .take(PART_BLOCKS)
+        .map(|b| b.iter().sum::<f64>() / size as f64)
+        .collect();
+    Ok(Estimate {
+        value: -series.mean()? / shear_rate,
+        stderr: (blocks.variance()? / PART_BLOCKS as f64).sqrt() / shear_rate.abs(),
+    })
+}
+
+/// The block means of a stress part that block averaging cannot resolve.
+const PART_BLOCKS: usize = 16;
+
 /// What one run measured.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunResult {
@@ -346,11 +378,9 @@ fn run_in<S: Space>(
                 &mut (&mut sampler, &mut structure, &mut progress),
             )?;
         }
-        // A part too slow for the run to resolve (block averaging finds no uncorrelated block
-        // size) leaves the run without parts, not without its viscosity.
         stress_parts = parts
             .iter()
-            .map(|series| shear_viscosity(series, point.shear_rate).map(Estimate::of))
+            .map(|series| part_viscosity(series, point.shear_rate))
             .collect::<Result<Vec<_>, _>>()
             .ok()
             .map(|parts| parts.try_into().expect("one estimate per part"));
@@ -377,7 +407,8 @@ fn run_in<S: Space>(
     })
 }
 
-/// The seeds' combination of the estimates `of` each run, if every run has one.
+/// The seeds' combination of the estimates `of` each run, if every run has one (equal
+/// estimates, such as a solvent's zero springs, are their value).
 fn combine_optional(
     runs: &[RunResult],
     of: impl Fn(&RunResult) -> Option<Estimate>,
@@ -391,7 +422,7 @@ fn combine_optional(
         return Ok(None);
     };
     Ok(Some(match estimates.as_slice() {
-        [one] => *one,
+        [one, ..] if estimates.iter().all(|e| e == one) => *one,
         _ => combine_seeds(&estimates)?.combined,
     }))
 }
