@@ -28,7 +28,7 @@
 //!
 //! Default: n = 9, p = 4 and 12, alpha = 0.25 and 2, and the share points, each with its
 //! solvent (18 runs, about 4 minutes of CPU: 2 on two free cores). `--full`: the whole grid (60
-//! colloids, 3 solvents, the share points: 134 runs, about 15 minutes of CPU). `--seeds`,
+//! colloids, 3 solvents, the share points: 134 runs, 12 minutes of CPU). `--seeds`,
 //! `--steps` and `--equil` override the statistics of every run.
 //!
 //! Writes `fig20_paper_colloid_map.csv` (a row per colloid), `fig20_paper_colloid_map.png`
@@ -385,8 +385,7 @@ fn plot(map: &[MapPoint]) -> Figure {
                 }
             })
             .collect();
-        let xs = map.iter().map(x);
-        let (x_min, x_max) = (xs.clone().fold(f64::MAX, f64::min), xs.fold(0.0, f64::max));
+        let x_max = map.iter().map(x).fold(0.0, f64::max);
         let ys = map.iter().map(y);
         let low = ys
             .clone()
@@ -404,19 +403,19 @@ fn plot(map: &[MapPoint]) -> Figure {
             y_errors: Vec::new(),
         });
         let margin = 0.08 * (high - low);
-        (x_min, x_max, low - margin..high + margin, series)
+        (x_max, low - margin..high + margin, series)
     };
-    let (a_min, a_max, y_range, series) = panel(&|m| m.ratio, &|m| m.intrinsic);
+    let (a_max, y_range, series) = panel(&|m| m.ratio, &|m| m.intrinsic);
     let by_ratio = Panel {
         x_label: "ring radius alpha (units of d_bar)".to_string(),
         y_label: "[eta] = (eta_r - 1) / phi, phi by eq 23".to_string(),
-        x_range: a_min / 1.3..a_max * 1.3,
+        x_range: 0.0..a_max * 1.1,
         y_range,
-        log_x: true,
+        log_x: false,
         legend_position: SeriesLabelPosition::UpperLeft,
         series,
     };
-    let (_, r_max, y_range, series) = panel(&|m| m.r_eff, &|m| m.intrinsic_eff);
+    let (r_max, y_range, series) = panel(&|m| m.r_eff, &|m| m.intrinsic_eff);
     let by_radius = Panel {
         x_label: "effective radius R_eff (units of rc)".to_string(),
         y_label: "[eta] = (eta_r - 1) / phi_eff".to_string(),
