@@ -599,7 +599,7 @@ fn combining_seeds_gives_honest_errors() {
 /// drawn independently of the positions it acts at), within 4 of its block standard errors,
 /// and the viscosity without it (the estimator of figure 20) meets the paper within the same
 /// allowance as the whole one, with a smaller error (the random virial is most of the noise of
-/// `P_xy`; measured: 0.0xx against 0.065).
+/// `P_xy`; measured: 1.861 +- 0.016 against 1.885 +- 0.065, the random part 0.024 +- 0.064).
 #[test]
 fn sheared_solvent_viscosity_against_the_paper_and_green_kubo() {
     let a = repulsion_from_compressibility::<D2>(3.0, 1.0, 1.0, WATER_COMPRESSIBILITY).unwrap();
