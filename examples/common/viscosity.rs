@@ -131,6 +131,7 @@ impl Estimate {
 /// The parts of `PressureTensor` in the order of [`STRESS_PARTS`].
 pub const STRESS_PART_COUNT: usize = 6;
 /// Their names.
+#[allow(dead_code)] // figure 20's
 pub const STRESS_PARTS: [&str; STRESS_PART_COUNT] = [
     "kinetic",
     "conservative",
