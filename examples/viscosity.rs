@@ -84,6 +84,9 @@ struct Args {
     constituents: usize,
     #[command(flatten)]
     colloid: ColloidArgs,
+    /// The colloid's site radius in mean spacings d_bar (the paper's alpha).
+    #[arg(long, default_value_t = dpd::body::PAPER_SITE_RADIUS_RATIO)]
+    site_radius_ratio: f64,
     /// Sampled steps per seed.
     #[arg(long, default_value_t = 20_000)]
     steps: u64,
@@ -120,6 +123,7 @@ fn main() -> ExitCode {
         phi: args.phi,
         constituents,
         colloid: args.colloid.colloid(),
+        site_radius_ratio: args.site_radius_ratio,
         equil: args.equil,
         steps: args.steps,
     };
@@ -132,7 +136,7 @@ fn main() -> ExitCode {
         results_file: args.results.clone(),
     };
     let result = viscosity::measure(std::slice::from_ref(&point), &ensemble).map(|results| {
-        let r = results[0];
+        let r = &results[0];
         format!(
             "summary dim={} phi={:.3} shear_rate={} viscosity={:.4} stderr={:.4} kT={:.4}",
             args.dim, r.phi, args.shear_rate, r.viscosity.value, r.viscosity.standard_error, r.kt
