@@ -261,15 +261,14 @@ impl BodyShape<D2> {
     /// sites inside lie within `radius + rho` and cover the disc of `radius - rho`, so
     /// `n pi (radius - rho)^2 <= sites <= n pi (radius + rho)^2`.
     ///
-    /// Cost: about `n pi radius^2` constituents (254 at `radius = 3`, `n = 9`), each a
+    /// Cost: about `n pi radius^2` constituents (253 at `radius = 3`, `n = 9`), each a
     /// particle of the pair loop and tethered to its site.
     ///
     /// ```
     /// use dpd::body::BodyShape;
     /// use dpd::space::D2;
     /// let disc = BodyShape::<D2>::filled_disc(3.0, 9.0)?;
-    /// let ideal = 9.0 * std::f64::consts::PI * 9.0; // 254.5
-    /// assert!((disc.len() as f64 - ideal).abs() < 12.0, "{}", disc.len());
+    /// assert_eq!(disc.len(), 253); // n pi radius^2 = 254.5
     /// assert!(disc.radius() <= 3.0);
     /// assert_eq!(disc.excluded_radius(), Some(3.0));
     /// # Ok::<(), dpd::Error>(())

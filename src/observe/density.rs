@@ -2,6 +2,7 @@
 //! colloid: where the density reaches half the bulk's, and the equimolar (Gibbs) dividing
 //! surface.
 
+use super::whole_bins;
 use crate::boundary::PeriodicBox;
 use crate::error::{Error, positive};
 use crate::simulation::Simulation;
@@ -281,16 +282,6 @@ impl<S: Space> SolventDensityProfile<S> {
     }
 }
 
-/// `ratio` rounded down to a whole number, unless it is within `1e-9` of the one above (so
-/// that `6 / 0.25` bins are 24 despite rounding).
-fn whole_bins(ratio: f64) -> f64 {
-    if (ratio - ratio.round()).abs() <= 1e-9 * ratio {
-        ratio.round()
-    } else {
-        ratio.floor()
-    }
-}
-
 /// A colloid's radius as its solvent sees it, from the solvent's density profile around its
 /// centre (DPD length units).
 ///
@@ -362,7 +353,7 @@ impl EffectiveRadius {
         let deficit: f64 = (0..first_bulk)
             .map(|k| (1.0 - density[k] / bulk_density) * volume(k))
             .sum();
-        if !(deficit > 0.0) {
+        if deficit.is_nan() || deficit <= 0.0 {
             return Err(Error::Observable(
                 "the solvent density profile lacks no solvent: it has no dividing surface",
             ));

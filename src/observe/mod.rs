@@ -54,3 +54,13 @@ pub(crate) fn check_box<S: crate::space::Space>(
         Err(crate::Error::Observable(message))
     }
 }
+
+/// `ratio` rounded down to a whole number, unless it is within `1e-9` of the one above (so
+/// that `3 / 0.01` bins are 300 despite rounding).
+pub(crate) fn whole_bins(ratio: f64) -> f64 {
+    if (ratio - ratio.round()).abs() <= 1e-9 * ratio {
+        ratio.round()
+    } else {
+        ratio.floor()
+    }
+}

@@ -155,12 +155,7 @@ impl<S: Space> RadialDistribution<S> {
                 range: "(0, half the smallest box edge]",
             });
         }
-        let ratio = q_max / dq;
-        let bins = if (ratio - ratio.round()).abs() <= 1e-9 * ratio {
-            ratio.round()
-        } else {
-            ratio.floor()
-        };
+        let bins = super::whole_bins(q_max / dq);
         if bins < 1.0 {
             return Err(Error::OutOfRange {
                 name: "RDF bin width dq",
