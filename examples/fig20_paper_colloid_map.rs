@@ -45,7 +45,7 @@ mod viscosity_figure;
 
 use common::plot::{Figure, Panel, Series};
 use common::{OutputArgs, cell, exit, write_rows};
-use dpd::rheology::Measured;
+use dpd::observe::Measured;
 use plotters::prelude::SeriesLabelPosition;
 use std::process::ExitCode;
 use viscosity::{RDF_BIN, STRESS_PARTS, StatePoint};
