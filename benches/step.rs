@@ -2,10 +2,17 @@
 //! paper's solvent: n = 9, a = 57.23/9, sigma = 3, s = 1/2) and 3D (Groot-Warren: rho = 3,
 //! a = 25, gamma = 4.5, s = 2), each on about 4,000 particles. Throughput is reported in
 //! particles, so criterion prints particle-steps per second.
+//!
+//! `suspensions`: the 2D solvent at L = 40 (14,400 particles) alone and holding filled discs
+//! of radius 3 (253 constituents each) with 2%, 20% and 30% of the particles in them, 10 steps
+//! per iteration, at 1 and 2 threads (docs/performance.md, "Suspensions").
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use dpd::prelude::*;
 use std::hint::black_box;
+
+#[path = "../examples/common/filled_discs.rs"]
+mod filled_discs;
 
 fn fluid<S: Space>(
     edge: f64,
@@ -58,5 +65,29 @@ fn benches(c: &mut Criterion) {
     );
 }
 
+/// Steps per iteration of the `suspensions` benches: one call of `run`, as a user makes it.
+const SUSPENSION_STEPS: u64 = 10;
+
+fn suspensions(c: &mut Criterion) {
+    let mut group = c.benchmark_group("2d suspension R=3");
+    for threads in [1, 2] {
+        for (name, phi) in [("solvent", 0.0), ("2%", 0.02), ("20%", 0.2), ("30%", 0.3)] {
+            group.throughput(Throughput::Elements(14_400 * SUSPENSION_STEPS));
+            // Built only when the bench runs, not when a filter skips it.
+            let mut sim = None;
+            group.bench_function(format!("{name}/{threads} threads"), |b| {
+                let sim = sim.get_or_insert_with(|| {
+                    let mut sim = filled_discs::suspension(40.0, 3.0, phi, threads).expect("sim");
+                    sim.run(100).expect("equilibration");
+                    sim
+                });
+                b.iter(|| black_box(&mut *sim).run(SUSPENSION_STEPS).expect("run"))
+            });
+        }
+    }
+    group.finish();
+}
+
 criterion_group!(step, benches);
-criterion_main!(step);
+criterion_group!(suspension_step, suspensions);
+criterion_main!(step, suspension_step);
