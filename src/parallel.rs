@@ -149,7 +149,12 @@ impl Threads {
     /// pair loop's segments are cut at the same shares) and finds them in its own cache, but
     /// never so short that handing the work over costs more than the work ([`MIN_SHARE`]).
     pub(crate) fn share(&self, len: usize) -> usize {
-        len.div_ceil(self.count).max(MIN_SHARE)
+        self.share_of(len, MIN_SHARE)
+    }
+
+    /// One run per thread of `len` items, but at least `least` items.
+    fn share_of(&self, len: usize, least: usize) -> usize {
+        len.div_ceil(self.count).max(least)
     }
 
     /// Calls `work(first, chunk)` for consecutive chunks of `items` of [`share`](Self::share)
@@ -159,7 +164,18 @@ impl Threads {
         items: &mut [A],
         work: impl Fn(usize, &mut [A]) + Sync,
     ) {
-        let chunk = self.share(items.len());
+        self.chunks_for_each_of(items, MIN_SHARE, work);
+    }
+
+    /// [`chunks_for_each`](Self::chunks_for_each) for a pass whose items are heavier than a
+    /// particle of the light passes: one chunk per thread, but at least `least` items each.
+    pub(crate) fn chunks_for_each_of<A: Send>(
+        &self,
+        items: &mut [A],
+        least: usize,
+        work: impl Fn(usize, &mut [A]) + Sync,
+    ) {
+        let chunk = self.share_of(items.len(), least);
         #[cfg(feature = "parallel")]
         if self.count > 1 {
             use rayon::prelude::*;

@@ -8,7 +8,9 @@
 
 mod common;
 
+use dpd::body::{BodyShape, Coupling};
 use dpd::prelude::*;
+use glam::DVec2;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -87,14 +89,14 @@ fn allocations_per_run<S: Space>(edge: f64, density: f64, skin: f64) -> usize {
     allocations_of_200_steps(&mut sim)
 }
 
-/// Allocations made by 200 steps (every tenth with the pressure) of a suspension of `shape`
-/// colloids on one thread, after 300 warm-up steps.
-fn suspension_allocations<S: Space>(
+/// A suspension of `shape` colloids at density 4 on `threads` threads, after 300 warm-up steps.
+fn warmed_up_suspension<S: Space>(
     edge: f64,
-    shape: dpd::body::BodyShape<S>,
-    coupling: dpd::body::Coupling,
+    shape: BodyShape<S>,
+    coupling: Coupling,
     within: bool,
-) -> usize {
+    threads: usize,
+) -> Simulation<S, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet> {
     let b = PeriodicBox::<S>::cubic(edge).expect("box");
     let suspension = dpd::body::Suspension::builder(b, shape, 4.0)
         .volume_fraction(0.2)
@@ -110,11 +112,22 @@ fn suspension_allocations<S: Space>(
         .pair_force(SoftRepulsion::new(25.0, 1.0).expect("force"))
         .thermostat(common::groot_warren_thermostat(0.5))
         .time_step(0.01)
-        .threads(1)
+        .threads(threads)
         .build()
         .expect("simulation");
     sim.run(300).expect("warm-up");
-    allocations_of_200_steps(&mut sim)
+    sim
+}
+
+/// Allocations made by 200 steps (every tenth with the pressure) of a suspension of `shape`
+/// colloids on one thread, after 300 warm-up steps.
+fn suspension_allocations<S: Space>(
+    edge: f64,
+    shape: BodyShape<S>,
+    coupling: Coupling,
+    within: bool,
+) -> usize {
+    allocations_of_200_steps(&mut warmed_up_suspension(edge, shape, coupling, within, 1))
 }
 
 /// Allocations made by 200 steps of a fluid observed by a Green-Kubo estimator sampling every
@@ -144,7 +157,6 @@ fn stepping_does_not_allocate() {
     }
     // The body stages (kicks, drift, free rotation, coupling, the pairs within a body taken
     // out) work in place too.
-    use dpd::body::{BodyShape, Coupling};
     for coupling in [Coupling::Paper, Coupling::Reaction] {
         for within in [true, false] {
             let disc = BodyShape::<D2>::paper_disc(4, 4.0).expect("disc");
@@ -179,4 +191,19 @@ fn stepping_does_not_allocate() {
             "skin {skin}: {short} allocations in 10 steps, {long} in 1000"
         );
     }
+    // The coupling shared among two threads (55 filled discs of 13 sites, more than two of its
+    // least shares of bodies and constituents) allocates nothing either.
+    let sites: Vec<DVec2> = (-2..=2)
+        .flat_map(|i| (-2..=2).map(move |j| 0.5 * DVec2::new(i as f64, j as f64)))
+        .filter(|s| s.length() <= 1.0)
+        .collect();
+    let disc = BodyShape::<D2>::from_sites(sites).expect("filled disc");
+    let mut sim = warmed_up_suspension(30.0, disc, Coupling::Reaction, true, 2);
+    assert_eq!(sim.bodies().len(), 55);
+    let short = allocations(|| sim.run(10).expect("run"));
+    let long = allocations(|| sim.run(1000).expect("run"));
+    assert!(
+        short > 0 && long <= short + 10,
+        "suspension: {short} allocations in 10 steps, {long} in 1000"
+    );
 }

@@ -362,8 +362,21 @@ fn suspension<S: Fixture>(
     seed: u64,
     threads: usize,
 ) -> Sim<S> {
+    suspension_of::<S>(S::colloid(), edge, phi, coupling, dt, seed, threads)
+}
+
+/// [`suspension`] of colloids of `shape`.
+fn suspension_of<S: Fixture>(
+    shape: BodyShape<S>,
+    edge: f64,
+    phi: f64,
+    coupling: Coupling,
+    dt: f64,
+    seed: u64,
+    threads: usize,
+) -> Sim<S> {
     let b = PeriodicBox::<S>::cubic(edge).expect("box");
-    let s = Suspension::builder(b, S::colloid(), S::density())
+    let s = Suspension::builder(b, shape, S::density())
         .volume_fraction(phi)
         .placement(Placement::Lattice)
         .cutoff(1.0)
@@ -719,6 +732,92 @@ fn bit_identical_at_any_thread_count_d2() {
 #[test]
 fn bit_identical_at_any_thread_count_d3() {
     same_at_every_thread_count::<D3>();
+}
+
+/// A body filled with sites on the simple (square, cubic) lattice at the fluid's mean spacing,
+/// every site within `radius` of the centre.
+fn filled<S: Fixture>(radius: f64) -> BodyShape<S> {
+    let spacing = mean_spacing::<S>(S::density()).expect("spacing");
+    let reach = (radius / spacing).floor() as i64;
+    let side = (2 * reach + 1) as usize;
+    let sites = (0..side.pow(S::DIM as u32))
+        .map(|mut index| {
+            let mut site = S::zero();
+            for axis in 0..S::DIM {
+                site[axis] = ((index % side) as i64 - reach) as f64 * spacing;
+                index /= side;
+            }
+            site
+        })
+        .filter(|&site| S::dot(site, site).sqrt() <= radius)
+        .collect();
+    BodyShape::from_sites(sites).expect("filled shape")
+}
+
+/// Resolved colloids (filled, of radius 1: 29 sites in 2D, 19 in 3D) at a third of the
+/// particles, enough bodies and constituents for the coupling's passes to be shared among 2
+/// and 3 threads: the trajectory, every pressure tensor (the tethers' virial) and a restart
+/// from a checkpoint are the same bits at 1, 2 and 3 threads.
+fn resolved_colloids_same_at_every_thread_count<S: Fixture>() {
+    let edge = if S::DIM == 2 { 20.0 } else { 8.0 };
+    let run = |coupling, threads, steps| {
+        let mut sim = suspension_of::<S>(filled(1.0), edge, 0.33, coupling, 0.005, 9, threads);
+        // Beyond two of the coupling's least shares (256 constituents, 16 bodies).
+        let b = sim.bodies();
+        let constituents: usize = (0..b.len()).map(|k| b.constituents(k).len()).sum();
+        assert!(
+            b.len() > 16 && constituents > 512,
+            "{} in {}",
+            constituents,
+            b.len()
+        );
+        let pressures: Vec<_> = (0..steps)
+            .filter_map(|step| {
+                if step % 7 == 0 {
+                    Some(format!("{:?}", sim.step_with_pressure().expect("step")))
+                } else {
+                    sim.step().expect("step");
+                    None
+                }
+            })
+            .collect();
+        (sim, pressures)
+    };
+    for coupling in COUPLINGS {
+        let (whole, pressures) = run(coupling, 1, 100);
+        for threads in [2, 3] {
+            let (sim, other) = run(coupling, threads, 100);
+            assert_eq!(
+                sim.state_hash(),
+                whole.state_hash(),
+                "{coupling:?}, {threads}"
+            );
+            assert_eq!(other, pressures, "{coupling:?}, {threads} threads");
+            let (first, _) = run(coupling, threads, 50);
+            let mut second = SimulationBuilder::from_checkpoint(first.checkpoint())
+                .threads(5 - threads)
+                .build()
+                .expect("resume");
+            second.run(50).expect("second half");
+            assert_eq!(
+                second.state_hash(),
+                whole.state_hash(),
+                "{coupling:?}, resumed"
+            );
+            assert_eq!(second.bodies().forces(), whole.bodies().forces());
+            assert_eq!(second.bodies().torques(), whole.bodies().torques());
+        }
+    }
+}
+
+#[test]
+fn resolved_colloids_bit_identical_at_any_thread_count_d2() {
+    resolved_colloids_same_at_every_thread_count::<D2>();
+}
+
+#[test]
+fn resolved_colloids_bit_identical_at_any_thread_count_d3() {
+    resolved_colloids_same_at_every_thread_count::<D3>();
 }
 
 /// 2N steps against N, a checkpoint (in memory and through the file), N more, at 1, 2 and 3

@@ -3,6 +3,7 @@
 use crate::body::{BodyShape, Tether};
 use crate::boundary::PeriodicBox;
 use crate::error::Error;
+use crate::parallel::Threads;
 use crate::space::Space;
 use serde::{Deserialize, Serialize};
 
@@ -23,6 +24,24 @@ pub enum Coupling {
 
 /// The marker of a particle that belongs to no body, in [`Bodies::body_of`].
 pub(crate) const NO_BODY: u32 = u32::MAX;
+
+/// The fewest constituents a thread is given in the coupling's pass over the tethers: each
+/// costs a rotation, two gathers and a minimum image, several times a particle of an
+/// integrator half (whose share is 2048), so a share of 256 costs a few microseconds too.
+const LEAST_CONSTITUENTS: usize = 256;
+/// The fewest bodies a thread is given in the coupling's sums over the bodies.
+const LEAST_BODIES: usize = 16;
+
+/// One constituent's tether at the last coupling (box frame).
+#[derive(Debug, Clone, Copy)]
+struct Link<S: Space> {
+    /// From the body's centre to the constituent's site, `rotate(q, site)`.
+    arm: S::Vector,
+    /// From the site to the constituent, `d = r_i - r_site` (minimum image).
+    extension: S::Vector,
+    /// The tether's force on the constituent, `F_S = -k(|d|^2) d`.
+    spring: S::Vector,
+}
 
 /// One body's state, the input form (DPD units).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -118,6 +137,12 @@ pub struct Bodies<S: Space> {
     constituents: Vec<u32>,
     /// The body of each particle id, or [`NO_BODY`].
     body_of: Vec<u32>,
+    /// The body of each constituent, in the order of `constituents`.
+    owner: Vec<u32>,
+    /// Each constituent's tether in the last coupling, in the order of `constituents`.
+    links: Vec<Link<S>>,
+    /// Each body's force and torque in the last coupling, before they are stored.
+    wrenches: Vec<(S::Vector, S::Angular)>,
     coupling: Coupling,
     mass_scale: f64,
     /// Whether the constituents of one body interact with each other.
@@ -151,6 +176,9 @@ impl<S: Space> Bodies<S> {
             first: vec![0],
             constituents: Vec::with_capacity(set.constituent_count()),
             body_of: vec![NO_BODY; if n == 0 { 0 } else { particle_count }],
+            owner: Vec::with_capacity(set.constituent_count()),
+            links: Vec::new(),
+            wrenches: vec![(S::zero(), S::Angular::default()); n],
             coupling,
             mass_scale,
             interact_within,
@@ -211,7 +239,14 @@ impl<S: Space> Bodies<S> {
             bodies.inertia.push(shape.inertia(m));
             bodies.constituents.extend(&b.constituents);
             bodies.first.push(bodies.constituents.len() as u32);
+            bodies.owner.resize(bodies.constituents.len(), k as u32);
         }
+        let rest = Link {
+            arm: S::zero(),
+            extension: S::zero(),
+            spring: S::zero(),
+        };
+        bodies.links = vec![rest; bodies.constituents.len()];
         bodies.shapes = set.shapes;
         Ok(bodies)
     }
@@ -454,47 +489,91 @@ impl<S: Space> Bodies<S> {
     /// own link from the site to its centre (which carries the spring's force to the body, and
     /// with it momentum across the colloid); with the paper's, `sum d (x) F_S`, the springs
     /// alone (the body there carries no momentum of its own).
+    ///
+    /// In three passes, so that the threads share the work and every sum keeps its order: the
+    /// tethers one by one (in parallel over the constituents), each body's force and torque
+    /// summed over its constituents in the order of its sites (in parallel over the bodies),
+    /// and the tether forces added to the particles' with the virial summed in constituent
+    /// order (on the calling thread: a scatter by slot, one addition per constituent). The
+    /// bits are those of one loop over bodies and constituents, at any thread count.
     pub(crate) fn couple<B: Tether, const VIRIAL: bool>(
         &mut self,
+        threads: &Threads,
         periodic_box: &PeriodicBox<S>,
         tether: &B,
         positions: &[S::Vector],
         forces: &mut [S::Vector],
         slot_of: &[u32],
     ) -> S::Tensor {
-        let mut virial = S::zero_tensor();
-        for k in 0..self.len() {
-            let (centre, q) = (self.positions[k], self.orientations[k]);
-            let mut force = S::zero();
-            let mut torque = S::Angular::default();
-            for (&site, &id) in self.shape(k).sites().iter().zip(self.constituents(k)) {
-                let slot = slot_of[id as usize] as usize;
-                let arm = S::rotate(q, site);
-                let r = positions[slot];
-                let d = periodic_box.minimum_image(r - (centre + arm));
-                let spring = d * -tether.stiffness(S::dot(d, d));
-                match self.coupling {
-                    Coupling::Paper => {
-                        let f = forces[slot];
-                        force += f;
-                        torque += S::cross(periodic_box.minimum_image(r - centre), f);
-                    }
-                    Coupling::Reaction => {
-                        force -= spring;
-                        torque -= S::cross(arm, spring);
-                    }
+        if self.is_empty() {
+            return S::zero_tensor();
+        }
+        // Out of `self` while they are written, so that the rest of it can be read.
+        let mut links = std::mem::take(&mut self.links);
+        let this = &*self;
+        threads.chunks_for_each_of(&mut links, LEAST_CONSTITUENTS, |first, links| {
+            let mut k = this.owner[first] as usize;
+            for (c, link) in (first..).zip(links) {
+                while c >= this.first[k + 1] as usize {
+                    k += 1;
                 }
-                forces[slot] += spring;
-                if VIRIAL {
-                    let lever = match self.coupling {
-                        Coupling::Paper => d,
-                        Coupling::Reaction => d + arm,
-                    };
-                    virial += S::outer(lever, spring);
-                }
+                let site = this.shape(k).sites()[c - this.first[k] as usize];
+                let arm = S::rotate(this.orientations[k], site);
+                let r = positions[slot_of[this.constituents[c] as usize] as usize];
+                let extension = periodic_box.minimum_image(r - (this.positions[k] + arm));
+                let spring = extension * -tether.stiffness(S::dot(extension, extension));
+                *link = Link {
+                    arm,
+                    extension,
+                    spring,
+                };
             }
+        });
+        self.links = links;
+        let mut wrenches = std::mem::take(&mut self.wrenches);
+        let this = &*self;
+        let pair_forces = &*forces;
+        threads.chunks_for_each_of(&mut wrenches, LEAST_BODIES, |first, wrenches| {
+            for (k, wrench) in (first..).zip(wrenches) {
+                let range = this.first[k] as usize..this.first[k + 1] as usize;
+                let mut force = S::zero();
+                let mut torque = S::Angular::default();
+                for (link, &id) in this.links[range.clone()]
+                    .iter()
+                    .zip(&this.constituents[range])
+                {
+                    match this.coupling {
+                        Coupling::Paper => {
+                            let r = positions[slot_of[id as usize] as usize];
+                            let f = pair_forces[slot_of[id as usize] as usize];
+                            force += f;
+                            torque +=
+                                S::cross(periodic_box.minimum_image(r - this.positions[k]), f);
+                        }
+                        Coupling::Reaction => {
+                            force -= link.spring;
+                            torque -= S::cross(link.arm, link.spring);
+                        }
+                    }
+                }
+                *wrench = (force, torque);
+            }
+        });
+        self.wrenches = wrenches;
+        for (k, &(force, torque)) in self.wrenches.iter().enumerate() {
             self.forces[k] = force;
             self.torques[k] = torque;
+        }
+        let mut virial = S::zero_tensor();
+        for (link, &id) in self.links.iter().zip(&self.constituents) {
+            forces[slot_of[id as usize] as usize] += link.spring;
+            if VIRIAL {
+                let lever = match self.coupling {
+                    Coupling::Paper => link.extension,
+                    Coupling::Reaction => link.extension + link.arm,
+                };
+                virial += S::outer(lever, link.spring);
+            }
         }
         virial
     }

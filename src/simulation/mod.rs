@@ -1049,6 +1049,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
     fn couple_bodies<const VIRIAL: bool>(&mut self) -> S::Tensor {
         let p = &mut self.particles;
         self.bodies.couple::<B, VIRIAL>(
+            &self.threads,
             &self.periodic_box,
             &self.tether,
             &p.positions,
