@@ -352,21 +352,9 @@ fn lone_body_conserves_energy_momentum_and_angular_momentum_d3() {
 // ---------------------------------------------------------------------------------------------
 // 2. Equipartition.
 
-/// A suspension of `S::colloid()` at volume fraction `phi` in a box of edge `edge`, in the
-/// fluid of `S`, driven by `coupling`, at time step `dt`.
+/// A suspension of colloids of `shape` at volume fraction `phi` in a box of edge `edge`, in
+/// the fluid of `S`, driven by `coupling`, at time step `dt`.
 fn suspension<S: Fixture>(
-    edge: f64,
-    phi: f64,
-    coupling: Coupling,
-    dt: f64,
-    seed: u64,
-    threads: usize,
-) -> Sim<S> {
-    suspension_of::<S>(S::colloid(), edge, phi, coupling, dt, seed, threads)
-}
-
-/// [`suspension`] of colloids of `shape`.
-fn suspension_of<S: Fixture>(
     shape: BodyShape<S>,
     edge: f64,
     phi: f64,
@@ -635,7 +623,7 @@ fn verlet_bias_range(dt: f64) -> (f64, f64) {
 /// velocity Verlet's bias band. Momentum of particles and bodies to round-off.
 fn reaction_coupling_is_canonical<S: Fixture>(edge: f64, phi: f64, samples: usize) {
     let dt = 0.002;
-    let mut sim = suspension::<S>(edge, phi, Coupling::Reaction, dt, 5, 1);
+    let mut sim = suspension::<S>(S::colloid(), edge, phi, Coupling::Reaction, dt, 5, 1);
     let e = measure(&mut sim, 500, 10, samples);
     report::<S>("reaction coupling, dt = 0.002", &e);
     for (what, t) in [
@@ -681,7 +669,7 @@ fn reaction_coupling_is_canonical_d3() {
 /// rotation 4.2 +- 0.1, <|d|^2> = 1.41e-3 against 2 kT / H = 6.7e-4.
 #[test]
 fn paper_coupling_conserves_particle_momentum_and_body_temperature_d2() {
-    let mut sim = suspension::<D2>(10.0, 0.1, Coupling::Paper, 0.01, 5, 1);
+    let mut sim = suspension::<D2>(D2::colloid(), 10.0, 0.1, Coupling::Paper, 0.01, 5, 1);
     let e = measure(&mut sim, 500, 4, 500);
     report::<D2>("paper coupling, dt = 0.01", &e);
     assert!(e.particle_momentum_drift <= e.momentum_bound);
@@ -700,7 +688,7 @@ const COUPLINGS: [Coupling; 2] = [Coupling::Paper, Coupling::Reaction];
 /// A small suspension: 324 particles and 8 discs (2D) or 192 particles and 5 cubes (3D).
 fn small<S: Fixture>(coupling: Coupling, threads: usize) -> Sim<S> {
     let edge = if S::DIM == 2 { 6.0 } else { 4.0 };
-    suspension::<S>(edge, 0.2, coupling, 0.005, 9, threads)
+    suspension::<S>(S::colloid(), edge, 0.2, coupling, 0.005, 9, threads)
 }
 
 fn same_at_every_thread_count<S: Fixture>() {
@@ -761,7 +749,7 @@ fn filled<S: Fixture>(radius: f64) -> BodyShape<S> {
 fn resolved_colloids_same_at_every_thread_count<S: Fixture>() {
     let edge = if S::DIM == 2 { 20.0 } else { 8.0 };
     let run = |coupling, threads, steps| {
-        let mut sim = suspension_of::<S>(filled(1.0), edge, 0.33, coupling, 0.005, 9, threads);
+        let mut sim = suspension::<S>(filled(1.0), edge, 0.33, coupling, 0.005, 9, threads);
         // Beyond two of the coupling's least shares (256 constituents, 16 bodies).
         let b = sim.bodies();
         let constituents: usize = (0..b.len()).map(|k| b.constituents(k).len()).sum();

@@ -511,22 +511,31 @@ impl<S: Space> Bodies<S> {
         // Out of `self` while they are written, so that the rest of it can be read.
         let mut links = std::mem::take(&mut self.links);
         let this = &*self;
-        threads.chunks_for_each_of(&mut links, LEAST_CONSTITUENTS, |first, links| {
-            let mut k = this.owner[first] as usize;
-            for (c, link) in (first..).zip(links) {
-                while c >= this.first[k + 1] as usize {
-                    k += 1;
+        threads.chunks_for_each_of(&mut links, LEAST_CONSTITUENTS, |start, links| {
+            let end = start + links.len();
+            // Body by body, so that each body's rotation is set up once for its sites.
+            let mut k = this.owner[start] as usize;
+            while k < this.len() && (this.first[k] as usize) < end {
+                let (first, last) = (this.first[k] as usize, this.first[k + 1] as usize);
+                let (centre, q) = (this.positions[k], this.orientations[k]);
+                let (from, to) = (first.max(start), last.min(end));
+                let sites = &this.shape(k).sites()[from - first..to - first];
+                for ((link, &site), &id) in links[from - start..to - start]
+                    .iter_mut()
+                    .zip(sites)
+                    .zip(&this.constituents[from..to])
+                {
+                    let arm = S::rotate(q, site);
+                    let r = positions[slot_of[id as usize] as usize];
+                    let extension = periodic_box.minimum_image(r - (centre + arm));
+                    let spring = extension * -tether.stiffness(S::dot(extension, extension));
+                    *link = Link {
+                        arm,
+                        extension,
+                        spring,
+                    };
                 }
-                let site = this.shape(k).sites()[c - this.first[k] as usize];
-                let arm = S::rotate(this.orientations[k], site);
-                let r = positions[slot_of[this.constituents[c] as usize] as usize];
-                let extension = periodic_box.minimum_image(r - (this.positions[k] + arm));
-                let spring = extension * -tether.stiffness(S::dot(extension, extension));
-                *link = Link {
-                    arm,
-                    extension,
-                    spring,
-                };
+                k += 1;
             }
         });
         self.links = links;
