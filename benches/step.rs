@@ -4,8 +4,8 @@
 //! particles, so criterion prints particle-steps per second.
 //!
 //! `suspensions`: the 2D solvent at L = 40 (14,400 particles) alone and holding filled discs
-//! of radius 3 (253 constituents each) with 2%, 20% and 30% of the particles in them, 10 steps
-//! per iteration, at 1 and 2 threads (docs/performance.md, "Suspensions").
+//! of radius 3 (`BodyShape::filled_disc`, 254 constituents each) with 2%, 20% and 30% of the
+//! particles in them, 10 steps per iteration, at 1 and 2 threads (docs/performance.md, "Suspensions").
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use dpd::prelude::*;
@@ -72,7 +72,6 @@ fn suspensions(c: &mut Criterion) {
     let mut group = c.benchmark_group("2d suspension R=3");
     for threads in [1, 2] {
         for (name, phi) in [("solvent", 0.0), ("2%", 0.02), ("20%", 0.2), ("30%", 0.3)] {
-            group.throughput(Throughput::Elements(14_400 * SUSPENSION_STEPS));
             // Built only when the bench runs, not when a filter skips it.
             let mut sim = None;
             group.bench_function(format!("{name}/{threads} threads"), |b| {

@@ -8,9 +8,9 @@
 //! ```
 //!
 //! The solvent is the paper's (n = 9, rc = 1, kT = 1, sigma = 3, s = 1/2, a = 57.23/9,
-//! dt = 0.01) in an L x L box (default 40: 14,400 particles); the discs have radius R (default
-//! 3: 253 sites on a square lattice at the solvent's spacing 1/3), are placed on a lattice, and
-//! hold no solvent. A fraction of 0 is the solvent alone. Every system is built and run for
+//! dt = 0.01) in an L x L box (default 40: 14,400 particles alone); the discs have radius R
+//! (default 3: `BodyShape::filled_disc`, 254 sites on a hexagonal lattice at the solvent's
+//! density), are placed on a lattice, and hold no solvent. A fraction of 0 is the solvent alone. Every system is built and run for
 //! `--equil` untimed steps (default 100), then all are timed in turn, `--steps` steps each
 //! (default 200), for `--rounds` rounds (default 5), so that a slow spell of a shared machine
 //! falls on all alike. One line per system:

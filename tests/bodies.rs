@@ -59,6 +59,8 @@ trait Fixture: Space {
     fn colloid() -> BodyShape<Self>;
     /// A larger body for the lone-body tests, whose rotation is not negligible.
     fn lone_shape() -> BodyShape<Self>;
+    /// A resolved colloid of radius `radius`, filled at the fluid's density.
+    fn filled(radius: f64) -> BodyShape<Self>;
     /// The number density `n`.
     fn density() -> f64;
     /// The conservative repulsion `a`.
@@ -83,6 +85,9 @@ impl Fixture for D2 {
     }
     fn lone_shape() -> BodyShape<D2> {
         BodyShape::<D2>::disc(5, 0.4).expect("disc")
+    }
+    fn filled(radius: f64) -> BodyShape<D2> {
+        BodyShape::<D2>::filled_disc(radius, Self::density()).expect("filled disc")
     }
     fn density() -> f64 {
         9.0
@@ -124,6 +129,9 @@ impl Fixture for D3 {
             DVec3::new(0.0, 0.0, -0.15),
         ])
         .expect("shape")
+    }
+    fn filled(radius: f64) -> BodyShape<D3> {
+        BodyShape::<D3>::filled_sphere(radius, Self::density()).expect("filled sphere")
     }
     fn density() -> f64 {
         3.0
@@ -722,34 +730,14 @@ fn bit_identical_at_any_thread_count_d3() {
     same_at_every_thread_count::<D3>();
 }
 
-/// A body filled with sites on the simple (square, cubic) lattice at the fluid's mean spacing,
-/// every site within `radius` of the centre.
-fn filled<S: Fixture>(radius: f64) -> BodyShape<S> {
-    let spacing = mean_spacing::<S>(S::density()).expect("spacing");
-    let reach = (radius / spacing).floor() as i64;
-    let side = (2 * reach + 1) as usize;
-    let sites = (0..side.pow(S::DIM as u32))
-        .map(|mut index| {
-            let mut site = S::zero();
-            for axis in 0..S::DIM {
-                site[axis] = ((index % side) as i64 - reach) as f64 * spacing;
-                index /= side;
-            }
-            site
-        })
-        .filter(|&site| S::dot(site, site).sqrt() <= radius)
-        .collect();
-    BodyShape::from_sites(sites).expect("filled shape")
-}
-
-/// Resolved colloids (filled, of radius 1: 29 sites in 2D, 19 in 3D) at a third of the
+/// Resolved colloids (filled, of radius 1: about 28 sites in 2D, 13 in 3D) at a third of the
 /// particles, enough bodies and constituents for the coupling's passes to be shared among 2
 /// and 3 threads: the trajectory, every pressure tensor (the tethers' virial) and a restart
 /// from a checkpoint are the same bits at 1, 2 and 3 threads.
 fn resolved_colloids_same_at_every_thread_count<S: Fixture>() {
-    let edge = if S::DIM == 2 { 20.0 } else { 8.0 };
+    let edge = if S::DIM == 2 { 20.0 } else { 9.0 };
     let run = |coupling, threads, steps| {
-        let mut sim = suspension::<S>(filled(1.0), edge, 0.33, coupling, 0.005, 9, threads);
+        let mut sim = suspension::<S>(S::filled(1.0), edge, 0.33, coupling, 0.005, 9, threads);
         // Beyond two of the coupling's least shares (256 constituents, 16 bodies).
         let b = sim.bodies();
         let constituents: usize = (0..b.len()).map(|k| b.constituents(k).len()).sum();
