@@ -4,11 +4,19 @@
 //! (Lees-Edwards, gamma_dot = 0.1) and as a suspension (the paper's 4-constituent discs at
 //! phi = 0.3), which must stay within a few percent of the periodic solvent. Throughput is
 //! reported in particles, so criterion prints particle-steps per second.
+//!
+//! `suspensions`: the 2D solvent at L = 40 (14,400 particles) alone and holding filled discs
+//! of radius 3 (`BodyShape::filled_disc`, 254 constituents each) with 2%, 20% and 30% of the
+//! particles in them, 10 steps per iteration, at 1 and 2 threads (docs/performance.md,
+//! "Suspensions").
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use dpd::body::{BodyShape, Placement, Suspension};
 use dpd::prelude::*;
 use std::hint::black_box;
+
+#[path = "../examples/common/filled_discs.rs"]
+mod filled_discs;
 
 type Fluid<S> = Simulation<S, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet>;
 
@@ -90,5 +98,28 @@ fn benches(c: &mut Criterion) {
     );
 }
 
+/// Steps per iteration of the `suspensions` benches: one call of `run`, as a user makes it.
+const SUSPENSION_STEPS: u64 = 10;
+
+fn suspensions(c: &mut Criterion) {
+    let mut group = c.benchmark_group("2d suspension R=3");
+    for threads in [1, 2] {
+        for (name, phi) in [("solvent", 0.0), ("2%", 0.02), ("20%", 0.2), ("30%", 0.3)] {
+            // Built only when the bench runs, not when a filter skips it.
+            let mut sim = None;
+            group.bench_function(format!("{name}/{threads} threads"), |b| {
+                let sim = sim.get_or_insert_with(|| {
+                    let mut sim = filled_discs::suspension(40.0, 3.0, phi, threads).expect("sim");
+                    sim.run(100).expect("equilibration");
+                    sim
+                });
+                b.iter(|| black_box(&mut *sim).run(SUSPENSION_STEPS).expect("run"))
+            });
+        }
+    }
+    group.finish();
+}
+
 criterion_group!(step, benches);
-criterion_main!(step);
+criterion_group!(suspension_step, suspensions);
+criterion_main!(step, suspension_step);

@@ -59,6 +59,8 @@ trait Fixture: Space {
     fn colloid() -> BodyShape<Self>;
     /// A larger body for the lone-body tests, whose rotation is not negligible.
     fn lone_shape() -> BodyShape<Self>;
+    /// A resolved colloid of radius `radius`, filled at the fluid's density.
+    fn filled(radius: f64) -> BodyShape<Self>;
     /// The number density `n`.
     fn density() -> f64;
     /// The conservative repulsion `a`.
@@ -83,6 +85,9 @@ impl Fixture for D2 {
     }
     fn lone_shape() -> BodyShape<D2> {
         BodyShape::<D2>::disc(5, 0.4).expect("disc")
+    }
+    fn filled(radius: f64) -> BodyShape<D2> {
+        BodyShape::<D2>::filled_disc(radius, Self::density()).expect("filled disc")
     }
     fn density() -> f64 {
         9.0
@@ -124,6 +129,9 @@ impl Fixture for D3 {
             DVec3::new(0.0, 0.0, -0.15),
         ])
         .expect("shape")
+    }
+    fn filled(radius: f64) -> BodyShape<D3> {
+        BodyShape::<D3>::filled_sphere(radius, Self::density()).expect("filled sphere")
     }
     fn density() -> f64 {
         3.0
@@ -348,9 +356,10 @@ fn lone_body_conserves_energy_momentum_and_angular_momentum_d3() {
 // ---------------------------------------------------------------------------------------------
 // 2. Equipartition.
 
-/// A suspension of `S::colloid()` at volume fraction `phi` in a box of edge `edge`, in the
-/// fluid of `S`, driven by `coupling`, at time step `dt`.
+/// A suspension of colloids of `shape` at volume fraction `phi` in a box of edge `edge`, in
+/// the fluid of `S`, driven by `coupling`, at time step `dt`.
 fn suspension<S: Fixture>(
+    shape: BodyShape<S>,
     edge: f64,
     phi: f64,
     coupling: Coupling,
@@ -359,7 +368,7 @@ fn suspension<S: Fixture>(
     threads: usize,
 ) -> Sim<S> {
     let b = PeriodicBox::<S>::cubic(edge).expect("box");
-    let s = Suspension::builder(b, S::colloid(), S::density())
+    let s = Suspension::builder(b, shape, S::density())
         .volume_fraction(phi)
         .placement(Placement::Lattice)
         .cutoff(1.0)
@@ -618,7 +627,7 @@ fn verlet_bias_range(dt: f64) -> (f64, f64) {
 /// velocity Verlet's bias band. Momentum of particles and bodies to round-off.
 fn reaction_coupling_is_canonical<S: Fixture>(edge: f64, phi: f64, samples: usize) {
     let dt = 0.002;
-    let mut sim = suspension::<S>(edge, phi, Coupling::Reaction, dt, 5, 1);
+    let mut sim = suspension::<S>(S::colloid(), edge, phi, Coupling::Reaction, dt, 5, 1);
     let e = measure(&mut sim, 500, 10, samples);
     report::<S>("reaction coupling, dt = 0.002", &e);
     for (what, t) in [
@@ -664,7 +673,7 @@ fn reaction_coupling_is_canonical_d3() {
 /// rotation 4.2 +- 0.1, <|d|^2> = 1.41e-3 against 2 kT / H = 6.7e-4.
 #[test]
 fn paper_coupling_conserves_particle_momentum_and_body_temperature_d2() {
-    let mut sim = suspension::<D2>(10.0, 0.1, Coupling::Paper, 0.01, 5, 1);
+    let mut sim = suspension::<D2>(D2::colloid(), 10.0, 0.1, Coupling::Paper, 0.01, 5, 1);
     let e = measure(&mut sim, 500, 4, 500);
     report::<D2>("paper coupling, dt = 0.01", &e);
     assert!(e.particle_momentum_drift <= e.momentum_bound);
@@ -683,7 +692,7 @@ const COUPLINGS: [Coupling; 2] = [Coupling::Paper, Coupling::Reaction];
 /// A small suspension: 324 particles and 8 discs (2D) or 192 particles and 5 cubes (3D).
 fn small<S: Fixture>(coupling: Coupling, threads: usize) -> Sim<S> {
     let edge = if S::DIM == 2 { 6.0 } else { 4.0 };
-    suspension::<S>(edge, 0.2, coupling, 0.005, 9, threads)
+    suspension::<S>(S::colloid(), edge, 0.2, coupling, 0.005, 9, threads)
 }
 
 fn same_at_every_thread_count<S: Fixture>() {
@@ -715,6 +724,72 @@ fn bit_identical_at_any_thread_count_d2() {
 #[test]
 fn bit_identical_at_any_thread_count_d3() {
     same_at_every_thread_count::<D3>();
+}
+
+/// Resolved colloids (filled, of radius 1: about 28 sites in 2D, 13 in 3D) at a third of the
+/// particles, enough bodies and constituents for the coupling's passes to be shared among 2
+/// and 3 threads: the trajectory, every pressure tensor (the tethers' virial) and a restart
+/// from a checkpoint are the same bits at 1, 2 and 3 threads.
+fn resolved_colloids_same_at_every_thread_count<S: Fixture>() {
+    let edge = if S::DIM == 2 { 20.0 } else { 9.0 };
+    let run = |coupling, threads, steps| {
+        let mut sim = suspension::<S>(S::filled(1.0), edge, 0.33, coupling, 0.005, 9, threads);
+        // Beyond two of the coupling's least shares (256 constituents, 16 bodies).
+        let b = sim.bodies();
+        let constituents: usize = (0..b.len()).map(|k| b.constituents(k).len()).sum();
+        assert!(
+            b.len() > 16 && constituents > 512,
+            "{} in {}",
+            constituents,
+            b.len()
+        );
+        let pressures: Vec<_> = (0..steps)
+            .filter_map(|step| {
+                if step % 7 == 0 {
+                    Some(format!("{:?}", sim.step_with_pressure().expect("step")))
+                } else {
+                    sim.step().expect("step");
+                    None
+                }
+            })
+            .collect();
+        (sim, pressures)
+    };
+    for coupling in COUPLINGS {
+        let (whole, pressures) = run(coupling, 1, 100);
+        for threads in [2, 3] {
+            let (sim, other) = run(coupling, threads, 100);
+            assert_eq!(
+                sim.state_hash(),
+                whole.state_hash(),
+                "{coupling:?}, {threads}"
+            );
+            assert_eq!(other, pressures, "{coupling:?}, {threads} threads");
+            let (first, _) = run(coupling, threads, 50);
+            let mut second = SimulationBuilder::from_checkpoint(first.checkpoint())
+                .threads(5 - threads)
+                .build()
+                .expect("resume");
+            second.run(50).expect("second half");
+            assert_eq!(
+                second.state_hash(),
+                whole.state_hash(),
+                "{coupling:?}, resumed"
+            );
+            assert_eq!(second.bodies().forces(), whole.bodies().forces());
+            assert_eq!(second.bodies().torques(), whole.bodies().torques());
+        }
+    }
+}
+
+#[test]
+fn resolved_colloids_bit_identical_at_any_thread_count_d2() {
+    resolved_colloids_same_at_every_thread_count::<D2>();
+}
+
+#[test]
+fn resolved_colloids_bit_identical_at_any_thread_count_d3() {
+    resolved_colloids_same_at_every_thread_count::<D3>();
 }
 
 /// 2N steps against N, a checkpoint (in memory and through the file), N more, at 1, 2 and 3
