@@ -38,7 +38,7 @@ use crate::space::Space;
 /// use dpd::params::{WATER_COMPRESSIBILITY, repulsion_from_compressibility};
 /// use dpd::prelude::*;
 /// let a = repulsion_from_compressibility::<D2>(9.0, 1.0, 1.0, WATER_COMPRESSIBILITY)?;
-/// let b = PeriodicBox::<D2>::cubic(12.0)?;
+/// let b = PeriodicBox::<D2>::cubic(14.0)?; // at least 2 (2 R + rc)
 /// let disc = BodyShape::<D2>::filled_disc(3.0, 9.0)?;
 /// let s = Suspension::builder(b, disc, 9.0).colloids(1).cutoff(1.0).seed(1).build()?;
 /// let mut sim = Simulation::builder(b)
@@ -339,7 +339,7 @@ impl EffectiveRadius {
         }
         let bulk_density = positive("bulk density", amount / bulk_volume)?;
         let half = 0.5 * bulk_density;
-        let half_density = match density[..first_bulk].iter().position(|&n| n >= half) {
+        let half_density = match density.iter().position(|&n| n >= half) {
             Some(0) | None => {
                 return Err(Error::Observable(
                     "the solvent density does not rise from below half the bulk's to it",
