@@ -18,13 +18,13 @@ commit=${1:?usage: scripts/compare-commits.sh COMMIT [ROUNDS]}
 rounds=${2:-5}
 sha=$(git rev-parse --verify "$commit^{commit}")
 base=${COMPARE_DIR:-target/compare}/$sha
-if [ ! -d "$base/src" ]; then
-  mkdir -p "$base"
-  git worktree add --detach "$base/src" "$sha" >&2
-fi
+mkdir -p "$base"
+base=$(cd "$base" && pwd)
+[ -d "$base/src" ] || git worktree add --detach "$base/src" "$sha" >&2
 examples=(--example fluid --example suspension)
-(cd "$base/src" && CARGO_TARGET_DIR="$PWD/../target" cargo build --release "${examples[@]}" >&2) ||
-  (cd "$base/src" && CARGO_TARGET_DIR="$PWD/../target" cargo build --release --example fluid >&2)
+# The commit may have no suspension example yet.
+(cd "$base/src" && export CARGO_TARGET_DIR="$base/target" &&
+  { cargo build --release "${examples[@]}" 2>/dev/null || cargo build --release --example fluid; } >&2)
 cargo build --release "${examples[@]}" >&2
 tree_bin=${CARGO_TARGET_DIR:-target}/release/examples
 base_bin=$base/target/release/examples

@@ -119,31 +119,25 @@ where
 {
     work.segments
         .resize_with(list.segments().len(), SegmentWork::default);
+    // Compiled for each kind of box, so that a periodic one pays nothing for shear.
+    let evaluate_segment = if periodic_box.is_sheared() {
+        evaluate_segment::<S, F, T, VIRIAL, true>
+    } else {
+        evaluate_segment::<S, F, T, VIRIAL, false>
+    };
     threads.zip_for_each(
         list.segments(),
         &mut work.segments,
         |segment, segment_work| {
             let start = std::time::Instant::now();
-            // Compiled for each kind of box, so that a periodic one pays nothing for shear.
-            if periodic_box.is_sheared() {
-                evaluate_segment::<S, F, T, VIRIAL, true>(
-                    periodic_box,
-                    list,
-                    segment,
-                    inputs,
-                    interactions,
-                    segment_work,
-                );
-            } else {
-                evaluate_segment::<S, F, T, VIRIAL, false>(
-                    periodic_box,
-                    list,
-                    segment,
-                    inputs,
-                    interactions,
-                    segment_work,
-                );
-            }
+            evaluate_segment(
+                periodic_box,
+                list,
+                segment,
+                inputs,
+                interactions,
+                segment_work,
+            );
             segment_work.busy += start.elapsed().as_secs_f64();
         },
     );

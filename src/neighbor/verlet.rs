@@ -67,11 +67,12 @@ impl Segment {
         list_pairs: bool,
     ) {
         // Compiled for each kind of box, so that a periodic one pays nothing for shear.
-        if periodic_box.is_sheared() {
-            self.build_in::<S, true>(cells, periodic_box, positions, list_pairs);
+        let build = if periodic_box.is_sheared() {
+            Self::build_in::<S, true>
         } else {
-            self.build_in::<S, false>(cells, periodic_box, positions, list_pairs);
-        }
+            Self::build_in::<S, false>
+        };
+        build(self, cells, periodic_box, positions, list_pairs);
     }
 
     fn build_in<S: Space, const SHEARED: bool>(
@@ -103,32 +104,25 @@ impl Segment {
             }
             for i in own.clone() {
                 let begin = cursor;
-                let candidates = std::iter::once(i + 1..own.end).chain(forward.iter());
                 // Only a particle near a sheared boundary takes the sheared minimum image
                 // (see `PeriodicBox::near_sheared_boundary`).
-                cursor = if SHEARED
+                let list_within = if SHEARED
                     && periodic_box.near_sheared_boundary(positions[i], cells.cutoff())
                 {
-                    list_within::<S, true>(
-                        periodic_box,
-                        positions,
-                        i,
-                        candidates,
-                        cutoff2,
-                        &mut self.neighbors,
-                        cursor,
-                    )
+                    list_within::<S, true>
                 } else {
-                    list_within::<S, false>(
-                        periodic_box,
-                        positions,
-                        i,
-                        candidates,
-                        cutoff2,
-                        &mut self.neighbors,
-                        cursor,
-                    )
+                    list_within::<S, false>
                 };
+                cursor = list_within(
+                    periodic_box,
+                    positions,
+                    i,
+                    own.end,
+                    &forward,
+                    cutoff2,
+                    &mut self.neighbors,
+                    cursor,
+                );
                 max_neighbors = max_neighbors.max(cursor - begin);
                 self.start.push(cursor as u32);
             }
@@ -157,14 +151,16 @@ pub(crate) fn gather_within(
     count
 }
 
-/// Appends to `out[cursor..]` the candidates in the slot ranges `candidates` closer to slot
-/// `i` than `sqrt(cutoff2)`, coincident ones included; the new cursor.
-#[inline(always)]
+/// Appends to `out[cursor..]` the candidates of slot `i` closer to it than `sqrt(cutoff2)`,
+/// coincident ones included: the later slots of its cell (up to `own_end`) and those of the
+/// cells after it; the new cursor.
+#[allow(clippy::too_many_arguments)]
 fn list_within<S: Space, const SHEARED: bool>(
     periodic_box: &PeriodicBox<S>,
     positions: &[S::Vector],
     i: usize,
-    candidates: impl Iterator<Item = std::ops::Range<usize>>,
+    own_end: usize,
+    forward: &Forward,
     cutoff2: f64,
     out: &mut [u32],
     mut cursor: usize,
@@ -174,7 +170,7 @@ fn list_within<S: Space, const SHEARED: bool>(
         let (d, _) = periodic_box.separation_and_image_of::<SHEARED>(ri, positions[j]);
         S::dot(d, d)
     };
-    for range in candidates {
+    for range in std::iter::once(i + 1..own_end).chain(forward.iter()) {
         // From -1, so that coincident pairs are listed as well.
         cursor = gather_within(r2, range, -1.0..cutoff2, out, cursor);
     }
