@@ -324,7 +324,7 @@ impl From<Box<dyn std::error::Error + Send + Sync>> for Error {
 ///
 /// ```
 /// use dpd::Error;
-/// let missing = dpd::io::XyzReader::open("no/such/file.xyz").err().expect("no file");
+/// let missing = dpd::io::XyzReader::<dpd::space::D2>::open("no/such/file.xyz").err().expect("none");
 /// let Error::Io { source, .. } = &missing else { unreachable!() };
 /// assert_eq!(source.kind(), std::io::ErrorKind::NotFound);
 /// assert!(std::error::Error::source(&missing).is_some());
