@@ -214,7 +214,7 @@ pub enum Error {
     #[error("sweep: {0}")]
     Sweep(SweepError),
     /// A caller's own error, from an observer or a sweep's run function: kept whole, so that
-    /// its type can be recovered ([`Shared::downcast_ref`]).
+    /// its type can be recovered (`downcast_ref` through [`Shared`]).
     ///
     /// ```
     /// use dpd::Error;
@@ -319,8 +319,8 @@ impl From<Box<dyn std::error::Error + Send + Sync>> for Error {
 }
 
 /// An error from outside this crate (the operating system's [`std::io::Error`], a caller's
-/// own), shared so that [`Error`] stays `Clone`; it dereferences to the error. Two are equal
-/// when they display the same text (errors have no equality of their own).
+/// own), shared so that [`Error`](enum@Error) stays `Clone`; it dereferences to the error. Two
+/// are equal when they display the same text (errors have no equality of their own).
 ///
 /// ```
 /// use dpd::Error;
