@@ -246,7 +246,7 @@ pub enum Error {
     #[error("sweep: {0}")]
     Sweep(SweepError),
     /// A caller's own error, from an observer or a sweep's run function: kept whole, so that
-    /// its type can be recovered ([`Shared::downcast_ref`]).
+    /// its type can be recovered (`downcast_ref` through [`Shared`]).
     ///
     /// ```
     /// use dpd::Error;
@@ -351,12 +351,12 @@ impl From<Box<dyn std::error::Error + Send + Sync>> for Error {
 }
 
 /// An error from outside this crate (the operating system's [`std::io::Error`], a caller's
-/// own), shared so that [`Error`] stays `Clone`; it dereferences to the error. Two are equal
-/// when they display the same text (errors have no equality of their own).
+/// own), shared so that [`Error`](enum@Error) stays `Clone`; it dereferences to the error. Two
+/// are equal when they display the same text (errors have no equality of their own).
 ///
 /// ```
 /// use dpd::Error;
-/// let missing = dpd::io::XyzReader::open("no/such/file.xyz").err().expect("no file");
+/// let missing = dpd::io::XyzReader::<dpd::space::D2>::open("no/such/file.xyz").err().expect("none");
 /// let Error::Io { source, .. } = &missing else { unreachable!() };
 /// assert_eq!(source.kind(), std::io::ErrorKind::NotFound);
 /// assert!(std::error::Error::source(&missing).is_some());
