@@ -1258,7 +1258,7 @@ fn body_stress_is_the_springs_and_the_bodies_links() {
 // 7. Resolved colloids: the filled and shell shapes.
 
 /// The smallest distance between two of `sites`.
-fn nearest_neighbour_distance<S: Space>(sites: &[S::Vector]) -> f64 {
+fn nearest_neighbor_distance<S: Space>(sites: &[S::Vector]) -> f64 {
     let mut nearest = f64::INFINITY;
     for (i, &a) in sites.iter().enumerate() {
         for &b in &sites[i + 1..] {
@@ -1268,7 +1268,7 @@ fn nearest_neighbour_distance<S: Space>(sites: &[S::Vector]) -> f64 {
     nearest
 }
 
-/// A filled shape against the lattice's geometry: `spacing` its nearest-neighbour distance
+/// A filled shape against the lattice's geometry: `spacing` its nearest-neighbor distance
 /// and `covering` its covering radius. Each site owns a Voronoi cell of volume `1 / n`
 /// within `covering` of it, so the cells of the sites inside lie within `radius + covering`,
 /// and every point within `radius - covering` is within `covering` of a site inside: `n
@@ -1294,7 +1294,7 @@ fn check_filled<S: Space>(
             .iter()
             .all(|&s| S::dot(s, s) <= radius * radius)
     );
-    let nearest = nearest_neighbour_distance::<S>(shape.sites());
+    let nearest = nearest_neighbor_distance::<S>(shape.sites());
     prop_assert!(nearest >= spacing * (1.0 - 1e-12), "{nearest} < {spacing}");
     prop_assert!(shape.excluded_radius() == Some(radius));
     Ok(())
@@ -1321,7 +1321,7 @@ proptest::proptest! {
         density in 1.0..10.0f64,
         radius_in_spacings in 1.0..4.0f64,
     ) {
-        // fcc: four sites per cubic cell c^3 = 4 / n, neighbours c / sqrt(2) apart; the
+        // fcc: four sites per cubic cell c^3 = 4 / n, neighbors c / sqrt(2) apart; the
         // farthest points from every site are the octahedral holes, c / 2 away.
         let c = (4.0 / density).cbrt();
         let radius = radius_in_spacings * c / 2f64.sqrt();
@@ -1343,7 +1343,7 @@ proptest::proptest! {
         proptest::prop_assert!(chord(m) <= spacing * (1.0 + 1e-12));
         proptest::prop_assert!(std::f64::consts::TAU * radius / (m - 1.0) > spacing);
         proptest::prop_assert!(ring.sites().iter().all(|s| (s.length() - radius).abs() <= 1e-12 * radius));
-        let nearest = nearest_neighbour_distance::<D2>(ring.sites());
+        let nearest = nearest_neighbor_distance::<D2>(ring.sites());
         proptest::prop_assert!((nearest - chord(m)).abs() <= 1e-9 * spacing);
     }
 
@@ -1366,7 +1366,7 @@ proptest::proptest! {
         let (low, high) = (ideal - 0.5 * circles, ideal * (1.0 + x * x / 4.0) + 0.5 * circles);
         let count = shell.len() as f64;
         proptest::prop_assert!((low..=high).contains(&count), "{count} not in [{low}, {high}]");
-        let nearest = nearest_neighbour_distance::<D3>(shell.sites());
+        let nearest = nearest_neighbor_distance::<D3>(shell.sites());
         proptest::prop_assert!(nearest >= 0.6 * spacing && nearest <= spacing, "{nearest}");
     }
 }

@@ -274,14 +274,14 @@ impl BodyShape<D2> {
 
     /// A disc of radius `radius` filled with sites at the number density `density` of the
     /// solvent it will be suspended in (DPD units): the sites of a hexagonal lattice, one at
-    /// the centre, of nearest-neighbour distance `a = (2 / (sqrt(3) n))^(1/2) = 1.075 d_bar`,
+    /// the centre, of nearest-neighbor distance `a = (2 / (sqrt(3) n))^(1/2) = 1.075 d_bar`,
     /// within `radius` of the centre. It keeps the solvent out of its disc when a suspension
     /// is built ([`excluded_radius`](Self::excluded_radius) is `radius`).
     ///
     /// A colloid *resolved* on the scale of the solvent, for hydrodynamics: a frozen piece of
     /// the fluid, as dense as the solvent around it, so that a solvent particle at its surface
     /// is pushed by as many sites from inside as by solvent particles from outside. The
-    /// hexagonal lattice is the densest packing in 2D (every site as far from its neighbours
+    /// hexagonal lattice is the densest packing in 2D (every site as far from its neighbors
     /// as the density allows) and its cells all have area `1 / n`, so the count is the
     /// density times the area to the lattice's rounding at the rim: with the covering radius
     /// `rho = a / sqrt(3)` (the farthest any point is from a site), the Voronoi cells of the
@@ -386,7 +386,7 @@ impl BodyShape<D3> {
 
     /// A sphere of radius `radius` filled with sites at the number density `density` of the
     /// solvent (DPD units): the sites of a face-centred cubic lattice, one at the centre, of
-    /// cubic cell `c = (4 / n)^(1/3)` and nearest-neighbour distance `c / sqrt(2) = 1.122
+    /// cubic cell `c = (4 / n)^(1/3)` and nearest-neighbor distance `c / sqrt(2) = 1.122
     /// d_bar`, within `radius` of the centre. It keeps the solvent out of its ball when a
     /// suspension is built.
     ///
@@ -418,7 +418,7 @@ impl BodyShape<D3> {
     /// sin(theta) / spacing)` sites (at least one) evenly spaced, every circle turned by half a
     /// site from the one before. The southern circles are the northern ones' mirror images
     /// through the centre, so the sites come in antipodal pairs (with the equator's circle, for
-    /// odd `J`), their centroid is the centre, and they stay on the sphere. Nearest neighbours
+    /// odd `J`), their centroid is the centre, and they stay on the sphere. Nearest neighbors
     /// are 0.7 to 1 times `spacing` apart; the count is within a few percent of `8 pi radius^2
     /// / (sqrt(3) spacing^2)`. It keeps the solvent out of its ball when a suspension is
     /// built.
@@ -489,11 +489,11 @@ impl<S: Space> From<BodyShape<S>> for BodyShapeData<S> {
 
 /// The densest lattice of points in 2D (hexagonal) or 3D (face-centred cubic) at a number
 /// density `n`: the integer points `m` with `m_x + m_y (+ m_z)` even, scaled by `unit` along
-/// each axis (`a / 2` along x and `a sqrt(3) / 2` along y in 2D, `a` the nearest-neighbour
+/// each axis (`a / 2` along x and `a sqrt(3) / 2` along y in 2D, `a` the nearest-neighbor
 /// distance; `c / 2` along every axis in 3D, `c` the cubic cell).
 struct CloseLattice<S: Space> {
     unit: S::Vector,
-    /// The nearest-neighbour distance.
+    /// The nearest-neighbor distance.
     spacing: f64,
 }
 
@@ -507,7 +507,7 @@ impl<S: Space> CloseLattice<S> {
                 spacing: a,
             }
         } else {
-            // A cubic cell of edge c holds four sites, each c / sqrt(2) from its neighbours.
+            // A cubic cell of edge c holds four sites, each c / sqrt(2) from its neighbors.
             let c = (4.0 / density).cbrt();
             Self {
                 unit: S::splat(0.5 * c),
