@@ -37,6 +37,13 @@
 //! paper uses `phi_m = 0.91` (hexagonal close packing of discs) and `[eta] = 2`; its coarse
 //! (`n = 3`) results follow `phi_m = 0.76` up to the semidilute regime (figure 11).
 //!
+//! # Measured intrinsic viscosity
+//!
+//! [`measured_intrinsic_viscosity`] (one dilute point), [`fit_huggins`] (several),
+//! [`particle_reynolds_number`] and, for colloids whose surface slips, Einstein's law with a
+//! slip length ([`einstein_with_slip`], [`fit_slip_intrinsic_viscosity`]): see the docs of
+//! those items and docs/physics.md, section 11.
+//!
 //! # Fits
 //!
 //! [`fit_max_packing`] fits `phi_m` with `[eta]` held fixed, [`fit_krieger_dougherty`] fits
@@ -81,6 +88,13 @@
 use crate::error::{Error, derived_finite, finite, positive};
 use crate::observe::BlockAverage;
 use crate::space::Space;
+
+mod intrinsic;
+
+pub use intrinsic::{
+    HugginsFit, RadiusPoint, SlipFit, einstein_with_slip, fit_huggins,
+    fit_slip_intrinsic_viscosity, measured_intrinsic_viscosity, particle_reynolds_number,
+};
 
 /// The intrinsic viscosity `[eta]` of rigid discs (cylinders) in 2D: 2 (Brady 1984).
 pub const INTRINSIC_VISCOSITY_DISC: f64 = 2.0;

@@ -9,6 +9,10 @@ use dpd::rheology::{
     ViscosityPoint, einstein_relative_viscosity, fit_krieger_dougherty, fit_max_packing,
     intrinsic_viscosity, krieger_dougherty, relative_viscosity,
 };
+use dpd::rheology::{
+    RadiusPoint, einstein_with_slip, fit_huggins, fit_slip_intrinsic_viscosity,
+    measured_intrinsic_viscosity, particle_reynolds_number,
+};
 use dpd::space::{D2, D3};
 use rand::SeedableRng;
 use rand::distr::Distribution;
@@ -465,4 +469,145 @@ fn invalid_inputs_are_typed_errors() {
     let err = fit_krieger_dougherty(&flat).unwrap_err();
     eprintln!("flat data, two parameters: {err}");
     assert!(matches!(err, Error::Fit(_)));
+}
+
+#[test]
+fn intrinsic_viscosity_error_matches_a_monte_carlo() {
+    // eta_r = 1.1 +- 0.01 and phi = 0.05 +- 0.0005 (1%): [eta] = 2 with the propagated error
+    // sqrt(0.2^2 + 0.02^2) = 0.201. The spread of 40 000 draws is known to 1/sqrt(2 n) =
+    // 0.35%; the omitted second order (s_phi / phi)^2 = 1e-4 is far below: tolerance 2%.
+    let eta = measured_intrinsic_viscosity(Measured::new(1.1, 0.01).unwrap(), Measured::new(0.05, 0.0005).unwrap()).unwrap();
+    assert!((eta.value - 2.0).abs() < 1e-12);
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+    let n = 40_000;
+    let draws: Vec<f64> = (0..n)
+        .map(|_| {
+            let a: f64 = StandardNormal.sample(&mut rng);
+            let b: f64 = StandardNormal.sample(&mut rng);
+            (1.1 + 0.01 * a - 1.0) / (0.05 + 0.0005 * b)
+        })
+        .collect();
+    let s = spread(&draws, &vec![eta.standard_error; n]);
+    eprintln!("[eta] Monte Carlo spread {:.5} against {:.5}", s.sd, s.reported);
+    assert!((s.sd / s.reported - 1.0).abs() < 0.02);
+    assert!(measured_intrinsic_viscosity(Measured::new(1.1, 0.01).unwrap(), Measured::new(0.0, 0.0).unwrap()).is_err());
+}
+
+#[test]
+fn particle_reynolds_number_is_rho_gamma_r2_over_eta() {
+    assert_eq!(particle_reynolds_number(3.0, 0.1, 2.0, 1.2).unwrap(), 3.0 * 0.1 * 4.0 / 1.2);
+    // Only the magnitude of the shear rate counts.
+    assert_eq!(particle_reynolds_number(3.0, -0.1, 2.0, 1.2).unwrap(), 3.0 * 0.1 * 4.0 / 1.2);
+    assert!(matches!(particle_reynolds_number(3.0, 0.1, 0.0, 1.2), Err(Error::NotPositive { .. })));
+}
+
+#[test]
+fn huggins_fit_recovers_its_coefficients() {
+    // Exact data: the normal equations are solved exactly.
+    let exact: Vec<ViscosityPoint> = [0.02, 0.05, 0.08, 0.11, 0.15]
+        .iter()
+        .map(|&phi: &f64| {
+            let eta = 1.0 + 2.5 * phi + 0.7 * 6.25 * phi * phi;
+            ViscosityPoint::new(phi, Measured::new(eta, 0.005).unwrap())
+        })
+        .collect();
+    let fit = fit_huggins(&exact).unwrap();
+    assert!((fit.intrinsic_viscosity.value - 2.5).abs() < 1e-10);
+    assert!((fit.huggins_coefficient.value - 0.7).abs() < 1e-8);
+    assert!(fit.chi_square < 1e-18);
+    // Noisy data (0.2% of eta_r): the estimates scatter as their reported errors say, within the
+    // tolerances of check_spread; k_H's error is first order in a ratio, tested the same way.
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+    let (mut e, mut se, mut k, mut sk) = (vec![], vec![], vec![], vec![]);
+    for _ in 0..SEEDS {
+        let noisy: Vec<ViscosityPoint> = exact
+            .iter()
+            .map(|p| {
+                let z: f64 = StandardNormal.sample(&mut rng);
+                let sigma = 0.002 * p.relative_viscosity.value;
+                ViscosityPoint::new(p.volume_fraction, Measured::new(p.relative_viscosity.value + sigma * z, sigma).unwrap())
+            })
+            .collect();
+        let f = fit_huggins(&noisy).unwrap();
+        e.push(f.intrinsic_viscosity.value);
+        se.push(f.intrinsic_viscosity.standard_error);
+        k.push(f.huggins_coefficient.value);
+        sk.push(f.huggins_coefficient.standard_error);
+    }
+    check_spread("Huggins [eta]", 2.5, &e, &se);
+    check_spread("Huggins k_H", 0.7, &k, &sk);
+    assert!(fit_huggins(&exact[..2]).is_err());
+}
+
+#[test]
+fn einstein_with_slip_has_the_no_slip_and_bubble_limits() {
+    for r in [1.0, 2.5, 6.0] {
+        assert_eq!(einstein_with_slip::<D2>(r, 0.0).unwrap(), INTRINSIC_VISCOSITY_DISC);
+        assert_eq!(einstein_with_slip::<D3>(r, 0.0).unwrap(), INTRINSIC_VISCOSITY_SPHERE);
+        // Full slip: the bubble (Taylor's drop of zero viscosity ratio in 3D), 1 in both.
+        assert!((einstein_with_slip::<D2>(r, 1e9).unwrap() - 1.0).abs() < 1e-8);
+        assert!((einstein_with_slip::<D3>(r, 1e9).unwrap() - 1.0).abs() < 1e-8);
+    }
+    // First order in x = b / R: [eta]_E (1 - d x), from (1 + 2x) / (1 + (d + 2) x); the
+    // second order, d (d + 2) x^2 [eta]_E, is below 4e-11 at x = 1e-6.
+    let x = 1e-6;
+    assert!((einstein_with_slip::<D2>(1.0, x).unwrap() - 2.0 * (1.0 - 2.0 * x)).abs() < 1e-10);
+    assert!((einstein_with_slip::<D3>(1.0, x).unwrap() - 2.5 * (1.0 - 3.0 * x)).abs() < 1e-10);
+    // It depends on b / R only, and falls monotonically.
+    assert_eq!(einstein_with_slip::<D3>(2.0, 1.0).unwrap(), einstein_with_slip::<D3>(4.0, 2.0).unwrap());
+    assert!(einstein_with_slip::<D2>(3.0, 0.5).unwrap() > einstein_with_slip::<D2>(3.0, 0.6).unwrap());
+    assert!(einstein_with_slip::<D2>(3.0, -0.1).is_err());
+}
+
+fn slip_points<S: dpd::space::Space>(radii: &[f64], limit: f64, b: f64, error: f64) -> Vec<RadiusPoint> {
+    radii
+        .iter()
+        .map(|&r| RadiusPoint {
+            radius: r,
+            intrinsic_viscosity: Measured::new(
+                limit / intrinsic_viscosity::<S>() * einstein_with_slip::<S>(r, b).unwrap(),
+                error,
+            )
+            .unwrap(),
+        })
+        .collect()
+}
+
+#[test]
+fn slip_fit_recovers_limit_and_slip_length() {
+    for (limit, b) in [(2.0, 0.8), (1.7, 0.0), (2.2, 3.0)] {
+        let fit = fit_slip_intrinsic_viscosity::<D2>(&slip_points::<D2>(&[2.0, 3.0, 4.0, 6.0], limit, b, 0.1)).unwrap();
+        assert!((fit.limit.value - limit).abs() < 1e-6, "{fit:?}");
+        assert!((fit.slip_length.value - b).abs() < 1e-5, "{fit:?}");
+        assert_eq!(fit.degrees_of_freedom, 2);
+    }
+    let fit = fit_slip_intrinsic_viscosity::<D3>(&slip_points::<D3>(&[2.0, 3.0, 4.0], 2.5, 0.5, 0.1)).unwrap();
+    assert!((fit.limit.value - 2.5).abs() < 1e-6 && (fit.slip_length.value - 0.5).abs() < 1e-5);
+    // Noisy data (errors of 0.001, where the model is linear over the scatter of b; at 0.01
+    // the limit and b, correlated at -0.99, scatter 1.7 times more than the curvature says): the
+    // estimates scatter as their reported errors say (check_spread's tolerances).
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(8);
+    let (mut l, mut sl, mut bs, mut sb) = (vec![], vec![], vec![], vec![]);
+    let exact = slip_points::<D2>(&[2.0, 3.0, 4.0, 6.0, 8.0], 2.0, 1.0, 0.001);
+    for _ in 0..SEEDS {
+        let noisy: Vec<RadiusPoint> = exact
+            .iter()
+            .map(|p| {
+                let z: f64 = StandardNormal.sample(&mut rng);
+                RadiusPoint {
+                    radius: p.radius,
+                    intrinsic_viscosity: Measured::new(p.intrinsic_viscosity.value + 0.001 * z, 0.001).unwrap(),
+                }
+            })
+            .collect();
+        let f = fit_slip_intrinsic_viscosity::<D2>(&noisy).unwrap();
+        l.push(f.limit.value);
+        sl.push(f.limit.standard_error);
+        bs.push(f.slip_length.value);
+        sb.push(f.slip_length.standard_error);
+    }
+    check_spread("slip fit [eta]_inf", 2.0, &l, &sl);
+    check_spread("slip fit b", 1.0, &bs, &sb);
+    // Too few radii.
+    assert!(fit_slip_intrinsic_viscosity::<D2>(&exact[..1]).is_err());
 }

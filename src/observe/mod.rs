@@ -13,11 +13,13 @@
 //! | shear viscosity of a sheared run, `-<P_xy> / gamma_dot`, and its combination over seeds | [`shear_viscosity`], [`combine_seeds`] |
 //! | zero-shear viscosity by Green-Kubo, without the random stress's lag-zero spike | [`GreenKubo`], [`DissipativeViscosity`] |
 //! | flow profile across the gap of a sheared box | [`VelocityProfile`] |
+//! | colloids in shear: stresslet (particle stress), spin, slip against the flow | [`ColloidFlow`] |
 //!
 //! The viscosity estimators' derivations (the dissipative viscosity, the Green-Kubo formula
 //! for DPD and its lag-zero pitfall) are in the module docs of [`viscosity`], whose items are
 //! also re-exported here.
 
+mod colloid_flow;
 mod force_field;
 mod msd;
 mod profile;
@@ -26,6 +28,7 @@ mod stats;
 mod stress;
 pub mod viscosity;
 
+pub use colloid_flow::ColloidFlow;
 pub use force_field::{RadialForce, conservative_force_field, radial_force_profile};
 pub use msd::MeanSquaredDisplacement;
 pub use profile::VelocityProfile;

@@ -1,0 +1,375 @@
+//! Figure 19 (beyond the paper): the intrinsic viscosity `[eta] = (eta_r - 1) / phi_eff` of
+//! resolved colloids, discs in 2D and spheres in 3D filled with sites at the solvent's density,
+//! against their radius, with the fit of Einstein's law with a slip length
+//! (`rheology::fit_slip_intrinsic_viscosity`) and its limit `R -> infinity` against Einstein's
+//! 2 (discs) and 5/2 (spheres).
+//!
+//! ```text
+//! cargo run --release --example fig19_intrinsic_viscosity -- [--full] [--dim 2|3]
+//!     [--radii R,R,..] [--steps N] [--seeds K] [--threads T] [--results FILE] [--out DIR]
+//! ```
+//!
+//! Each colloid is one rigid body (reaction coupling, `H = 3000`) of sites on a hexagonal (2D)
+//! or face-centred cubic (3D) lattice at the solvent's number density, within the radius `R`,
+//! alone in a periodic box of edge about `sqrt(pi R^2 / 0.07)` (2D; `phi` about 0.07, dilute),
+//! with no solvent inside it, sheared by Lees-Edwards boundaries at a rate that keeps the
+//! particle Reynolds number `rho gamma_dot R^2 / eta` near 0.3. A run measures the box's
+//! shear stress (`-<P_xy>`) and the colloid's stresslet (`observe::ColloidFlow`), its spin
+//! against `-gamma_dot / 2` and its slip against the flow; the solvent's viscosity comes from
+//! a solvent run at the shear rate [`SOLVENT_RATE`] in a 20 x 20 box (the solvent is Newtonian
+//! at these rates). `eta_r - 1 = <S_xy> / (V eta gamma_dot)` (Batchelor's stresslet,
+//! docs/physics.md section 11) and `phi_eff` from the colloid's Gibbs radius.
+//!
+//! Solvents: 2D, the paper's (n = 9, `a` from eq 30, sigma = 3, s = 1/2, kT = 1, rc = 1,
+//! dt = 0.01, `eta` = 13.9); 3D, n = 3, a = 25, sigma = 3, s = 1/2, dt = 0.01 (Groot and
+//! Warren's repulsion with the paper's `w_D`, which is 1.7 times as viscous as their s = 2 and so
+//! allows a shear rate 1.7 times higher at the same Reynolds number).
+//!
+//! Runs are independent (`ensemble::Sweep`, one thread each, shared by the ranks of an MPI job
+//! under `mpirun` with the feature `mpi`), written to `target/figures/STEM[-full].jsonl` as
+//! they finish, and a rerun resumes from that file. Only rank 0 prints and writes.
+
+mod common;
+
+use clap::Parser;
+use common::plot::{Figure, Panel, Series};
+use common::{OutputArgs, cell, exit, write_rows};
+use dpd::body::{BodyShape, Suspension};
+use dpd::ensemble::Sweep;
+use dpd::observe::{ColloidFlow, TimeSeries, shear_viscosity};
+use dpd::params;
+use dpd::prelude::*;
+use dpd::rheology::Measured;
+use dpd::simulation::{every, observe_fn};
+use glam::{DVec2, DVec3};
+use plotters::prelude::SeriesLabelPosition;
+use serde::{Deserialize, Serialize};
+use std::process::ExitCode;
+
+const STEM: &str = "fig19_intrinsic_viscosity";
+/// Samples every this many steps.
+const SAMPLE_INTERVAL: u64 = 5;
+/// The solvent reference's shear rate and box edge (2D; 3D: edge 10).
+const SOLVENT_RATE: f64 = 0.1;
+/// The target particle Reynolds number and volume fraction of the colloid runs.
+const REYNOLDS: f64 = 0.3;
+const PHI: f64 = 0.07;
+/// Steps before sampling: of the solvent, and of a colloid of radius 3 (times (R / 3)^2).
+const EQUIL: u64 = 2000;
+
+/// Everything a run depends on besides its seed (DPD units); `radius = 0` is the solvent.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct Point {
+    dim: u8,
+    radius: f64,
+    edge: f64,
+    density: f64,
+    a: f64,
+    sigma: f64,
+    s: f64,
+    dt: f64,
+    shear_rate: f64,
+    equil: u64,
+    steps: u64,
+}
+
+/// What one run measured.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+struct RunResult {
+    /// `-<P_xy> / gamma_dot` of the whole box, with its block error.
+    box_viscosity: f64,
+    box_stderr: f64,
+    /// `<S_xy> / V` of the colloid, with its block error (0 for the solvent).
+    particle_stress: f64,
+    particle_stderr: f64,
+    /// The colloid's mean spin `omega_z` and slip velocity, when resolved.
+    /// (value, standard error).
+    spin: Option<(f64, f64)>,
+    slip: Option<(f64, f64)>,
+    kt: f64,
+    sites: usize,
+    volume: f64,
+}
+
+/// The solvent of each dimension (module docs), with `eta` for planning the shear rate.
+fn solvent(dim: u8) -> Result<(Point, f64), Error> {
+    let (density, a, viscosity) = match dim {
+        2 => (
+            9.0,
+            params::repulsion_from_compressibility::<D2>(
+                9.0,
+                1.0,
+                1.0,
+                params::WATER_COMPRESSIBILITY,
+            )?,
+            13.9,
+        ),
+        _ => (3.0, 25.0, 1.3),
+    };
+    let point = Point {
+        dim,
+        radius: 0.0,
+        edge: if dim == 2 { 20.0 } else { 10.0 },
+        density,
+        a,
+        sigma: 3.0,
+        s: 0.5,
+        dt: 0.01,
+        shear_rate: SOLVENT_RATE,
+        equil: EQUIL,
+        steps: 0,
+    };
+    Ok((point, viscosity))
+}
+
+/// The colloid run of radius `radius`: the shear rate of [`REYNOLDS`], the box of [`PHI`].
+fn colloid_point(solvent: &Point, viscosity: f64, radius: f64, steps: u64) -> Point {
+    let rate = REYNOLDS * viscosity / (solvent.density * radius * radius);
+    let volume = match solvent.dim {
+        2 => std::f64::consts::PI * radius * radius,
+        _ => 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3),
+    } / PHI;
+    let edge = volume
+        .powf(1.0 / f64::from(solvent.dim))
+        .round()
+        .max(2.0 * (2.0 * radius + 1.0));
+    Point {
+        radius,
+        edge,
+        shear_rate: (rate * 1000.0).round() / 1000.0,
+        // The flow about the colloid sets in over its viscous time R^2 / nu (24 at R = 6).
+        equil: (EQUIL as f64 * (radius / 3.0).powi(2)).max(EQUIL as f64) as u64,
+        steps,
+        ..solvent.clone()
+    }
+}
+
+/// Sites of a hexagonal (2D) lattice at density `n`, centred on a site, within `radius`.
+fn filled_disc(radius: f64, n: f64) -> Result<BodyShape<D2>, Error> {
+    let a = (2.0 / (3f64.sqrt() * n)).sqrt();
+    let k = (radius / a).ceil() as i64 + 1;
+    let mut sites = Vec::new();
+    for j in -k..=k {
+        for i in -k..=k {
+            let p = DVec2::new(a * (i as f64 + 0.5 * j as f64), a * 3f64.sqrt() / 2.0 * j as f64);
+            if p.length() <= radius {
+                sites.push(p);
+            }
+        }
+    }
+    BodyShape::from_sites(sites)
+}
+
+/// Sites of a face-centred cubic lattice at density `n`, centred on a site, within `radius`.
+fn filled_sphere(radius: f64, n: f64) -> Result<BodyShape<D3>, Error> {
+    let a = (4.0 / n).cbrt();
+    let k = (radius / a).ceil() as i64 + 1;
+    let basis = [
+        DVec3::ZERO,
+        DVec3::new(0.5, 0.5, 0.0),
+        DVec3::new(0.5, 0.0, 0.5),
+        DVec3::new(0.0, 0.5, 0.5),
+    ];
+    let mut sites = Vec::new();
+    for i in -k..=k {
+        for j in -k..=k {
+            for l in -k..=k {
+                for b in basis {
+                    let p = (DVec3::new(i as f64, j as f64, l as f64) + b) * a;
+                    if p.length() <= radius {
+                        sites.push(p);
+                    }
+                }
+            }
+        }
+    }
+    BodyShape::from_sites(sites)
+}
+
+fn run(point: &Point, seed: u64) -> Result<RunResult, Error> {
+    match point.dim {
+        2 => run_in::<D2>(point, seed, filled_disc),
+        _ => run_in::<D3>(point, seed, filled_sphere),
+    }
+}
+
+fn run_in<S: Space>(
+    point: &Point,
+    seed: u64,
+    shape: impl Fn(f64, f64) -> Result<BodyShape<S>, Error>,
+) -> Result<RunResult, Error> {
+    let b = PeriodicBox::<S>::cubic(point.edge)?;
+    let thermostat =
+        DpdThermostat::from_sigma_and_temperature(point.sigma, 1.0, 1.0, PowerLaw::new(point.s)?)?;
+    let builder = Simulation::builder(b)
+        .pair_force(SoftRepulsion::new(point.a, 1.0)?)
+        .thermostat(thermostat)
+        .time_step(point.dt)
+        .seed(seed)
+        .threads(1)
+        .shear_rate(point.shear_rate);
+    let mut sites = 0;
+    let builder = if point.radius == 0.0 {
+        builder.particles(ParticleSet::random_fluid(&b, point.density, 1.0, seed)?)
+    } else {
+        let shape = shape(point.radius, point.density)?;
+        sites = shape.len();
+        // Solvent at `density` everywhere, the colloid's volume then emptied of it.
+        let total_density = point.density + sites as f64 / b.volume();
+        let s = Suspension::builder(b, shape, total_density)
+            .colloids(1)
+            .cutoff(1.0)
+            .seed(seed)
+            .build()?;
+        // No solvent inside the colloid.
+        let centre = s.bodies.bodies[0].position;
+        let mut particles = s.particles;
+        let keep: Vec<bool> = (0..particles.positions.len())
+            .map(|i| {
+                let d = b.minimum_image(particles.positions[i] - centre);
+                i < sites || S::dot(d, d).sqrt() > point.radius
+            })
+            .collect();
+        let mut k = 0;
+        particles.positions.retain(|_| (keep[k], k += 1).0);
+        k = 0;
+        particles.velocities.retain(|_| (keep[k], k += 1).0);
+        k = 0;
+        particles.species.retain(|_| (keep[k], k += 1).0);
+        builder.particles(particles).bodies(s.bodies)
+    };
+    let mut sim = builder.build()?;
+    sim.run(point.equil)?;
+    let (mut pxy, mut kt, mut flow) = (TimeSeries::new(), TimeSeries::new(), ColloidFlow::new());
+    {
+        let has_bodies = !sim.bodies().is_empty();
+        let sampler = observe_fn(|sim: &Simulation<S, _, _, _, _>, pressure| {
+            if let Some(p) = pressure {
+                pxy.push(p.element(0, 1));
+            }
+            kt.push(sim.kinetic_temperature());
+            if has_bodies {
+                flow.sample(sim)?;
+            }
+            Ok(())
+        })
+        .with_pressure();
+        sim.run_observed(point.steps, &mut every(SAMPLE_INTERVAL, sampler)?)?;
+    }
+    let eta = shear_viscosity(&pxy, point.shear_rate)?;
+    let zero = Measured::new(0.0, 0.0)?;
+    // The spin and slip of a short run may be too correlated for an error bar: then none.
+    let (stress, spin, slip) = if sites > 0 {
+        (
+            flow.particle_stress()?,
+            flow.angular_velocity().ok().map(|m| (m.value, m.standard_error)),
+            flow.slip_velocity().ok().map(|m| (m.value, m.standard_error)),
+        )
+    } else {
+        (zero, None, None)
+    };
+    Ok(RunResult {
+        box_viscosity: eta.value,
+        box_stderr: eta.standard_error,
+        particle_stress: stress.value,
+        particle_stderr: stress.standard_error,
+        spin,
+        slip,
+        kt: kt.mean()?,
+        sites,
+        volume: b.volume(),
+    })
+}
+
+#[derive(Parser, Debug)]
+#[command(about = "Figure 19: intrinsic viscosity of resolved discs and spheres against their radius")]
+struct Args {
+    #[command(flatten)]
+    output: OutputArgs,
+    /// Every radius (2D 2, 3, 4, 6; 3D 2, 3, 4) at the statistics of docs/validation.md.
+    #[arg(long)]
+    full: bool,
+    /// Only this dimension (2 or 3) [default: 2, --full both].
+    #[arg(long)]
+    dim: Option<u8>,
+    /// Colloid radii [default: 2, 3; --full 2D 2, 3, 4, 6, 3D 2, 3, 4].
+    #[arg(long, value_delimiter = ',')]
+    radii: Option<Vec<f64>>,
+    /// Sampled steps of a colloid of radius 3 (others scale with their expected error)
+    /// [default: 40 000, --full 100 000].
+    #[arg(long)]
+    steps: Option<u64>,
+    /// Seeds per point.
+    #[arg(long, default_value_t = 1)]
+    seeds: u64,
+    /// The first seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Runs side by side (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Results file (JSON lines), resumed from [default: target/figures/STEM[-full].jsonl].
+    #[arg(long)]
+    results: Option<std::path::PathBuf>,
+}
+
+fn main() -> ExitCode {
+    exit(figure(&Args::parse()))
+}
+
+fn figure(args: &Args) -> Result<(), String> {
+    let text = |e: Error| e.to_string();
+    let dims: Vec<u8> = match (args.dim, args.full) {
+        (Some(d), _) => vec![d],
+        (None, true) => vec![2, 3],
+        (None, false) => vec![2],
+    };
+    let base_steps = args.steps.unwrap_or(if args.full { 100_000 } else { 40_000 });
+    let mut points = Vec::new();
+    for &dim in &dims {
+        let (mut solvent_point, viscosity) = solvent(dim).map_err(text)?;
+        solvent_point.steps = base_steps;
+        points.push(solvent_point.clone());
+        let radii = args.radii.clone().unwrap_or(match (dim, args.full) {
+            (2, true) => vec![2.0, 3.0, 4.0, 6.0],
+            (_, true) => vec![2.0, 3.0, 4.0],
+            _ => vec![2.0, 3.0],
+        });
+        for r in radii {
+            // At fixed Reynolds number and phi the error of [eta] grows as R^(d/2 + 1) x
+            // (R-independent cost factors); steps scale as R to keep the larger ones affordable.
+            let steps = (base_steps as f64 * r / 3.0).round() as u64;
+            points.push(colloid_point(&solvent_point, viscosity, r, steps));
+        }
+    }
+    let path = match &args.results {
+        Some(p) => p.clone(),
+        None => {
+            let suffix = if args.full { "-full" } else { "" };
+            std::path::PathBuf::from(format!("target/figures/{STEM}{suffix}.jsonl"))
+        }
+    };
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).map_err(|e| e.to_string())?;
+    }
+    let workers = args
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let results = Sweep::with_seeds(points.clone(), args.seed..args.seed + args.seeds)
+        .workers(workers)
+        .results_file(&path)
+        .run(|point, seed| run(point, seed))
+        .map_err(text)?;
+    if !results.is_root() {
+        return Ok(());
+    }
+    if let Some(failure) = results.failures.first() {
+        return Err(format!("the run of seed {} failed: {}", failure.seed, failure.error));
+    }
+    for (k, p) in points.iter().enumerate() {
+        for f in results.for_point(k) {
+            println!("run dim={} radius={} edge={} rate={} {:?}", p.dim, p.radius, p.edge, p.shear_rate, f.result);
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,233 @@
+//! How rigid colloids move in and load a simple shear flow: their stresslet (the particle
+//! stress of Batchelor), their spin against half the vorticity, and their centres against the
+//! imposed flow.
+//!
+//! # The stresslet
+//!
+//! G. K. Batchelor, J. Fluid Mech. 41, 545 (1970): the mean stress of a suspension of rigid
+//! particles in a Newtonian solvent of viscosity `eta` is `2 eta <E> + (1/V) sum_p S_p`, where
+//! `S_p = integral_(A_p) sym(x (x) sigma . n) dA` is the symmetric first moment of the
+//! tractions that the solvent exerts on particle `p` about its centre, the stresslet. The
+//! solvent term is exact because a rigid particle does not deform (`E = 0` inside it), so the
+//! strain rate integrated over the solvent alone is the imposed one. In simple shear
+//! `u = gamma_dot y e_x` (`E_xy = gamma_dot / 2`) the stress is `eta gamma_dot + S_xy / V`, so
+//!
+//! `eta_r - 1 = <sum_p S_p,xy> / (V eta gamma_dot)`.
+//!
+//! For a colloid of tethered DPD particles the tractions are the pair forces `F_i` that its
+//! constituents feel from every particle outside the colloid (solvent, other colloids), at the
+//! constituents' positions `r_i`:
+//!
+//! `S_p = sum_(i in p) sym((r_i - R_p) (x) F_i)`,
+//!
+//! in the stress convention `sigma = -P` of [`PressureTensor::stress`] (a colloid that resists
+//! the shear has `S_xy > 0` for `gamma_dot > 0`). The forces that stay inside the colloid are
+//! left out, as in Batchelor's integral over its surface: the tethers and the rigid links
+//! between the constituents and the body are internal, and so are the pair forces between
+//! constituents of one body. Why this is the colloid's share of the box's pressure tensor
+//! (eq 17), exactly up to inertial terms whose mean vanishes, and what it costs and saves, is
+//! in docs/physics.md (section 11).
+//!
+//! [`ColloidFlow`] takes `F_i` as the force on the constituent less its tether force, so that
+//! pair forces between constituents of one body, when they interact
+//! ([`SimulationBuilder::interactions_within_bodies`]), enter too: their moment is the body's
+//! internal pair virial, whose `xy` mean vanishes for a body that keeps its shape and turns
+//! (and exactly, at any orientation, for sites whose second moment is isotropic, as on a
+//! hexagonal or cubic lattice); it adds noise only.
+//!
+//! # Spin and translation
+//!
+//! A torque-free rigid body in simple shear turns with half the vorticity, at
+//! `omega_z = -gamma_dot / 2` (`u = gamma_dot y e_x` has the vorticity `-gamma_dot e_z`), for
+//! any slip length: the rotational part of the flow is a rigid rotation, which the body follows
+//! without disturbing it. A neutrally buoyant one moves with the flow at its centre, so its
+//! centre's velocity less the imposed flow, `V_x - gamma_dot (Y - L_y / 2)`, is zero on average.
+//! [`ColloidFlow`] records the mean of both over the bodies at each sample, for the colloid as
+//! a whole: its angular momentum about z over its moment of inertia about z, and its centre of
+//! mass velocity, each of the body and its constituents together (with the reaction coupling,
+//! where the body carries momentum of its own; of the constituents alone with the paper's).
+//! The body's own spin is not used: it rings against its tethered constituents at
+//! `sqrt(H (1/m + p/M))` (77 per time unit at `H = 3000`), a mode that the sum cancels.
+//!
+//! [`PressureTensor::stress`]: crate::observe::PressureTensor::stress
+//! [`SimulationBuilder::interactions_within_bodies`]: crate::SimulationBuilder::interactions_within_bodies
+
+use crate::body::{Coupling, Tether};
+use crate::error::Error;
+use crate::observe::{PressureTensor, TimeSeries};
+use crate::rheology::Measured;
+use crate::simulation::{Needs, Observer, Simulation};
+use crate::space::Space;
+
+/// Time series of the colloids' stresslet, spin and slip in a run with rigid bodies; an
+/// [`Observer`] that samples after every step it sees (wrap it in
+/// [`every`](crate::simulation::every) to sample less often). See the [module docs](self).
+///
+/// ```
+/// use dpd::body::{BodyShape, Suspension};
+/// use dpd::observe::ColloidFlow;
+/// use dpd::prelude::*;
+/// use dpd::simulation::every;
+/// use glam::DVec2;
+/// let b = PeriodicBox::<D2>::cubic(8.0)?;
+/// // A small disc of 7 sites on a hexagonal patch.
+/// let mut sites = vec![DVec2::ZERO];
+/// sites.extend((0..6).map(|k| 0.35 * DVec2::from_angle(k as f64 * std::f64::consts::FRAC_PI_3)));
+/// let s = Suspension::builder(b, BodyShape::<D2>::from_sites(sites)?, 4.0)
+///     .colloids(1)
+///     .cutoff(1.0)
+///     .seed(2)
+///     .build()?;
+/// let mut sim = Simulation::builder(b)
+///     .particles(s.particles)
+///     .bodies(s.bodies)
+///     .pair_force(SoftRepulsion::new(25.0, 1.0)?)
+///     .thermostat(DpdThermostat::from_sigma_and_temperature(3.0, 1.0, 1.0, PowerLaw::new(0.5)?)?)
+///     .time_step(0.005)
+///     .shear_rate(0.2)
+///     .build()?;
+/// let mut flow = ColloidFlow::new();
+/// sim.run_observed(400, &mut every(4, &mut flow)?)?;
+/// assert_eq!(flow.samples(), 100);
+/// let spin = flow.angular_velocity()?; // about -0.1, within a few thermal errors
+/// assert!(spin.standard_error > 0.0);
+/// let stress = flow.particle_stress()?; // sum S_xy / V, DPD pressure units
+/// assert!(stress.value.is_finite());
+/// # Ok::<(), dpd::Error>(())
+/// ```
+#[derive(Debug, Clone, Default)]
+pub struct ColloidFlow {
+    stress: TimeSeries,
+    spin: TimeSeries,
+    slip: TimeSeries,
+}
+
+impl ColloidFlow {
+    /// An observer with no samples.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The number of samples taken.
+    pub fn samples(&self) -> usize {
+        self.stress.len()
+    }
+
+    /// Takes one sample of `sim`, whose forces must be those of its current positions (as
+    /// after any step).
+    ///
+    /// # Errors
+    /// [`Error::Observable`] for a simulation without bodies.
+    pub fn sample<S: Space, F, T, I, B: Tether>(
+        &mut self,
+        sim: &Simulation<S, F, T, I, B>,
+    ) -> Result<(), Error> {
+        let bodies = sim.bodies();
+        if bodies.is_empty() {
+            return Err(Error::Observable(
+                "the colloids' flow needs a simulation with bodies",
+            ));
+        }
+        let (b, p, tether) = (sim.periodic_box(), sim.particles(), sim.tether());
+        let masses = sim.species_masses();
+        let z = S::cross(unit::<S>(0), unit::<S>(1));
+        // With the paper's coupling the body's momentum duplicates its constituents'.
+        let own = f64::from(u8::from(bodies.coupling() == Coupling::Reaction));
+        // The whole system's drift (its initial thermal momentum, conserved) is no slip.
+        let body_mass: f64 = own * bodies.masses().iter().sum::<f64>();
+        let drift = sim.momentum_with_bodies() * (1.0 / (sim.total_mass() + body_mass));
+        let (mut moment, mut spin, mut slip) = (S::zero_tensor(), 0.0, 0.0);
+        for k in 0..bodies.len() {
+            let (centre, q) = (bodies.positions()[k], bodies.orientations()[k]);
+            let body_mass = own * bodies.masses()[k];
+            let mut momentum = bodies.velocities()[k] * body_mass;
+            let mut angular = own
+                * S::angular_dot(
+                    S::to_box_frame(q, bodies.angular_momenta()[k]),
+                    z,
+                );
+            let (mut mass, mut inertia) = (body_mass, 0.0);
+            let sites = bodies.shape(k).sites();
+            for (&site, &id) in sites.iter().zip(bodies.constituents(k)) {
+                let slot = p.slot_of_id()[id as usize] as usize;
+                let (r, m) = (p.positions()[slot], masses[p.species()[slot] as usize]);
+                let arm = S::rotate(q, site);
+                let extension = b.minimum_image(r - (centre + arm));
+                let spring = extension * -tether.stiffness(S::dot(extension, extension));
+                let lever = b.minimum_image(r - centre);
+                moment += S::outer(lever, p.forces()[slot] - spring);
+                let v = p.velocities()[slot];
+                momentum += v * m;
+                mass += m;
+                angular += m * S::angular_dot(S::cross(lever, v), z);
+                // The moment about z of the constituent and of its share of the body.
+                let planar = |a: S::Vector| a[0] * a[0] + a[1] * a[1];
+                inertia += m * (planar(lever) + own * bodies.mass_scale() * planar(arm));
+            }
+            spin += angular / inertia;
+            slip += (momentum * (1.0 / mass) - b.streaming_velocity(centre) - drift)[0];
+        }
+        let n = bodies.len() as f64;
+        let symmetric = 0.5 * (S::tensor_element(moment, 0, 1) + S::tensor_element(moment, 1, 0));
+        self.stress.push(symmetric / b.volume());
+        self.spin.push(spin / n);
+        self.slip.push(slip / n);
+        Ok(())
+    }
+
+    /// The colloids' share of the shear stress, `<sum_p S_p,xy> / V` (DPD pressure units, the
+    /// stress convention: positive when they resist a shear at `gamma_dot > 0`), with its
+    /// block-averaged standard error. Divided by `eta gamma_dot` it is `eta_r - 1`.
+    ///
+    /// # Errors
+    /// Those of [`TimeSeries::block_average`] (too few samples for their correlation time).
+    pub fn particle_stress(&self) -> Result<Measured, Error> {
+        Ok(Measured::from(&self.stress.block_average()?))
+    }
+
+    /// The bodies' mean angular velocity about z (`omega_z`, DPD units `1 / time`; the
+    /// out-of-plane one in 2D), with its block-averaged standard error: `-gamma_dot / 2` for
+    /// colloids that turn with the flow.
+    ///
+    /// # Errors
+    /// As [`particle_stress`](Self::particle_stress).
+    pub fn angular_velocity(&self) -> Result<Measured, Error> {
+        Ok(Measured::from(&self.spin.block_average()?))
+    }
+
+    /// The colloids' mean velocity along x relative to the imposed flow at their centres and to
+    /// the whole system's centre-of-mass velocity `U`, `V_x - gamma_dot (Y - L_y / 2) - U_x`
+    /// (DPD units `length / time`), with its block-averaged
+    /// standard error: zero for colloids that move with the flow.
+    ///
+    /// # Errors
+    /// As [`particle_stress`](Self::particle_stress).
+    pub fn slip_velocity(&self) -> Result<Measured, Error> {
+        Ok(Measured::from(&self.slip.block_average()?))
+    }
+
+    /// The time series of `sum_p S_p,xy / V`, one value per sample.
+    pub fn particle_stress_series(&self) -> &TimeSeries {
+        &self.stress
+    }
+}
+
+fn unit<S: Space>(axis: usize) -> S::Vector {
+    let mut e = S::zero();
+    e[axis] = 1.0;
+    e
+}
+
+impl<S: Space, F, T, I, B: Tether> Observer<S, F, T, I, B> for ColloidFlow {
+    fn needs(&self, _step: u64) -> Needs {
+        Needs::State
+    }
+
+    fn observe(
+        &mut self,
+        sim: &Simulation<S, F, T, I, B>,
+        _pressure: Option<&PressureTensor<S>>,
+    ) -> Result<(), Error> {
+        self.sample(sim)
+    }
+}
