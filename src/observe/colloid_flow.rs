@@ -134,8 +134,11 @@ impl ColloidFlow {
         // With the paper's coupling the body's momentum duplicates its constituents'.
         let own = f64::from(u8::from(bodies.coupling() == Coupling::Reaction));
         // The whole system's drift (its initial thermal momentum, conserved) is no slip.
-        let body_mass: f64 = own * bodies.masses().iter().sum::<f64>();
-        let drift = sim.momentum_with_bodies() * (1.0 / (sim.total_mass() + body_mass));
+        let own_momentum = (0..bodies.len()).fold(S::zero(), |m, k| {
+            m + bodies.velocities()[k] * (own * bodies.masses()[k])
+        });
+        let own_mass: f64 = own * bodies.masses().iter().sum::<f64>();
+        let drift = (sim.total_momentum() + own_momentum) * (1.0 / (sim.total_mass() + own_mass));
         let (mut moment, mut spin, mut slip) = (S::zero_tensor(), 0.0, 0.0);
         for k in 0..bodies.len() {
             let (centre, q) = (bodies.positions()[k], bodies.orientations()[k]);

@@ -1,7 +1,7 @@
 //! Observables: temperature and energies (methods of [`Simulation`](crate::Simulation)), the
 //! pressure tensor, the radial distribution function, the mean squared displacement, time
-//! averages with error bars, the conservative force field around a colloid, and the shear
-//! viscosity.
+//! averages with error bars, the conservative force field around a colloid, the solvent's
+//! density around colloids, and the shear viscosity.
 //!
 //! | observable | type |
 //! |---|---|
@@ -14,12 +14,14 @@
 //! | zero-shear viscosity by Green-Kubo, without the random stress's lag-zero spike | [`GreenKubo`], [`DissipativeViscosity`] |
 //! | flow profile across the gap of a sheared box | [`VelocityProfile`] |
 //! | colloids in shear: stresslet (particle stress), spin, slip against the flow | [`ColloidFlow`] |
+//! | solvent density around colloid centres, a colloid's effective radius (half density, Gibbs dividing surface) | [`SolventDensityProfile`], [`EffectiveRadius`] |
 //!
 //! The viscosity estimators' derivations (the dissipative viscosity, the Green-Kubo formula
 //! for DPD and its lag-zero pitfall) are in the module docs of [`viscosity`], whose items are
 //! also re-exported here.
 
 mod colloid_flow;
+mod density;
 mod force_field;
 mod msd;
 mod profile;
@@ -29,6 +31,7 @@ mod stress;
 pub mod viscosity;
 
 pub use colloid_flow::ColloidFlow;
+pub use density::{EffectiveRadius, SolventDensityProfile};
 pub use force_field::{RadialForce, conservative_force_field, radial_force_profile};
 pub use msd::MeanSquaredDisplacement;
 pub use profile::VelocityProfile;
