@@ -32,17 +32,14 @@
 mod common;
 
 use clap::Parser;
-use common::plot::{Figure, Panel, Series};
 use common::{OutputArgs, cell, exit, write_rows};
 use dpd::body::{BodyShape, Suspension};
 use dpd::ensemble::Sweep;
 use dpd::observe::{ColloidFlow, TimeSeries, shear_viscosity};
 use dpd::params;
 use dpd::prelude::*;
-use dpd::rheology::Measured;
+use dpd::rheology::{self, Measured};
 use dpd::simulation::{every, observe_fn};
-use glam::{DVec2, DVec3};
-use plotters::prelude::SeriesLabelPosition;
 use serde::{Deserialize, Serialize};
 use std::process::ExitCode;
 
@@ -144,52 +141,10 @@ fn colloid_point(solvent: &Point, viscosity: f64, radius: f64, steps: u64) -> Po
     }
 }
 
-/// Sites of a hexagonal (2D) lattice at density `n`, centred on a site, within `radius`.
-fn filled_disc(radius: f64, n: f64) -> Result<BodyShape<D2>, Error> {
-    let a = (2.0 / (3f64.sqrt() * n)).sqrt();
-    let k = (radius / a).ceil() as i64 + 1;
-    let mut sites = Vec::new();
-    for j in -k..=k {
-        for i in -k..=k {
-            let p = DVec2::new(a * (i as f64 + 0.5 * j as f64), a * 3f64.sqrt() / 2.0 * j as f64);
-            if p.length() <= radius {
-                sites.push(p);
-            }
-        }
-    }
-    BodyShape::from_sites(sites)
-}
-
-/// Sites of a face-centred cubic lattice at density `n`, centred on a site, within `radius`.
-fn filled_sphere(radius: f64, n: f64) -> Result<BodyShape<D3>, Error> {
-    let a = (4.0 / n).cbrt();
-    let k = (radius / a).ceil() as i64 + 1;
-    let basis = [
-        DVec3::ZERO,
-        DVec3::new(0.5, 0.5, 0.0),
-        DVec3::new(0.5, 0.0, 0.5),
-        DVec3::new(0.0, 0.5, 0.5),
-    ];
-    let mut sites = Vec::new();
-    for i in -k..=k {
-        for j in -k..=k {
-            for l in -k..=k {
-                for b in basis {
-                    let p = (DVec3::new(i as f64, j as f64, l as f64) + b) * a;
-                    if p.length() <= radius {
-                        sites.push(p);
-                    }
-                }
-            }
-        }
-    }
-    BodyShape::from_sites(sites)
-}
-
 fn run(point: &Point, seed: u64) -> Result<RunResult, Error> {
     match point.dim {
-        2 => run_in::<D2>(point, seed, filled_disc),
-        _ => run_in::<D3>(point, seed, filled_sphere),
+        2 => run_in::<D2>(point, seed, BodyShape::<D2>::filled_disc),
+        _ => run_in::<D3>(point, seed, BodyShape::<D3>::filled_sphere),
     }
 }
 
@@ -214,29 +169,13 @@ fn run_in<S: Space>(
     } else {
         let shape = shape(point.radius, point.density)?;
         sites = shape.len();
-        // Solvent at `density` everywhere, the colloid's volume then emptied of it.
-        let total_density = point.density + sites as f64 / b.volume();
-        let s = Suspension::builder(b, shape, total_density)
+        // The suspension builder keeps the solvent out of the filled colloid.
+        let s = Suspension::builder(b, shape, point.density)
             .colloids(1)
             .cutoff(1.0)
             .seed(seed)
             .build()?;
-        // No solvent inside the colloid.
-        let centre = s.bodies.bodies[0].position;
-        let mut particles = s.particles;
-        let keep: Vec<bool> = (0..particles.positions.len())
-            .map(|i| {
-                let d = b.minimum_image(particles.positions[i] - centre);
-                i < sites || S::dot(d, d).sqrt() > point.radius
-            })
-            .collect();
-        let mut k = 0;
-        particles.positions.retain(|_| (keep[k], k += 1).0);
-        k = 0;
-        particles.velocities.retain(|_| (keep[k], k += 1).0);
-        k = 0;
-        particles.species.retain(|_| (keep[k], k += 1).0);
-        builder.particles(particles).bodies(s.bodies)
+        builder.particles(s.particles).bodies(s.bodies)
     };
     let mut sim = builder.build()?;
     sim.run(point.equil)?;
@@ -262,8 +201,12 @@ fn run_in<S: Space>(
     let (stress, spin, slip) = if sites > 0 {
         (
             flow.particle_stress()?,
-            flow.angular_velocity().ok().map(|m| (m.value, m.standard_error)),
-            flow.slip_velocity().ok().map(|m| (m.value, m.standard_error)),
+            flow.angular_velocity()
+                .ok()
+                .map(|m| (m.value, m.standard_error)),
+            flow.slip_velocity()
+                .ok()
+                .map(|m| (m.value, m.standard_error)),
         )
     } else {
         (zero, None, None)
@@ -282,7 +225,9 @@ fn run_in<S: Space>(
 }
 
 #[derive(Parser, Debug)]
-#[command(about = "Figure 19: intrinsic viscosity of resolved discs and spheres against their radius")]
+#[command(
+    about = "Figure 19: intrinsic viscosity of resolved discs and spheres against their radius"
+)]
 struct Args {
     #[command(flatten)]
     output: OutputArgs,
@@ -324,7 +269,9 @@ fn figure(args: &Args) -> Result<(), String> {
         (None, true) => vec![2, 3],
         (None, false) => vec![2],
     };
-    let base_steps = args.steps.unwrap_or(if args.full { 100_000 } else { 40_000 });
+    let base_steps = args
+        .steps
+        .unwrap_or(if args.full { 100_000 } else { 40_000 });
     let mut points = Vec::new();
     for &dim in &dims {
         let (mut solvent_point, viscosity) = solvent(dim).map_err(text)?;
@@ -358,18 +305,140 @@ fn figure(args: &Args) -> Result<(), String> {
     let results = Sweep::with_seeds(points.clone(), args.seed..args.seed + args.seeds)
         .workers(workers)
         .results_file(&path)
-        .run(|point, seed| run(point, seed))
+        .run(run)
         .map_err(text)?;
     if !results.is_root() {
         return Ok(());
     }
     if let Some(failure) = results.failures.first() {
-        return Err(format!("the run of seed {} failed: {}", failure.seed, failure.error));
+        return Err(format!(
+            "the run of seed {} failed: {}",
+            failure.seed, failure.error
+        ));
     }
-    for (k, p) in points.iter().enumerate() {
-        for f in results.for_point(k) {
-            println!("run dim={} radius={} edge={} rate={} {:?}", p.dim, p.radius, p.edge, p.shear_rate, f.result);
+    let mut rows = Vec::new();
+    for &dim in &dims {
+        let solvent_index = points.iter().position(|p| p.dim == dim && p.radius == 0.0);
+        let mean = |k: usize| -> Result<RunResult, String> {
+            results
+                .for_point(k)
+                .map(|f| f.result)
+                .next()
+                .ok_or("a missing run".to_string())
+        };
+        let solvent = mean(solvent_index.ok_or("no solvent point")?)?;
+        let eta = Measured::new(solvent.box_viscosity, solvent.box_stderr).map_err(text)?;
+        let mut fit_points = Vec::new();
+        for (k, p) in points
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| p.dim == dim && p.radius > 0.0)
+        {
+            let run = mean(k)?;
+            // phi from the exclusion radius R (the filled lattice's own Gibbs radius within
+            // its rounding); eta_r - 1 from the stresslet, Batchelor's <S_xy> / (V eta gamma_dot).
+            let phi = match dim {
+                2 => params::effective_volume_fraction::<D2>(1, p.radius, run.volume),
+                _ => params::effective_volume_fraction::<D3>(1, p.radius, run.volume),
+            }
+            .map_err(text)?;
+            let scale = eta.value * p.shear_rate;
+            let excess = Measured::new(
+                run.particle_stress / scale,
+                (run.particle_stderr / scale)
+                    .hypot(run.particle_stress / scale * eta.relative_error()),
+            )
+            .map_err(text)?;
+            let eta_r = Measured::new(1.0 + excess.value, excess.standard_error).map_err(text)?;
+            let intrinsic = rheology::measured_intrinsic_viscosity(
+                eta_r,
+                Measured::new(phi, 0.0).map_err(text)?,
+            )
+            .map_err(text)?;
+            let box_r = rheology::relative_viscosity(
+                Measured::new(run.box_viscosity, run.box_stderr).map_err(text)?,
+                eta,
+            )
+            .map_err(text)?;
+            let reynolds =
+                rheology::particle_reynolds_number(p.density, p.shear_rate, p.radius, eta.value)
+                    .map_err(text)?;
+            let show = |m: Option<(f64, f64)>| {
+                m.map_or("unresolved".into(), |(v, e)| format!("{v:.4}+-{e:.4}"))
+            };
+            println!(
+                "intrinsic dim={dim} radius={} r_eff={} phi_eff={phi:.4} eta_r={:.4} intrinsic_viscosity={:.3} stderr={:.3} reynolds={reynolds:.2} box_eta_r={:.4}+-{:.4} spin={} half_rate={:.4} slip={}",
+                p.radius,
+                p.radius,
+                eta_r.value,
+                intrinsic.value,
+                intrinsic.standard_error,
+                box_r.value,
+                box_r.standard_error,
+                show(run.spin),
+                -p.shear_rate / 2.0,
+                show(run.slip)
+            );
+            rows.push(vec![
+                dim.to_string(),
+                cell(p.radius),
+                cell(p.radius),
+                cell(phi),
+                cell(eta_r.value),
+                cell(intrinsic.value),
+                cell(intrinsic.standard_error),
+                cell(reynolds),
+            ]);
+            fit_points.push(rheology::RadiusPoint {
+                radius: p.radius,
+                intrinsic_viscosity: intrinsic,
+            });
         }
+        let fit = match dim {
+            2 => rheology::fit_slip_intrinsic_viscosity::<D2>(&fit_points),
+            _ => rheology::fit_slip_intrinsic_viscosity::<D3>(&fit_points),
+        };
+        match fit {
+            Ok(f) => {
+                println!(
+                    "einstein_limit dim={dim} intrinsic_viscosity={:.3} stderr={:.3} slip_length={:.3} slip_stderr={:.3} chi2={:.2} dof={}",
+                    f.limit.value,
+                    f.limit.standard_error,
+                    f.slip_length.value,
+                    f.slip_length.standard_error,
+                    f.chi_square,
+                    f.degrees_of_freedom
+                );
+                rows.push(vec![
+                    dim.to_string(),
+                    "inf".into(),
+                    "inf".into(),
+                    "0".into(),
+                    "1".into(),
+                    cell(f.limit.value),
+                    cell(f.limit.standard_error),
+                    "0".into(),
+                ]);
+            }
+            Err(e) => println!("einstein_limit dim={dim} not fitted: {e}"),
+        }
+    }
+    if args.full {
+        let header: Vec<String> = [
+            "dim",
+            "radius",
+            "r_eff",
+            "phi_eff",
+            "eta_r",
+            "intrinsic_viscosity",
+            "stderr",
+            "reynolds",
+        ]
+        .map(String::from)
+        .into();
+        let csv = args.output.path(&format!("{STEM}.csv"))?;
+        write_rows(&csv, &header, &rows)?;
+        println!("wrote {}", csv.display());
     }
     Ok(())
 }

@@ -476,7 +476,11 @@ fn intrinsic_viscosity_error_matches_a_monte_carlo() {
     // eta_r = 1.1 +- 0.01 and phi = 0.05 +- 0.0005 (1%): [eta] = 2 with the propagated error
     // sqrt(0.2^2 + 0.02^2) = 0.201. The spread of 40 000 draws is known to 1/sqrt(2 n) =
     // 0.35%; the omitted second order (s_phi / phi)^2 = 1e-4 is far below: tolerance 2%.
-    let eta = measured_intrinsic_viscosity(Measured::new(1.1, 0.01).unwrap(), Measured::new(0.05, 0.0005).unwrap()).unwrap();
+    let eta = measured_intrinsic_viscosity(
+        Measured::new(1.1, 0.01).unwrap(),
+        Measured::new(0.05, 0.0005).unwrap(),
+    )
+    .unwrap();
     assert!((eta.value - 2.0).abs() < 1e-12);
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
     let n = 40_000;
@@ -488,17 +492,35 @@ fn intrinsic_viscosity_error_matches_a_monte_carlo() {
         })
         .collect();
     let s = spread(&draws, &vec![eta.standard_error; n]);
-    eprintln!("[eta] Monte Carlo spread {:.5} against {:.5}", s.sd, s.reported);
+    eprintln!(
+        "[eta] Monte Carlo spread {:.5} against {:.5}",
+        s.sd, s.reported
+    );
     assert!((s.sd / s.reported - 1.0).abs() < 0.02);
-    assert!(measured_intrinsic_viscosity(Measured::new(1.1, 0.01).unwrap(), Measured::new(0.0, 0.0).unwrap()).is_err());
+    assert!(
+        measured_intrinsic_viscosity(
+            Measured::new(1.1, 0.01).unwrap(),
+            Measured::new(0.0, 0.0).unwrap()
+        )
+        .is_err()
+    );
 }
 
 #[test]
 fn particle_reynolds_number_is_rho_gamma_r2_over_eta() {
-    assert_eq!(particle_reynolds_number(3.0, 0.1, 2.0, 1.2).unwrap(), 3.0 * 0.1 * 4.0 / 1.2);
+    assert_eq!(
+        particle_reynolds_number(3.0, 0.1, 2.0, 1.2).unwrap(),
+        3.0 * 0.1 * 4.0 / 1.2
+    );
     // Only the magnitude of the shear rate counts.
-    assert_eq!(particle_reynolds_number(3.0, -0.1, 2.0, 1.2).unwrap(), 3.0 * 0.1 * 4.0 / 1.2);
-    assert!(matches!(particle_reynolds_number(3.0, 0.1, 0.0, 1.2), Err(Error::NotPositive { .. })));
+    assert_eq!(
+        particle_reynolds_number(3.0, -0.1, 2.0, 1.2).unwrap(),
+        3.0 * 0.1 * 4.0 / 1.2
+    );
+    assert!(matches!(
+        particle_reynolds_number(3.0, 0.1, 0.0, 1.2),
+        Err(Error::NotPositive { .. })
+    ));
 }
 
 #[test]
@@ -525,7 +547,10 @@ fn huggins_fit_recovers_its_coefficients() {
             .map(|p| {
                 let z: f64 = StandardNormal.sample(&mut rng);
                 let sigma = 0.002 * p.relative_viscosity.value;
-                ViscosityPoint::new(p.volume_fraction, Measured::new(p.relative_viscosity.value + sigma * z, sigma).unwrap())
+                ViscosityPoint::new(
+                    p.volume_fraction,
+                    Measured::new(p.relative_viscosity.value + sigma * z, sigma).unwrap(),
+                )
             })
             .collect();
         let f = fit_huggins(&noisy).unwrap();
@@ -542,8 +567,14 @@ fn huggins_fit_recovers_its_coefficients() {
 #[test]
 fn einstein_with_slip_has_the_no_slip_and_bubble_limits() {
     for r in [1.0, 2.5, 6.0] {
-        assert_eq!(einstein_with_slip::<D2>(r, 0.0).unwrap(), INTRINSIC_VISCOSITY_DISC);
-        assert_eq!(einstein_with_slip::<D3>(r, 0.0).unwrap(), INTRINSIC_VISCOSITY_SPHERE);
+        assert_eq!(
+            einstein_with_slip::<D2>(r, 0.0).unwrap(),
+            INTRINSIC_VISCOSITY_DISC
+        );
+        assert_eq!(
+            einstein_with_slip::<D3>(r, 0.0).unwrap(),
+            INTRINSIC_VISCOSITY_SPHERE
+        );
         // Full slip: the bubble (Taylor's drop of zero viscosity ratio in 3D), 1 in both.
         assert!((einstein_with_slip::<D2>(r, 1e9).unwrap() - 1.0).abs() < 1e-8);
         assert!((einstein_with_slip::<D3>(r, 1e9).unwrap() - 1.0).abs() < 1e-8);
@@ -554,12 +585,22 @@ fn einstein_with_slip_has_the_no_slip_and_bubble_limits() {
     assert!((einstein_with_slip::<D2>(1.0, x).unwrap() - 2.0 * (1.0 - 2.0 * x)).abs() < 1e-10);
     assert!((einstein_with_slip::<D3>(1.0, x).unwrap() - 2.5 * (1.0 - 3.0 * x)).abs() < 1e-10);
     // It depends on b / R only, and falls monotonically.
-    assert_eq!(einstein_with_slip::<D3>(2.0, 1.0).unwrap(), einstein_with_slip::<D3>(4.0, 2.0).unwrap());
-    assert!(einstein_with_slip::<D2>(3.0, 0.5).unwrap() > einstein_with_slip::<D2>(3.0, 0.6).unwrap());
+    assert_eq!(
+        einstein_with_slip::<D3>(2.0, 1.0).unwrap(),
+        einstein_with_slip::<D3>(4.0, 2.0).unwrap()
+    );
+    assert!(
+        einstein_with_slip::<D2>(3.0, 0.5).unwrap() > einstein_with_slip::<D2>(3.0, 0.6).unwrap()
+    );
     assert!(einstein_with_slip::<D2>(3.0, -0.1).is_err());
 }
 
-fn slip_points<S: dpd::space::Space>(radii: &[f64], limit: f64, b: f64, error: f64) -> Vec<RadiusPoint> {
+fn slip_points<S: dpd::space::Space>(
+    radii: &[f64],
+    limit: f64,
+    b: f64,
+    error: f64,
+) -> Vec<RadiusPoint> {
     radii
         .iter()
         .map(|&r| RadiusPoint {
@@ -576,12 +617,20 @@ fn slip_points<S: dpd::space::Space>(radii: &[f64], limit: f64, b: f64, error: f
 #[test]
 fn slip_fit_recovers_limit_and_slip_length() {
     for (limit, b) in [(2.0, 0.8), (1.7, 0.0), (2.2, 3.0)] {
-        let fit = fit_slip_intrinsic_viscosity::<D2>(&slip_points::<D2>(&[2.0, 3.0, 4.0, 6.0], limit, b, 0.1)).unwrap();
+        let fit = fit_slip_intrinsic_viscosity::<D2>(&slip_points::<D2>(
+            &[2.0, 3.0, 4.0, 6.0],
+            limit,
+            b,
+            0.1,
+        ))
+        .unwrap();
         assert!((fit.limit.value - limit).abs() < 1e-6, "{fit:?}");
         assert!((fit.slip_length.value - b).abs() < 1e-5, "{fit:?}");
         assert_eq!(fit.degrees_of_freedom, 2);
     }
-    let fit = fit_slip_intrinsic_viscosity::<D3>(&slip_points::<D3>(&[2.0, 3.0, 4.0], 2.5, 0.5, 0.1)).unwrap();
+    let fit =
+        fit_slip_intrinsic_viscosity::<D3>(&slip_points::<D3>(&[2.0, 3.0, 4.0], 2.5, 0.5, 0.1))
+            .unwrap();
     assert!((fit.limit.value - 2.5).abs() < 1e-6 && (fit.slip_length.value - 0.5).abs() < 1e-5);
     // Noisy data (errors of 0.001, where the model is linear over the scatter of b; at 0.01
     // the limit and b, correlated at -0.99, scatter 1.7 times more than the curvature says): the
@@ -596,7 +645,11 @@ fn slip_fit_recovers_limit_and_slip_length() {
                 let z: f64 = StandardNormal.sample(&mut rng);
                 RadiusPoint {
                     radius: p.radius,
-                    intrinsic_viscosity: Measured::new(p.intrinsic_viscosity.value + 0.001 * z, 0.001).unwrap(),
+                    intrinsic_viscosity: Measured::new(
+                        p.intrinsic_viscosity.value + 0.001 * z,
+                        0.001,
+                    )
+                    .unwrap(),
                 }
             })
             .collect();

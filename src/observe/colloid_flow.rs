@@ -144,11 +144,8 @@ impl ColloidFlow {
             let (centre, q) = (bodies.positions()[k], bodies.orientations()[k]);
             let body_mass = own * bodies.masses()[k];
             let mut momentum = bodies.velocities()[k] * body_mass;
-            let mut angular = own
-                * S::angular_dot(
-                    S::to_box_frame(q, bodies.angular_momenta()[k]),
-                    z,
-                );
+            let mut angular =
+                own * S::angular_dot(S::to_box_frame(q, bodies.angular_momenta()[k]), z);
             let (mut mass, mut inertia) = (body_mass, 0.0);
             let sites = bodies.shape(k).sites();
             for (&site, &id) in sites.iter().zip(bodies.constituents(k)) {
