@@ -87,12 +87,12 @@ use crate::space::Space;
 ///     .shear_rate(0.2)
 ///     .build()?;
 /// let mut flow = ColloidFlow::new();
-/// sim.run_observed(400, &mut every(4, &mut flow)?)?;
-/// assert_eq!(flow.samples(), 100);
-/// let spin = flow.angular_velocity()?; // about -0.1, within a few thermal errors
-/// assert!(spin.standard_error > 0.0);
+/// sim.run_observed(2000, &mut every(2, &mut flow)?)?;
+/// assert_eq!(flow.samples(), 1000);
 /// let stress = flow.particle_stress()?; // sum S_xy / V, DPD pressure units
-/// assert!(stress.value.is_finite());
+/// assert!(stress.value.is_finite() && stress.standard_error > 0.0);
+/// // The spin (about -0.1) and slip need runs long against the colloid's rotational and
+/// // translational relaxation for an error bar (tens of thousands of steps).
 /// # Ok::<(), dpd::Error>(())
 /// ```
 #[derive(Debug, Clone, Default)]
