@@ -21,7 +21,7 @@
 //! radii; its `b` also absorbs, to first order in `1 / R`, any offset of the hydrodynamic radius
 //! from the radius that defined `phi`.
 
-use super::{Measured, ViscosityPoint, inverse};
+use super::{Data, Measured, ViscosityPoint, inverse};
 use crate::error::{Error, derived_finite, finite, positive};
 use crate::space::Space;
 
@@ -129,32 +129,15 @@ pub struct HugginsFit {
 /// where the third order does not show.
 ///
 /// # Errors
-/// [`Error::Fit`] for fewer than 3 points or points that do not determine both coefficients
-/// (all at one `phi`, or `[eta] = 0`); the errors of the points' checks (`phi` in `[0, 1)`,
-/// a positive standard error).
+/// [`Error::Fit`] for fewer than 3 points, points all at `phi = 0` or otherwise not
+/// determining both coefficients (one `phi`), or a fitted `[eta] = 0`; the errors of the
+/// points' checks (`phi` in `[0, 1)`, a positive standard error), as for the
+/// Krieger-Dougherty fits.
 pub fn fit_huggins(points: &[ViscosityPoint]) -> Result<HugginsFit, Error> {
-    if points.len() < 3 {
-        return Err(Error::Fit(format!(
-            "{} points cannot fit Huggins' 2 coefficients with a degree of freedom left: need 3",
-            points.len()
-        )));
-    }
+    let data = Data::new(points, 2)?;
     let (mut a, mut g) = ([[0.0; 2]; 2], [0.0; 2]);
-    for p in points {
-        let phi = finite("volume fraction phi", p.volume_fraction)?;
-        if !(0.0..1.0).contains(&phi) {
-            return Err(Error::OutOfRange {
-                name: "volume fraction phi",
-                value: phi,
-                range: "[0, 1)",
-            });
-        }
-        let eta = finite("relative viscosity", p.relative_viscosity.value)?;
-        let sigma = positive(
-            "standard error of the relative viscosity",
-            p.relative_viscosity.standard_error,
-        )?;
-        let (w, basis) = (1.0 / (sigma * sigma), [phi, phi * phi]);
+    for ((&phi, &eta), &weight) in data.phi.iter().zip(&data.eta).zip(&data.weight) {
+        let (w, basis) = (weight * weight, [phi, phi * phi]);
         for k in 0..2 {
             g[k] += w * basis[k] * (eta - 1.0);
             for l in 0..2 {
