@@ -61,7 +61,7 @@ use crate::space::Space;
 
 /// Time series of the colloids' stresslet, spin and slip in a run with rigid bodies; an
 /// [`Observer`] that samples after every step it sees (wrap it in
-/// [`every`](crate::simulation::every) to sample less often). See the [module docs](self).
+/// [`every`](crate::simulation::every) to sample less often). The estimator and which forces enter: docs/physics.md, section 11.
 ///
 /// ```
 /// use dpd::body::{BodyShape, Suspension};

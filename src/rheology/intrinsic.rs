@@ -187,7 +187,7 @@ pub fn fit_huggins(points: &[ViscosityPoint]) -> Result<HugginsFit, Error> {
 /// Einstein's intrinsic viscosity of a slipping sphere (3D) or disc (2D) of radius `R` with
 /// the Navier slip length `b` (both DPD lengths):
 /// `[eta] = [eta]_E (1 + 2 b / R) / (1 + (d + 2) b / R)`, with `[eta]_E` the no-slip value of
-/// [`intrinsic_viscosity`](super::intrinsic_viscosity) (see the [module docs](self) and
+/// [`intrinsic_viscosity`](super::intrinsic_viscosity) (see
 /// docs/physics.md, section 11).
 ///
 /// ```
@@ -246,7 +246,7 @@ pub struct SlipFit {
     pub degrees_of_freedom: usize,
 }
 
-/// Fits `[eta](R) = [eta]_inf (1 + 2 b / R) / (1 + (d + 2) b / R)` (the [module docs](self))
+/// Fits `[eta](R) = [eta]_inf (1 + 2 b / R) / (1 + (d + 2) b / R)` (docs/physics.md, section 11)
 /// for the dimension `S` to `[eta]` measured at two or more radii, by weighted least squares
 /// over `[eta]_inf` and `b >= 0`. The model is linear in `[eta]_inf`, which is eliminated
 /// exactly for each `b`; `b` is found by a scan over `b / R_min` from 0 to `10^4` (logarithmic
