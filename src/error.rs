@@ -422,6 +422,15 @@ pub enum FitError {
         /// Where the search ended.
         phi_m: f64,
     },
+    /// The fitted intrinsic viscosity is zero, so Huggins' `k_H = c_2 / [eta]^2` is undefined.
+    #[error("the fitted [eta] is zero: k_H = c_2 / [eta]^2 is undefined")]
+    ZeroIntrinsicViscosity,
+    /// The intrinsic viscosity does not fall with the radius as a slip length makes it: the best
+    /// slip length is beyond `10^4 R_min`.
+    #[error(
+        "the intrinsic viscosity does not fall with the radius as a slip length makes it: the best slip length is beyond 10^4 R_min"
+    )]
+    SlipLengthUndetermined,
     /// The standard error of `phi_m` exceeds the width `1 - max phi` of its range.
     #[error(
         "the data do not determine phi_m: its standard error {standard_error} exceeds the width {width} of its range (max phi, 1]"

@@ -24,8 +24,8 @@
 use dpd::body::{BodyShape, PAPER_SITE_RADIUS_RATIO, Placement, Suspension};
 use dpd::ensemble::Sweep;
 use dpd::observe::{
-    ColloidPair, GreenKubo, Measured, PressureTensor, RadialDistribution, TimeSeries, combine_seeds,
-    shear_viscosity,
+    ColloidPair, GreenKubo, Measured, PressureTensor, RadialDistribution, TimeSeries,
+    combine_seeds, shear_viscosity,
 };
 use dpd::params;
 use dpd::prelude::*;

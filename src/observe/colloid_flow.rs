@@ -54,8 +54,8 @@
 
 use crate::body::{Coupling, Tether};
 use crate::error::Error;
+use crate::observe::Measured;
 use crate::observe::{PressureTensor, TimeSeries};
-use crate::rheology::Measured;
 use crate::simulation::{Needs, Observer, Simulation};
 use crate::space::Space;
 
@@ -138,7 +138,8 @@ impl ColloidFlow {
             m + bodies.velocities()[k] * (own * bodies.masses()[k])
         });
         let own_mass: f64 = own * bodies.masses().iter().sum::<f64>();
-        let drift = (sim.total_momentum() + own_momentum) * (1.0 / (sim.total_mass() + own_mass));
+        let drift =
+            (sim.particle_momentum() + own_momentum) * (1.0 / (sim.particle_mass() + own_mass));
         let (mut moment, mut spin, mut slip) = (S::zero_tensor(), 0.0, 0.0);
         for k in 0..bodies.len() {
             let (centre, q) = (bodies.positions()[k], bodies.orientations()[k]);

@@ -22,7 +22,7 @@
 //! from the radius that defined `phi`.
 
 use super::{Data, Measured, ViscosityPoint, inverse};
-use crate::error::{Error, derived_finite, finite, positive};
+use crate::error::{Error, FitError, derived_finite, finite, positive};
 use crate::space::Space;
 
 /// The intrinsic viscosity `[eta] = (eta_r - 1) / phi` of one dilute suspension (both
@@ -30,7 +30,8 @@ use crate::space::Space;
 /// errors: `s^2 = (s_eta / phi)^2 + ((eta_r - 1) s_phi / phi^2)^2`.
 ///
 /// ```
-/// use dpd::rheology::{Measured, measured_intrinsic_viscosity};
+/// use dpd::observe::Measured;
+/// use dpd::rheology::measured_intrinsic_viscosity;
 /// let eta = measured_intrinsic_viscosity(Measured::new(1.1, 0.02)?, Measured::new(0.05, 0.001)?)?;
 /// assert!((eta.value - 2.0).abs() < 1e-12);
 /// // 0.02 / 0.05 = 0.4 and 0.1 * 0.001 / 0.05^2 = 0.04
@@ -95,7 +96,8 @@ pub fn particle_reynolds_number(
 /// The result of a Huggins fit ([`fit_huggins`]).
 ///
 /// ```
-/// use dpd::rheology::{Measured, ViscosityPoint, fit_huggins};
+/// use dpd::observe::Measured;
+/// use dpd::rheology::{ViscosityPoint, fit_huggins};
 /// let points: Vec<ViscosityPoint> = [0.02, 0.05, 0.1, 0.15]
 ///     .iter()
 ///     .map(|&phi: &f64| {
@@ -145,17 +147,13 @@ pub fn fit_huggins(points: &[ViscosityPoint]) -> Result<HugginsFit, Error> {
             }
         }
     }
-    let cov = inverse(a).ok_or_else(|| {
-        Error::Fit("the points do not determine both Huggins coefficients (one phi?)".into())
-    })?;
+    let cov = inverse(a).ok_or_else(|| Error::Fit(FitError::Singular))?;
     let c = [
         cov[0][0] * g[0] + cov[0][1] * g[1],
         cov[1][0] * g[0] + cov[1][1] * g[1],
     ];
     if c[0] == 0.0 {
-        return Err(Error::Fit(
-            "the fitted [eta] is zero: k_H = c_2 / [eta]^2 is undefined".into(),
-        ));
+        return Err(Error::Fit(FitError::ZeroIntrinsicViscosity));
     }
     let grad = [-2.0 * c[1] / c[0].powi(3), 1.0 / (c[0] * c[0])];
     let var_k = grad[0] * grad[0] * cov[0][0]
@@ -254,7 +252,8 @@ pub struct SlipFit {
 /// the curvature `(J^T W J)^-1` at the optimum, as in the Krieger-Dougherty fits.
 ///
 /// ```
-/// use dpd::rheology::{Measured, RadiusPoint, einstein_with_slip, fit_slip_intrinsic_viscosity};
+/// use dpd::observe::Measured;
+/// use dpd::rheology::{RadiusPoint, einstein_with_slip, fit_slip_intrinsic_viscosity};
 /// use dpd::space::D2;
 /// let points: Vec<RadiusPoint> = [2.0, 3.0, 4.0, 6.0]
 ///     .iter()
@@ -271,15 +270,15 @@ pub struct SlipFit {
 /// ```
 ///
 /// # Errors
-/// [`Error::Fit`] for fewer than 2 points, or when the best `b` is at the scan's end (the
+/// [`Error::Fit`] for fewer than 3 points, or when the best `b` is at the scan's end (the
 /// data are flat in `R`: no slip length is determined); [`Error::NotPositive`] for a radius or
 /// a standard error that is not positive; [`Error::NotFinite`] for a non-finite `[eta]`.
 pub fn fit_slip_intrinsic_viscosity<S: Space>(points: &[RadiusPoint]) -> Result<SlipFit, Error> {
-    if points.len() < 2 {
-        return Err(Error::Fit(format!(
-            "{} radii cannot fit a limit and a slip length: need 2",
-            points.len()
-        )));
+    if points.len() < 3 {
+        return Err(Error::Fit(FitError::TooFewPoints {
+            points: points.len(),
+            parameters: 2,
+        }));
     }
     let mut data = Vec::with_capacity(points.len());
     for p in points {
@@ -315,11 +314,7 @@ pub fn fit_slip_intrinsic_viscosity<S: Space>(points: &[RadiusPoint]) -> Result<
     let chi2: Vec<f64> = grid.iter().map(|&b| best(b).1).collect();
     let k = (0..grid.len()).fold(0, |m, k| if chi2[k] < chi2[m] { k } else { m });
     if k == grid.len() - 1 {
-        return Err(Error::Fit(
-            "the intrinsic viscosity does not fall with the radius as a slip length makes it: \
-             the best slip length is beyond 10^4 R_min"
-                .into(),
-        ));
+        return Err(Error::Fit(FitError::SlipLengthUndetermined));
     }
     let (mut lo, mut hi) = (grid[k.saturating_sub(1)], grid[k + 1]);
     let inv_phi = 0.5 * (5f64.sqrt() - 1.0);
@@ -363,8 +358,7 @@ pub fn fit_slip_intrinsic_viscosity<S: Space>(points: &[RadiusPoint]) -> Result<
             }
         }
     }
-    let cov = inverse(a)
-        .ok_or_else(|| Error::Fit("the radii do not determine both the limit and b".into()))?;
+    let cov = inverse(a).ok_or(Error::Fit(FitError::Singular))?;
     let se = [cov[0][0].sqrt(), cov[1][1].sqrt()];
     Ok(SlipFit {
         limit: Measured {

@@ -824,8 +824,8 @@ impl<S: Space, F, T, I, B> Simulation<S, F, T, I, B> {
         self.particle_mass() + self.bodies.masses().iter().sum::<f64>()
     }
 
-    /// The particles' mass.
-    fn particle_mass(&self) -> f64 {
+    /// The particles' mass `sum m` (the constituents of bodies included, the bodies not).
+    pub fn particle_mass(&self) -> f64 {
         self.particles
             .species
             .iter()
