@@ -13,12 +13,19 @@
 //! or face-centred cubic (3D) lattice at the solvent's number density, within the radius `R`,
 //! alone in a periodic box of edge about `sqrt(pi R^2 / 0.07)` (2D; `phi` about 0.07, dilute),
 //! with no solvent inside it, sheared by Lees-Edwards boundaries at a rate that keeps the
-//! particle Reynolds number `rho gamma_dot R^2 / eta` near 0.3. A run measures the box's
-//! shear stress (`-<P_xy>`) and the colloid's stresslet (`observe::ColloidFlow`), its spin
-//! against `-gamma_dot / 2` and its slip against the flow; the solvent's viscosity comes from
-//! a solvent run at the shear rate [`SOLVENT_RATE`] in a 20 x 20 box (the solvent is Newtonian
-//! at these rates). `eta_r - 1 = <S_xy> / (V eta gamma_dot)` (Batchelor's stresslet,
-//! docs/physics.md section 11) and `phi_eff` from the colloid's Gibbs radius.
+//! particle Reynolds number `rho gamma_dot R^2 / eta` near 0.3. A run measures the box's shear
+//! stress without the random force's virial, `-<P_xy - P^R_xy>`: the random force of a pair is
+//! drawn afresh each step, independent of where the pair is, so its virial has mean zero
+//! exactly and leaving it out changes no mean, but it carries most of the stress's variance
+//! (white noise of variance `sigma^2 / dt`), so the estimate is several times more precise. The
+//! solvent's viscosity, measured the same way, comes from a solvent run at the shear rate
+//! [`SOLVENT_RATE`] in a 20 x 20 box (the solvent is Newtonian at these rates), so
+//! `eta_r = eta / eta_solvent`, and `phi_eff` is the colloid's volume fraction at its Gibbs
+//! radius, measured from the solvent's density about its centre
+//! (`observe::SolventDensityProfile`). The run also records the colloid's stresslet
+//! (`observe::ColloidFlow`, Batchelor's `<S_xy> / (V eta gamma_dot) = eta_r - 1`,
+//! docs/physics.md section 11, random forces in) as a cross-check, its spin against
+//! `-gamma_dot / 2` and its slip against the flow.
 //!
 //! Solvents: 2D, the paper's (n = 9, `a` from eq 30, sigma = 3, s = 1/2, kT = 1, rc = 1,
 //! dt = 0.01, `eta` = 13.9); 3D, n = 3, a = 25, sigma = 3, s = 1/2, dt = 0.01 (Groot and
@@ -36,7 +43,9 @@ use common::{OutputArgs, cell, exit, write_rows};
 use dpd::body::{BodyShape, Suspension};
 use dpd::ensemble::Sweep;
 use dpd::observe::Measured;
-use dpd::observe::{ColloidFlow, TimeSeries, shear_viscosity};
+use dpd::observe::{
+    ColloidFlow, SolventDensityProfile, TimeSeries, combine_seeds, shear_viscosity,
+};
 use dpd::params;
 use dpd::prelude::*;
 use dpd::rheology;
@@ -47,6 +56,8 @@ use std::process::ExitCode;
 const STEM: &str = "fig19_intrinsic_viscosity";
 /// Samples every this many steps.
 const SAMPLE_INTERVAL: u64 = 5;
+/// The solvent's density about the colloid every this many samples (its cost is `O(N)`).
+const PROFILE_INTERVAL: u64 = 20;
 /// The solvent reference's shear rate and box edge (2D; 3D: edge 10).
 const SOLVENT_RATE: f64 = 0.1;
 /// The target particle Reynolds number and volume fraction of the colloid runs.
@@ -74,9 +85,14 @@ struct Point {
 /// What one run measured.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 struct RunResult {
-    /// `-<P_xy> / gamma_dot` of the whole box, with its block error.
+    /// `-<P_xy - P^R_xy> / gamma_dot` of the whole box, with its block error: the random
+    /// force's virial left out (module docs).
     box_viscosity: f64,
     box_stderr: f64,
+    /// The colloid's Gibbs and half-density radii from the solvent's density about its centre
+    /// (0 for the solvent).
+    gibbs_radius: f64,
+    half_density_radius: f64,
     /// `<S_xy> / V` of the colloid, with its block error (0 for the solvent).
     particle_stress: f64,
     particle_stderr: f64,
@@ -181,21 +197,36 @@ fn run_in<S: Space>(
     let mut sim = builder.build()?;
     sim.run(point.equil)?;
     let (mut pxy, mut kt, mut flow) = (TimeSeries::new(), TimeSeries::new(), ColloidFlow::new());
+    // The bulk from R + 2 rc (the profile is flat there) to the largest distance the box allows.
+    let r_max = ((point.edge / 2.0 - 0.25) / 0.25).floor() * 0.25;
+    let bulk_from = (point.radius + 2.0).min(r_max - 1.0);
+    let mut profile = SolventDensityProfile::new(sim.periodic_box(), r_max, 0.25)?;
     {
         let has_bodies = !sim.bodies().is_empty();
+        let mut sampled = 0u64;
         let sampler = observe_fn(|sim: &Simulation<S, _, _, _, _>, pressure| {
             if let Some(p) = pressure {
-                pxy.push(p.element(0, 1));
+                pxy.push(p.element(0, 1) - S::tensor_element(p.random, 0, 1));
             }
             kt.push(sim.kinetic_temperature());
             if has_bodies {
                 flow.sample(sim)?;
+                if sampled % PROFILE_INTERVAL == 0 {
+                    profile.sample(sim)?;
+                }
             }
+            sampled += 1;
             Ok(())
         })
         .with_pressure();
         sim.run_observed(point.steps, &mut every(SAMPLE_INTERVAL, sampler)?)?;
     }
+    let (gibbs_radius, half_density_radius) = if sim.bodies().is_empty() {
+        (0.0, 0.0)
+    } else {
+        let r = profile.effective_radius(bulk_from)?;
+        (r.gibbs, r.half_density)
+    };
     let eta = shear_viscosity(&pxy, point.shear_rate)?;
     let zero = Measured::new(0.0, 0.0)?;
     // The spin and slip of a short run may be too correlated for an error bar: then none.
@@ -215,6 +246,8 @@ fn run_in<S: Space>(
     Ok(RunResult {
         box_viscosity: eta.value,
         box_stderr: eta.standard_error,
+        gibbs_radius,
+        half_density_radius,
         particle_stress: stress.value,
         particle_stderr: stress.standard_error,
         spin,
@@ -257,6 +290,27 @@ struct Args {
     /// Results file (JSON lines), resumed from [default: target/figures/STEM[-full].jsonl].
     #[arg(long)]
     results: Option<std::path::PathBuf>,
+}
+
+/// One quantity over the seeds of a point: the single run's, or the seeds' weighted mean with
+/// its error scaled up by their Birge ratio (`observe::combine_seeds`).
+fn over_seeds(
+    runs: &[RunResult],
+    of: impl Fn(&RunResult) -> (f64, f64),
+) -> Result<Measured, String> {
+    let estimates = runs
+        .iter()
+        .map(|r| {
+            let (value, error) = of(r);
+            Measured::new(value, error)
+        })
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| e.to_string())?;
+    match estimates.as_slice() {
+        [] => Err("a missing run".into()),
+        [one] => Ok(*one),
+        many => Ok(combine_seeds(many).map_err(|e| e.to_string())?.combined),
+    }
 }
 
 fn main() -> ExitCode {
@@ -319,71 +373,75 @@ fn figure(args: &Args) -> Result<(), String> {
     }
     let mut rows = Vec::new();
     for &dim in &dims {
-        let solvent_index = points.iter().position(|p| p.dim == dim && p.radius == 0.0);
-        let mean = |k: usize| -> Result<RunResult, String> {
-            results
-                .for_point(k)
-                .map(|f| f.result)
-                .next()
-                .ok_or("a missing run".to_string())
-        };
-        let solvent = mean(solvent_index.ok_or("no solvent point")?)?;
-        let eta = Measured::new(solvent.box_viscosity, solvent.box_stderr).map_err(text)?;
+        let runs =
+            |k: usize| -> Vec<RunResult> { results.for_point(k).map(|f| f.result).collect() };
+        let solvent_index = points
+            .iter()
+            .position(|p| p.dim == dim && p.radius == 0.0)
+            .ok_or("no solvent point")?;
+        let solvent = runs(solvent_index);
+        let eta = over_seeds(&solvent, |r| (r.box_viscosity, r.box_stderr))?;
         let mut fit_points = Vec::new();
         for (k, p) in points
             .iter()
             .enumerate()
             .filter(|(_, p)| p.dim == dim && p.radius > 0.0)
         {
-            let run = mean(k)?;
-            // phi from the exclusion radius R (the filled lattice's own Gibbs radius within
-            // its rounding); eta_r - 1 from the stresslet, Batchelor's <S_xy> / (V eta gamma_dot).
+            let colloid = runs(k);
+            let first = colloid.first().ok_or("a missing run")?;
+            // The radius the solvent sees: the Gibbs dividing surface of its density profile,
+            // the mean over the seeds (their spread is far below the error of [eta]).
+            let r_eff = colloid.iter().map(|r| r.gibbs_radius).sum::<f64>() / colloid.len() as f64;
+            let half =
+                colloid.iter().map(|r| r.half_density_radius).sum::<f64>() / colloid.len() as f64;
             let phi = match dim {
-                2 => params::effective_volume_fraction::<D2>(1, p.radius, run.volume),
-                _ => params::effective_volume_fraction::<D3>(1, p.radius, run.volume),
+                2 => params::effective_volume_fraction::<D2>(1, r_eff, first.volume),
+                _ => params::effective_volume_fraction::<D3>(1, r_eff, first.volume),
             }
             .map_err(text)?;
-            let scale = eta.value * p.shear_rate;
-            let excess = Measured::new(
-                run.particle_stress / scale,
-                (run.particle_stderr / scale)
-                    .hypot(run.particle_stress / scale * eta.relative_error()),
+            // eta_r from the box's stress without the random virial (module docs).
+            let eta_r = rheology::relative_viscosity(
+                over_seeds(&colloid, |r| (r.box_viscosity, r.box_stderr))?,
+                eta,
             )
             .map_err(text)?;
-            let eta_r = Measured::new(1.0 + excess.value, excess.standard_error).map_err(text)?;
             let intrinsic = rheology::measured_intrinsic_viscosity(
                 eta_r,
                 Measured::new(phi, 0.0).map_err(text)?,
             )
             .map_err(text)?;
-            let box_r = rheology::relative_viscosity(
-                Measured::new(run.box_viscosity, run.box_stderr).map_err(text)?,
-                eta,
+            // The cross-check: Batchelor's <S_xy> / (V eta gamma_dot), random forces in.
+            let scale = eta.value * p.shear_rate;
+            let stress = over_seeds(&colloid, |r| (r.particle_stress, r.particle_stderr))?;
+            let stresslet = Measured::new(
+                stress.value / scale / phi,
+                (stress.standard_error / scale / phi)
+                    .hypot(stress.value / scale / phi * eta.relative_error()),
             )
             .map_err(text)?;
             let reynolds =
-                rheology::particle_reynolds_number(p.density, p.shear_rate, p.radius, eta.value)
+                rheology::particle_reynolds_number(p.density, p.shear_rate, r_eff, eta.value)
                     .map_err(text)?;
             let show = |m: Option<(f64, f64)>| {
                 m.map_or("unresolved".into(), |(v, e)| format!("{v:.4}+-{e:.4}"))
             };
             println!(
-                "intrinsic dim={dim} radius={} r_eff={} phi_eff={phi:.4} eta_r={:.4} intrinsic_viscosity={:.3} stderr={:.3} reynolds={reynolds:.2} box_eta_r={:.4}+-{:.4} spin={} half_rate={:.4} slip={}",
-                p.radius,
+                "intrinsic dim={dim} radius={} r_eff={r_eff:.3} phi_eff={phi:.4} eta_r={:.4} intrinsic_viscosity={:.3} stderr={:.3} reynolds={reynolds:.2} r_half={half:.3} stresslet_intrinsic={:.3}+-{:.3} spin={} half_rate={:.4} slip={} seeds={}",
                 p.radius,
                 eta_r.value,
                 intrinsic.value,
                 intrinsic.standard_error,
-                box_r.value,
-                box_r.standard_error,
-                show(run.spin),
+                stresslet.value,
+                stresslet.standard_error,
+                show(first.spin),
                 -p.shear_rate / 2.0,
-                show(run.slip)
+                show(first.slip),
+                colloid.len()
             );
             rows.push(vec![
                 dim.to_string(),
                 cell(p.radius),
-                cell(p.radius),
+                cell(r_eff),
                 cell(phi),
                 cell(eta_r.value),
                 cell(intrinsic.value),
@@ -391,7 +449,7 @@ fn figure(args: &Args) -> Result<(), String> {
                 cell(reynolds),
             ]);
             fit_points.push(rheology::RadiusPoint {
-                radius: p.radius,
+                radius: r_eff,
                 intrinsic_viscosity: intrinsic,
             });
         }

@@ -155,9 +155,12 @@ impl ColloidFlow {
                 let arm = S::rotate(q, site);
                 let extension = b.minimum_image(r - (centre + arm));
                 let spring = extension * -tether.stiffness(S::dot(extension, extension));
-                let lever = b.minimum_image(r - centre);
+                // The constituent as seen from the centre: across a sheared boundary its
+                // image moves `k gamma_dot L_y` faster than the stored velocity says.
+                let (lever, image) = b.separation_and_image(r, centre);
                 moment += S::outer(lever, p.forces()[slot] - spring);
-                let v = p.velocities()[slot];
+                let mut v = p.velocities()[slot];
+                v[0] -= image * b.velocity_jump();
                 momentum += v * m;
                 mass += m;
                 angular += m * S::angular_dot(S::cross(lever, v), z);
@@ -230,5 +233,84 @@ impl<S: Space, F, T, I, B: Tether> Observer<S, F, T, I, B> for ColloidFlow {
         _pressure: Option<&PressureTensor<S>>,
     ) -> Result<(), Error> {
         self.sample(sim)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::body::{BodySet, BodyShape, BodyState};
+    use crate::boundary::PeriodicBox;
+    use crate::force::SoftRepulsion;
+    use crate::particles::ParticleSet;
+    use crate::simulation::Simulation;
+    use crate::space::D2;
+    use glam::DVec2;
+
+    /// One sample of a lone hexagonal patch of 7 sites centred at height `y`, every
+    /// constituent and the body moving with the imposed flow at its own (wrapped) position, as
+    /// the builder starts them: (slip, spin, the system's centre-of-mass velocity along x).
+    fn moving_with_the_flow(y: f64) -> (f64, f64, f64) {
+        let b = PeriodicBox::<D2>::cubic(10.0).expect("box");
+        let mut sites = vec![DVec2::ZERO];
+        sites.extend((0..6).map(|k| DVec2::from_angle(f64::from(k) * std::f64::consts::FRAC_PI_3)));
+        let set = BodySet {
+            shapes: vec![BodyShape::<D2>::from_sites(sites).expect("shape")],
+            bodies: vec![BodyState::<D2> {
+                shape: 0,
+                position: DVec2::new(5.0, y),
+                orientation: D2::identity_rotation(),
+                velocity: DVec2::ZERO,
+                angular_momentum: 0.0,
+                constituents: (0..7).collect(),
+            }],
+        };
+        let positions: Vec<DVec2> = set.site_positions(&b).map(|(_, r)| r).collect();
+        let sim = Simulation::builder(b)
+            .particles(ParticleSet {
+                velocities: vec![DVec2::ZERO; positions.len()],
+                species: vec![0; positions.len()],
+                positions,
+            })
+            .pair_force(SoftRepulsion::new(0.0, 1.0).expect("force"))
+            .bodies(set)
+            .time_step(0.001)
+            .shear_rate(0.2)
+            .build()
+            .expect("simulation");
+        let mut flow = ColloidFlow::new();
+        flow.sample(&sim).expect("sample");
+        let u = sim.momentum()[0] / sim.total_mass();
+        (flow.slip.samples()[0], flow.spin.samples()[0], u)
+    }
+
+    #[test]
+    fn a_colloid_across_the_sheared_boundary_moves_and_turns_as_one_inside() {
+        // Oracle: Lees-Edwards images are equivalent, so a colloid that moves with the flow
+        // has the same spin wherever it is, and no slip beyond the system's drift U_x. At
+        // y = 0.4 three sites sit in the image below the box, at the flow speed there.
+        let (slip, spin, u) = moving_with_the_flow(5.0);
+        assert!(
+            u.abs() < 1e-12,
+            "a symmetric patch at mid-height carries no net momentum: {u}"
+        );
+        assert!(slip.abs() < 1e-12, "slip {slip}");
+        let (slip_across, spin_across, u_across) = moving_with_the_flow(0.4);
+        assert!(
+            u_across.abs() > 1e-3,
+            "the wrapped sites carry momentum: {u_across}"
+        );
+        assert!(
+            (slip_across + u_across).abs() < 1e-12,
+            "{slip_across} {u_across}"
+        );
+        assert!(
+            (spin_across - spin).abs() < 1e-12,
+            "{spin_across} against {spin}"
+        );
+        assert!(
+            spin < 0.0,
+            "the flow's vorticity turns it clockwise: {spin}"
+        );
     }
 }
