@@ -274,8 +274,8 @@ struct Args {
     /// Colloid radii [default: 2, 3; --full 2D 2, 3, 4, 6, 3D 2, 3, 4].
     #[arg(long, value_delimiter = ',')]
     radii: Option<Vec<f64>>,
-    /// Sampled steps of a colloid of radius 3 (others scale with their expected error)
-    /// [default: 40 000, --full 100 000].
+    /// Sampled steps of a colloid of radius 3 and more (smaller ones as R^1.5) and of the
+    /// solvent [default: 40 000, --full 150 000].
     #[arg(long)]
     steps: Option<u64>,
     /// Seeds per point.
@@ -326,7 +326,7 @@ fn figure(args: &Args) -> Result<(), String> {
     };
     let base_steps = args
         .steps
-        .unwrap_or(if args.full { 100_000 } else { 40_000 });
+        .unwrap_or(if args.full { 150_000 } else { 40_000 });
     let mut points = Vec::new();
     for &dim in &dims {
         let (mut solvent_point, viscosity) = solvent(dim).map_err(text)?;
@@ -338,9 +338,11 @@ fn figure(args: &Args) -> Result<(), String> {
             _ => vec![2.0, 3.0],
         });
         for r in radii {
-            // At fixed Reynolds number and phi the error of [eta] grows as R^(d/2 + 1) x
-            // (R-independent cost factors); steps scale as R to keep the larger ones affordable.
-            let steps = (base_steps as f64 * r / 3.0).round() as u64;
+            // At fixed Reynolds number and phi the error of [eta] from the box's stress grows
+            // as R / sqrt(steps) (the stress's noise falls as 1 / sqrt(V), V ~ R^d, the signal
+            // as gamma_dot ~ 1 / R^2, in 2D): steps grow as R^1.5 up to the base at R = 3, a
+            // compromise between equal errors (R^2 beyond) and the cost of the larger boxes.
+            let steps = (base_steps as f64 * (r / 3.0).powf(1.5).min(1.0)).round() as u64;
             points.push(colloid_point(&solvent_point, viscosity, r, steps));
         }
     }

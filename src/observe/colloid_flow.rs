@@ -133,13 +133,21 @@ impl ColloidFlow {
         let z = S::cross(unit::<S>(0), unit::<S>(1));
         // With the paper's coupling the body's momentum duplicates its constituents'.
         let own = f64::from(u8::from(bodies.coupling() == Coupling::Reaction));
-        // The whole system's drift (its initial thermal momentum, conserved) is no slip.
-        let own_momentum = (0..bodies.len()).fold(S::zero(), |m, k| {
-            m + bodies.velocities()[k] * (own * bodies.masses()[k])
+        // The whole system's drift relative to the imposed flow is no slip: the Lees-Edwards
+        // boundaries leave the mean velocity along x free (crossings add or take
+        // `m gamma_dot L_y`), and it is the mean of `v - u(r)`, not of `v`, because the bodies'
+        // own mass sits at their centres, off the box's mid-height where `u = 0`.
+        let peculiar = |v: S::Vector, r: S::Vector| v - b.streaming_velocity(r);
+        let particle_drift = (0..p.len()).fold(S::zero(), |sum, i| {
+            let m = masses[p.species()[i] as usize];
+            sum + peculiar(p.velocities()[i], p.positions()[i]) * m
+        });
+        let own_drift = (0..bodies.len()).fold(S::zero(), |sum, k| {
+            sum + peculiar(bodies.velocities()[k], bodies.positions()[k])
+                * (own * bodies.masses()[k])
         });
         let own_mass: f64 = own * bodies.masses().iter().sum::<f64>();
-        let drift =
-            (sim.particle_momentum() + own_momentum) * (1.0 / (sim.particle_mass() + own_mass));
+        let drift = (particle_drift + own_drift) * (1.0 / (sim.particle_mass() + own_mass));
         let (mut moment, mut spin, mut slip) = (S::zero_tensor(), 0.0, 0.0);
         for k in 0..bodies.len() {
             let (centre, q) = (bodies.positions()[k], bodies.orientations()[k]);
@@ -200,9 +208,9 @@ impl ColloidFlow {
     }
 
     /// The colloids' mean velocity along x relative to the imposed flow at their centres and to
-    /// the whole system's centre-of-mass velocity `U`, `V_x - gamma_dot (Y - L_y / 2) - U_x`
-    /// (DPD units `length / time`), with its block-averaged
-    /// standard error: zero for colloids that move with the flow.
+    /// the whole system's mean velocity relative to that flow, `U = sum m (v - u(r)) / M` (the
+    /// Lees-Edwards boundaries leave it free): `V_x - gamma_dot (Y - L_y / 2) - U_x` (DPD units
+    /// `length / time`), with its block-averaged standard error: zero for colloids that move with the flow.
     ///
     /// # Errors
     /// As [`particle_stress`](Self::particle_stress).
@@ -249,8 +257,8 @@ mod tests {
 
     /// One sample of a lone hexagonal patch of 7 sites centred at height `y`, every
     /// constituent and the body moving with the imposed flow at its own (wrapped) position, as
-    /// the builder starts them: (slip, spin, the system's centre-of-mass velocity along x).
-    fn moving_with_the_flow(y: f64) -> (f64, f64, f64) {
+    /// the builder starts them, plus `drift` along x: (slip, spin).
+    fn moving_with_the_flow(y: f64, drift: f64) -> (f64, f64) {
         let b = PeriodicBox::<D2>::cubic(10.0).expect("box");
         let mut sites = vec![DVec2::ZERO];
         sites.extend((0..6).map(|k| DVec2::from_angle(f64::from(k) * std::f64::consts::FRAC_PI_3)));
@@ -260,7 +268,7 @@ mod tests {
                 shape: 0,
                 position: DVec2::new(5.0, y),
                 orientation: D2::identity_rotation(),
-                velocity: DVec2::ZERO,
+                velocity: DVec2::new(drift, 0.0),
                 angular_momentum: 0.0,
                 constituents: (0..7).collect(),
             }],
@@ -268,7 +276,7 @@ mod tests {
         let positions: Vec<DVec2> = set.site_positions(&b).map(|(_, r)| r).collect();
         let sim = Simulation::builder(b)
             .particles(ParticleSet {
-                velocities: vec![DVec2::ZERO; positions.len()],
+                velocities: vec![DVec2::new(drift, 0.0); positions.len()],
                 species: vec![0; positions.len()],
                 positions,
             })
@@ -280,37 +288,30 @@ mod tests {
             .expect("simulation");
         let mut flow = ColloidFlow::new();
         flow.sample(&sim).expect("sample");
-        let u = sim.momentum()[0] / sim.total_mass();
-        (flow.slip.samples()[0], flow.spin.samples()[0], u)
+        (flow.slip.samples()[0], flow.spin.samples()[0])
     }
 
     #[test]
     fn a_colloid_across_the_sheared_boundary_moves_and_turns_as_one_inside() {
         // Oracle: Lees-Edwards images are equivalent, so a colloid that moves with the flow
-        // has the same spin wherever it is, and no slip beyond the system's drift U_x. At
+        // has the same spin wherever it is, and no slip, whatever the system's drift. At
         // y = 0.4 three sites sit in the image below the box, at the flow speed there.
-        let (slip, spin, u) = moving_with_the_flow(5.0);
-        assert!(
-            u.abs() < 1e-12,
-            "a symmetric patch at mid-height carries no net momentum: {u}"
-        );
+        let (slip, spin) = moving_with_the_flow(5.0, 0.0);
         assert!(slip.abs() < 1e-12, "slip {slip}");
-        let (slip_across, spin_across, u_across) = moving_with_the_flow(0.4);
-        assert!(
-            u_across.abs() > 1e-3,
-            "the wrapped sites carry momentum: {u_across}"
-        );
-        assert!(
-            (slip_across + u_across).abs() < 1e-12,
-            "{slip_across} {u_across}"
-        );
-        assert!(
-            (spin_across - spin).abs() < 1e-12,
-            "{spin_across} against {spin}"
-        );
         assert!(
             spin < 0.0,
             "the flow's vorticity turns it clockwise: {spin}"
         );
+        for drift in [0.0, 0.3] {
+            let (slip_across, spin_across) = moving_with_the_flow(0.4, drift);
+            assert!(
+                slip_across.abs() < 1e-12,
+                "slip {slip_across} at drift {drift}"
+            );
+            assert!(
+                (spin_across - spin).abs() < 1e-12,
+                "{spin_across} against {spin}"
+            );
+        }
     }
 }
