@@ -1,37 +1,14 @@
 //! The sweep over the ranks of an MPI job (feature `mpi`): rank 0 holds the queue and the
-//! ledger, hands out job ids as threads anywhere fall free, records each result (the line
-//! written and synced before it answers the rank that sent it) and reports the progress;
-//! every rank runs jobs on its threads, rank 0 included. At the end rank 0 sends every rank
-//! the record of all jobs, so that [`Sweep::run`](super::Sweep::run) returns the same results
-//! on every rank.
+//! ledger, hands out job ids as threads anywhere fall free and records each result before it
+//! answers; every rank runs jobs on its threads, rank 0 included, and at the end every rank
+//! gets the record of all jobs, so that [`Sweep::run`](super::Sweep::run) returns the same
+//! results on every rank. All MPI calls are made by the thread that called `Sweep::run`, and a
+//! panic anywhere in the sweep aborts the MPI job (`MPI_Abort`).
 //!
-//! # Protocol
-//!
-//! All MPI calls are made by the thread that called `Sweep::run`; the threads that run jobs
-//! never touch MPI (so `MPI_THREAD_SERIALIZED` is enough, and what is asked for).
-//!
-//! 1. Every rank builds the jobs from its points and seeds; a gather brings each rank's thread
-//!    count and checksum of the jobs to rank 0.
-//! 2. Rank 0 opens the ledger (reads and locks the results file) and broadcasts the number of
-//!    jobs still to run, or the error that stops the sweep (a rank with other jobs than rank
-//!    0's is one). A rank with `t` threads then runs `min(t, pending)` *slots*.
-//! 3. A slot asks rank 0 for a job (tag [`TAG_ASK`]); the ask also carries the outcome of the
-//!    slot's last job, if any (its result as JSON or its error as text). Rank 0 records the
-//!    outcome, then answers with the next job id (tag [`TAG_JOB`]) or with *stop* when the
-//!    queue is empty. Each ask gets one answer, each slot one stop; rank 0 is done when all
-//!    remote slots were stopped and its own threads are done.
-//! 4. Rank 0 tells every rank that the sweep is over (tag [`TAG_END`]), then broadcasts the
-//!    records of all jobs in job order (or its error), and every rank builds its results from
-//!    them.
-//!
-//! Rank 0 waits for asks by probing (`MPI_Iprobe`) every [`POLL`] while it waits on its own
-//! threads: a blocking receive would keep a core busy in Open MPI's progress loop, beside the
-//! runs. The other ranks block on their threads' channel and only briefly on rank 0's answer;
-//! a rank whose slots are stopped waits for the end by probing too, since the last runs of
-//! the other ranks may take hours.
-//!
-//! A panic anywhere in the sweep aborts the MPI job (`MPI_Abort`): unwinding past MPI would
-//! leave the other ranks waiting forever. What is in the results file stays there.
+//! The protocol (the gather of thread counts and job checksums, the slots that ask with
+//! [`TAG_ASK`] and are answered with [`TAG_JOB`], the end with [`TAG_END`] and the broadcast
+//! of the records, the probing every [`POLL`]) is described once, in docs/architecture.md,
+//! section "Sweeps".
 
 use std::path::PathBuf;
 use std::sync::mpsc::{self, RecvTimeoutError};

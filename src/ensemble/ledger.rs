@@ -1,8 +1,8 @@
 //! The bookkeeping of a sweep, apart from where its runs happen: the jobs ([`Jobs`]), the
 //! queue of those still to run ([`Queue`]), one run as a function from a job to the JSON of
 //! its result ([`run_job`]), and the record of what is done with its results file
-//! ([`Ledger`]). A driver takes jobs from the queue, has them run anywhere (threads here, MPI
-//! ranks later) and hands each outcome to the ledger on one thread.
+//! ([`Ledger`]). A driver takes jobs from the queue, has them run anywhere (threads of this
+//! process, the ranks of an MPI job) and hands each outcome to the ledger on one thread.
 
 use std::collections::HashMap;
 use std::fs::{File, OpenOptions, TryLockError};

@@ -101,26 +101,19 @@
 //! With several ranks, rank 0 reads and writes the results file and hands out the jobs, one at
 //! a time, as threads anywhere fall free; every rank, rank 0 included, runs jobs on its
 //! [`workers`](Sweep::workers) threads (by default each rank's available parallelism, which
-//! under `mpirun`'s default binding is the cores bound to the rank). A run's result travels to
-//! rank 0 as its JSON and goes through the same ledger as in one process: rank 0 writes and
-//! syncs its line before it answers the rank that sent it, and the results file and the
-//! results are the same bits as the sweep's in one process, however the runs were
-//! distributed. Rank 0 reports the [`Progress`] ([`Sweep::on_progress`] is called there only)
-//! and at the end sends the record of every job to all ranks, so `run` returns the same
-//! [`SweepResults`] on every rank; [`SweepResults::is_root`] says which one should print and
+//! under `mpirun`'s default binding is the cores bound to the rank). Only rank 0 opens the
+//! results file, and it holds the same records, bit for bit, however the runs were
+//! distributed, as the sweep's in one process. Rank 0 reports the [`Progress`]
+//! ([`Sweep::on_progress`] is called there only), and `run` returns the same
+//! [`SweepResults`] on every rank: [`SweepResults::is_root`] says which one should print and
 //! write, [`SweepResults::runs_per_rank`] how the runs were shared. A run's error on another
-//! rank reaches the results as [`Error::Remote`], with its message.
+//! rank reaches the results as [`Error::Remote`], with its message. The protocol between the
+//! ranks is described in docs/architecture.md, section "Sweeps".
 //!
 //! A rank that dies takes the MPI job with it (MPI cannot go on without it), as does a panic
 //! in a run on any rank (the sweep aborts the MPI job: unwinding would leave the other ranks
 //! waiting). What was written stays written, and the sweep started again on the same results
 //! file runs only what is missing.
-//!
-//! # Where runs happen
-//!
-//! What to run next, recording a result and what is done are kept in one place (the
-//! crate-private `ledger`) that does not care where a run happened: the runs happen on threads
-//! of this process, or on those of the ranks of an MPI job with rank 0 recording.
 //!
 //! ```
 //! use dpd::ensemble::Sweep;
