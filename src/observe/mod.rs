@@ -16,9 +16,9 @@
 //! | colloids in shear: stresslet (particle stress), spin, slip against the flow | [`ColloidFlow`] |
 //! | solvent density around colloid centres, a colloid's effective radius (half density, Gibbs dividing surface) | [`SolventDensityProfile`], [`EffectiveRadius`] |
 //!
-//! The viscosity estimators' derivations (the dissipative viscosity, the Green-Kubo formula
-//! for DPD and its lag-zero pitfall) are in the module docs of [`viscosity`], whose items are
-//! also re-exported here.
+//! The items of [`viscosity`] are also re-exported here; the estimators' derivations (the
+//! dissipative viscosity, the Green-Kubo formula for DPD and its lag-zero pitfall) are in
+//! docs/physics.md, section 9.
 
 mod colloid_flow;
 mod density;

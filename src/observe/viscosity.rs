@@ -2,116 +2,24 @@
 //! Green-Kubo integral of the stress fluctuations of an equilibrium run.
 //!
 //! Viscosities are in DPD units `[M L^(2-d) / T]` (`[F T / L^2]` in 3D, `[F T / L]` in 2D),
-//! pressures as in [`PressureTensor`] (already divided by the volume).
+//! pressures as in [`PressureTensor`] (already divided by the volume), shear rates in `[1/T]`.
 //!
-//! # From a sheared run
+//! - [`shear_viscosity`]: `eta = -<P_xy> / gamma_dot` of a run sheared at `gamma_dot`, with
+//!   its block-averaged standard error; [`combine_seeds`] combines independent runs
+//!   ([`SeedCombination`]).
+//! - [`DissipativeViscosity`]: the instantaneous `eta_D = (1 / (d (d + 2) V)) sum_pairs
+//!   zeta(r) r^2`, the friction's direct part of the viscosity, for any thermostat whose
+//!   friction `zeta(r)` is linear in `e . v`.
+//! - [`GreenKubo`], an [`Observer`]: the zero-shear viscosity
+//!   `eta = eta_D + (V/kT) integral_0^inf <(J - D)(0) (J + D)(t)> dt` (Ernst and Brito's form;
+//!   `J` the kinetic, conservative and tether stress, `D` the dissipative one), which leaves
+//!   out the random stress and with it the lag-zero spike that makes the plain full-stress
+//!   integral depend on the sampling interval; with block error bars and the running integral
+//!   ([`GreenKuboViscosity`]).
 //!
-//! Under a steady shear `u = gamma_dot y e_x` the viscosity is `eta = -<P_xy> / gamma_dot`
-//! ([`shear_viscosity`]): the mean of a time series of `P_xy` with its block-averaged standard
-//! error ([`TimeSeries::block_average`]), divided by `-gamma_dot`. Independent runs (seeds) are
-//! combined by [`combine_seeds`].
-//!
-//! # The dissipative viscosity `eta_D`
-//!
-//! Under that shear a pair's relative velocity is, on average, `v_ij = gamma_dot y_ij e_x`, so
-//! `e_ij . v_ij = gamma_dot x_ij y_ij / r_ij`, and the friction of a thermostat whose
-//! dissipative force along `e_ij` is `-zeta(r) (e_ij . v_ij)` (DPD: `zeta = gamma w_D`) is
-//! `F_D = -zeta gamma_dot (x y / r) e`. Its virial is
-//!
-//! `P^D_xy = (1/V) sum_pairs x_ij F_D,y = -(gamma_dot / V) sum_pairs zeta(r) x^2 y^2 / r^2`,
-//!
-//! so the friction alone gives the viscosity `eta_D = <(1/V) sum_pairs zeta(r) (x y / r)^2>`,
-//! an equilibrium average of the positions at rest (to first order in `gamma_dot`). In an
-//! isotropic fluid `<e_x^2 e_y^2> = 1 / (d (d + 2))` over directions, and the estimator here
-//! uses that rotational average, which has the same mean and less noise:
-//!
-//! `eta_D = <(1 / (d (d + 2) V)) sum_pairs zeta(r) r^2>`
-//!
-//! ([`DissipativeViscosity`]). It is also the average of the `(x y / r)^2` form over the
-//! independent shear components that the Green-Kubo estimator averages (below). With `g = 1`
-//! (no conservative force) the pair sum is `(N n / 2) integral d^dr zeta(r) r^2`, and for DPD
-//! `eta_D = gamma n^2 [R^2 w_D]_R / (2 d (d + 2))`: the dissipative part of
-//! [`kinetic_viscosity`](crate::params::kinetic_viscosity) (Marsh's kinetic theory).
-//! `zeta(r)` is read from the simulation's own [`PairThermostat`] as
-//! `-pair_force(r, 1, noise).dissipative`, so any thermostat whose friction is linear in
-//! `e . v` works.
-//!
-//! # Green-Kubo at zero shear rate
-//!
-//! For a fluid with conservative forces only, `eta = (V / kT) integral_0^inf <P_xy(0) P_xy(t)> dt`.
-//! By isotropy every component of the traceless symmetric part `P°` of the pressure tensor
-//! carries the same information: `<P_xy P_xy>(t)` equals `<((P_xx - P_yy)/2)^2>(t)`, and
-//! `sum_ab <P°_ab(0) P°_ab(t)> = (d - 1)(d + 2) <P_xy(0) P_xy(t)>` (4 in 2D, from `xy`, `yx`
-//! and the two diagonal elements `+-(P_xx - P_yy)/2`; 10 in 3D, the weights 1 for the six
-//! off-diagonal and 4/3 for the three diagonal elements of Daivis and Evans). So the
-//! correlations are taken of `P°` and divided by `(d - 1)(d + 2)`: every independent shear
-//! component is used, which divides the variance by `(d - 1)(d + 2) / 2` (2 in 2D, 5 in 3D)
-//! compared with `P_xy` alone.
-//!
-//! ## The DPD pitfall: the lag-zero spike
-//!
-//! DPD splits the pair stress into conservative, dissipative and random parts. The random
-//! stress `P^R` is white noise, `sigma w_R xi / sqrt(dt)` with a new `xi` each step: its
-//! autocorrelation is a spike of height `~ 1/dt` at lag zero and width one step, whose weight
-//! `(V/kT) dt <P^R P^R> / 2 = eta_D` is a finite part of the viscosity. A trapezoid over
-//! lags sampled every `K` steps gives that spike the weight `K dt / 2` instead of `dt / 2`,
-//! i.e. `K eta_D`, and misses the correlation of the random kick of one step with the
-//! dissipative stress of the next: the plain Green-Kubo integral of the full stress depends
-//! on the sampling interval. On the paper's 2D solvent at `n = 3` (`eta = 1.89`,
-//! `eta_D = 1.62`; docs/physics.md) it gives 2.03, 3.55 and 8.91 sampled every 1, 2 and 5
-//! steps. Sampled every step it is the Einstein-Helfand estimate of the discrete dynamics
-//! (the variance of the summed stress), and right, but only at `K = 1`, and noisy: the random
-//! stress makes it four times less precise than the estimator below from the same run.
-//!
-//! The estimator here avoids the spike altogether. Write `P = J + D + R` with
-//! `J = P^K + P^C + P^S` (kinetic, conservative and tether stress: even under time
-//! reversal), `D = P^D` (the dissipative stress: odd, linear in the velocities) and `R = P^R`.
-//! For a Fokker-Planck dynamics with detailed balance the linear response to a shear gives
-//!
-//! `eta = eta_D + (V / kT) integral_0^inf <(J - D)(0) (J + D)(t)> dt`,
-//!
-//! the form `mu = mu_inf + integral <I_eps(0) I(t)> / V` of M. H. Ernst and R. Brito,
-//! Europhys. Lett. 73, 183 (2006) and Phys. Rev. E 72, 061102 (2005): an instantaneous
-//! transport coefficient `mu_inf = eta_D` (the friction's direct response, above) plus the
-//! correlation of the non-random current `I = J + D` with its time-reversed conjugate
-//! `I_eps = J - D`. (Derivation: a shear `u = f y e_x` adds to the drift the streaming terms
-//! of `H`, whose action on the Gibbs state is `-beta f V J`, and the friction on the flow,
-//! `-zeta f (x y / r) e`, whose action is `+beta f V D`; the stress measured afterwards is
-//! `I` plus the instantaneous `-f eta_D`, the random stress averaging to zero. The same
-//! formula follows from the Einstein-Helfand variance of the full stress, using
-//! `<R(0) A(t)> = -2 <D(0) A(t)>` for `t > 0`, an integration by parts over the Maxwell
-//! distribution.) The integrand has no spike: `J` and `D` are functions of the state, so the
-//! trapezoid converges like that of a smooth function, and the result does not depend on the
-//! sampling interval beyond the trapezoid's `O(h^2)` error. The random stress is not used.
-//!
-//! `<(J - D)(0)(J + D)(t)> = <JJ> + <J(0)D(t)> - <D(0)J(t)> - <DD>` (the two cross terms are
-//! equal in expectation by time-reversal symmetry; both are kept, which symmetrises the
-//! estimate). The dissipative terms are not small: on the 2D solvent above
-//! `(V/kT) integral (<J(0)D(t)> - <D(0)J(t)> - <DD>) = -0.18`, so the shortcut
-//! `eta_D + (V/kT) integral <JJ>`, which correlates `J` alone, is 10% high; against the
-//! Einstein-Helfand integral of a run of 8000 time units the shortcut is off by
-//! `+0.215 +- 0.031` and the formula above by `+0.030 +- 0.032`. Both the whole integral and
-//! its `<JJ>` part are reported ([`GreenKuboViscosity`]). The "full stress with the spike
-//! given its exact weight" is not offered: the spike's weight is right only when every step
-//! is sampled, where the correlation of each random kick with the next step's dissipative
-//! stress is resolved too, so it needs the virial every step and is four times noisier; the
-//! split needs neither.
-//!
-//! "Green-Kubo expressions for transport coefficients from dissipative particle dynamics
-//! simulations revisited" (Phys. Chem. Chem. Phys., 2024, doi:10.1039/d3cp03791f) shows that
-//! the full-stress Green-Kubo formula and Ernst and Brito's are equivalent, and that the
-//! random stress, of strength `1 / sqrt(dt)`, causes difficulties unless the stress is split
-//! into its parts, as here. (Both references were read in their abstracts; the derivation
-//! above is this crate's, and `tests/viscosity.rs` checks it against the Einstein-Helfand
-//! integral.)
-//!
-//! [`GreenKubo`] is an [`Observer`]: every `interval` steps it takes `J` and `D` from the
-//! [`PressureTensor`] of the step and `eta_D` from the positions, keeps the last `max_lag + 1`
-//! samples in a ring buffer, and accumulates the four correlations at lags `0..=max_lag`
-//! (no allocation per sample). The run is cut into blocks of `block_samples` samples, each
-//! giving its own integral; the spread of the blocks gives the error bars, of the final value
-//! and of the running integral ([`GreenKubo::running_integral`]), whose plateau tells the
-//! user whether `max_lag` is long enough.
+//! The derivations (the dissipative viscosity, the average over every shear component, the
+//! spike, the split estimator) and the measurements that check them are in docs/physics.md,
+//! section 9.
 //!
 //! ```
 //! use dpd::observe::GreenKubo;
@@ -338,8 +246,8 @@ pub fn combine_seeds(estimates: &[Measured]) -> Result<SeedCombination, Error> {
 /// The instantaneous dissipative viscosity of a configuration,
 /// `(1 / (d (d + 2) V)) sum_pairs zeta(r) r^2` with `zeta(r) = -pair_force(r, 1, _).dissipative`
 /// of a [`PairThermostat`] (`gamma w_D(r)` for DPD): its average is `eta_D`, the friction's
-/// direct contribution to the shear viscosity (see the [module docs](crate::observe::viscosity) for the
-/// derivation). Keeps a [`CellList`], so sampling allocates nothing once it has grown.
+/// direct contribution to the shear viscosity (derived in docs/physics.md, section 9). Keeps
+/// a [`CellList`], so sampling allocates nothing once it has grown.
 ///
 /// ```
 /// use dpd::observe::DissipativeViscosity;
@@ -690,8 +598,8 @@ impl Scale {
 
 /// The Green-Kubo zero-shear viscosity of an equilibrium run, as an [`Observer`]:
 /// `eta = eta_D + (V/kT) integral_0^inf <(J - D)(0) (J + D)(t)> dt` with `J` the kinetic,
-/// conservative and tether stress and `D` the dissipative stress (the [module docs](crate::observe::viscosity)
-/// derive it and explain why the random stress is left out).
+/// conservative and tether stress and `D` the dissipative stress (docs/physics.md, section 9,
+/// derives it and explains why the random stress is left out).
 ///
 /// Every `interval` steps (the steps that are multiples of `interval`; it needs no
 /// [`every`](crate::simulation::every) around it) it takes the traceless symmetric parts of `J` and `D` from the step's
