@@ -9,10 +9,10 @@
 use crate::error::Error;
 
 /// The fewest particles a thread is given in a per-particle pass (a few microseconds of work).
-/// A fork-join costs about as much while the other threads are kept awake ([`KeepAwake`]);
-/// measured on the 2-core development VM at 14,400 (2D) and 24,000 (3D) particles, shares of
-/// 2048 and 8192 were equally fast and 5-8% faster on two threads than 32768, which leaves
-/// the light passes on one thread (docs/performance.md).
+/// A fork-join costs about as much while the other threads are kept awake ([`KeepAwake`]), so
+/// the light passes run on every thread from twice this many particles up; shares of 2048 and
+/// 8192 are equally fast, and faster on two threads than shares of 32768, which leave these
+/// passes on one thread (docs/performance.md).
 const MIN_SHARE: usize = 2048;
 
 /// The threads a simulation runs on.
@@ -44,7 +44,7 @@ impl Threads {
                     count: 1,
                 }),
                 // Rayon silently caps a pool at its maximum, which would leave the segment
-                // count (and its buffers) at the request: `usize::MAX` panicked.
+                // count (and its buffers) at the request (`usize::MAX` would overflow them).
                 Some(count) if count > rayon::max_num_threads() => Err(Error::Threads(format!(
                     "{count} threads requested, rayon supports at most {}",
                     rayon::max_num_threads()
@@ -253,7 +253,7 @@ impl Threads {
 /// Rayon puts an idle thread to sleep after a few microseconds, and waking it costs 10-80 us
 /// on a virtual machine, where a sleeping virtual CPU is also handed back to the host and
 /// returns with a cold cache. Between the passes of a step a thread idles for longer than
-/// that, so without this every pass paid a wake-up. The price is the spinning: a thread that
+/// that, so without this every pass would pay a wake-up. The price is the spinning: a thread that
 /// finds no work yields to the operating system, so other programs still get the core, but it
 /// shows as busy for the length of a run (as OpenMP's active wait policy does).
 #[cfg(feature = "parallel")]
@@ -296,10 +296,11 @@ impl Drop for KeepAwake {
 /// How the particles are shared among the threads in the pair loop and the list build: in
 /// proportion to how fast each thread went through its share since the last rebuild.
 ///
-/// Virtual CPUs are not equally fast. On the 2-core development VM, with both busy, one ran the
-/// `fluid` example 20-25% slower than the other, so with an equal split the faster one waited
-/// for the slower at every step and two threads could give at most about 1.6 times one. The forces
-/// do not depend on where the shares are cut (fixed-point sums), so neither does the trajectory.
+/// Virtual CPUs are not equally fast: with both of two busy, one can run the `fluid` example
+/// 20-25% slower than the other (docs/performance.md), so with an equal split the faster one
+/// would wait for the slower at every step and two threads would give at most about 1.6 times
+/// one. The forces do not depend on where the shares are cut (fixed-point sums), so neither
+/// does the trajectory.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Balance {
     /// The fraction of the particles in each share; empty for equal shares.
