@@ -19,8 +19,10 @@
 //!
 //! LAMMPS counts from 1: the `id` column is the crate's particle id plus one and `type` is the
 //! species plus one. Rows are in id order. A 2D box is written as LAMMPS writes its 2D boxes:
-//! `z` bounds `-0.5 0.5` and zero `z` and `vz` columns. A sheared box will use the tilted form
-//! `ITEM: BOX BOUNDS xy xz yz pp pp pp` with a tilt factor after each pair of bounds.
+//! `z` bounds `-0.5 0.5` and zero `z` and `vz` columns. A Lees-Edwards box is written as its
+//! orthogonal box: the shear offset is no tilt of the cell and is not in the file (a checkpoint
+//! keeps it). The reader takes the tilted form `ITEM: BOX BOUNDS xy xz yz pp pp pp` with zero
+//! tilt factors and refuses a non-zero one.
 //!
 //! A run with rigid bodies writes, as `dump custom ... id mol type x y z vx vy vz` does, the
 //! molecule id after the id: `mol` is 0 for a solvent particle and `k + 1` for a constituent of

@@ -368,7 +368,7 @@ impl<'a, S: Space> Rows<'a, S> {
 }
 
 /// The three cell vectors of a box, as 3D vectors (a 2D box gets a third vector of unit length
-/// along z). A sheared box will have tilted vectors here.
+/// along z). A Lees-Edwards box has its orthogonal vectors: the shear offset is no tilt.
 pub(crate) fn cell_vectors<S: Space>(periodic_box: &PeriodicBox<S>) -> [[f64; 3]; 3] {
     let edges = periodic_box.edges();
     let mut cell = [[0.0; 3]; 3];

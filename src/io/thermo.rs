@@ -33,7 +33,8 @@ use std::path::{Path, PathBuf};
 /// As an [`Observer`] it asks for the pressure tensor on the steps it observes (so wrap it in
 /// [`every`](crate::simulation::every): a row every 10 steps costs one virial evaluation per
 /// 10 steps). Each row is handed to the operating system when it is complete. The shear
-/// viscosity needs a sheared box, which the crate does not have yet.
+/// viscosity of a sheared run is [`shear_viscosity`](crate::observe::shear_viscosity) of its
+/// `p_xy` column.
 ///
 /// ```
 /// use dpd::io::ThermoLog;

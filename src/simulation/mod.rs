@@ -113,7 +113,7 @@ pub struct SimulationBuilder<S: Space, F, T, I, B = HarmonicTether> {
     tether: B,
 }
 
-/// Everything a builder holds besides its three generic parts: one value, moved as a whole
+/// Everything a builder holds besides its four generic parts: one value, moved as a whole
 /// when a part changes type. A new setting is a field here and its default in
 /// [`new`](Self::new); one that is data also gets its key in [`BuilderData`] and
 /// [`BuilderDataRef`].

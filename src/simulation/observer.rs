@@ -62,7 +62,7 @@ pub enum Needs {
 
 /// Code called by [`Simulation::run_observed`] after the steps it asks for.
 ///
-/// `S`, `F`, `T`, `I` are those of the simulation observed; an observer that works for any
+/// `S`, `F`, `T`, `I`, `B` are those of the simulation observed; an observer that works for any
 /// simulation (the trajectory writers of [`crate::io`]) implements the trait for all of them.
 pub trait Observer<S: Space, F, T, I, B = HarmonicTether> {
     /// What the observer needs after step `step` (counted from the simulation's start, so the
