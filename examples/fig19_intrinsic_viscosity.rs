@@ -39,6 +39,7 @@
 mod common;
 
 use clap::Parser;
+use common::plot::{Figure, Panel, Series};
 use common::{OutputArgs, cell, exit, write_rows};
 use dpd::body::{BodyShape, Suspension};
 use dpd::ensemble::Sweep;
@@ -50,6 +51,7 @@ use dpd::params;
 use dpd::prelude::*;
 use dpd::rheology;
 use dpd::simulation::{every, observe_fn};
+use plotters::prelude::SeriesLabelPosition;
 use serde::{Deserialize, Serialize};
 use std::process::ExitCode;
 
@@ -65,6 +67,8 @@ const REYNOLDS: f64 = 0.3;
 const PHI: f64 = 0.07;
 /// Steps before sampling: of the solvent, and of a colloid of radius 3 (times (R / 3)^2).
 const EQUIL: u64 = 2000;
+/// The plot's largest radius.
+const X_MAX: f64 = 8.0;
 
 /// Everything a run depends on besides its seed (DPD units); `radius = 0` is the solvent.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -374,6 +378,7 @@ fn figure(args: &Args) -> Result<(), String> {
         ));
     }
     let mut rows = Vec::new();
+    let mut series = Vec::new();
     for &dim in &dims {
         let runs =
             |k: usize| -> Vec<RunResult> { results.for_point(k).map(|f| f.result).collect() };
@@ -459,6 +464,55 @@ fn figure(args: &Args) -> Result<(), String> {
             2 => rheology::fit_slip_intrinsic_viscosity::<D2>(&fit_points),
             _ => rheology::fit_slip_intrinsic_viscosity::<D3>(&fit_points),
         };
+        let shape = if dim == 2 { "discs" } else { "spheres" };
+        series.push(Series {
+            label: format!("{shape}, measured"),
+            points: fit_points
+                .iter()
+                .map(|f| (f.radius, f.intrinsic_viscosity.value))
+                .collect(),
+            line: false,
+            dashed: false,
+            markers: false,
+            y_errors: fit_points
+                .iter()
+                .map(|f| f.intrinsic_viscosity.standard_error)
+                .collect(),
+        });
+        let einstein = if dim == 2 { 2.0 } else { 2.5 };
+        series.push(Series {
+            label: format!("Einstein, {shape}: {einstein}"),
+            points: vec![(0.0, einstein), (X_MAX, einstein)],
+            line: true,
+            dashed: true,
+            markers: false,
+            y_errors: Vec::new(),
+        });
+        if let Ok(f) = &fit {
+            // The fitted form is Einstein's with slip scaled to the fitted limit.
+            let curve = (1..=60)
+                .map(|k| {
+                    let r = X_MAX * f64::from(k) / 60.0;
+                    let with_slip = match dim {
+                        2 => rheology::einstein_with_slip::<D2>(r, f.slip_length.value.max(0.0)),
+                        _ => rheology::einstein_with_slip::<D3>(r, f.slip_length.value.max(0.0)),
+                    };
+                    with_slip.map(|e| (r, e / einstein * f.limit.value))
+                })
+                .collect::<Result<Vec<_>, _>>()
+                .map_err(text)?;
+            series.push(Series {
+                label: format!(
+                    "{shape}, fit: limit {:.2} +- {:.2}, b = {:.2}",
+                    f.limit.value, f.limit.standard_error, f.slip_length.value
+                ),
+                points: curve,
+                line: true,
+                dashed: false,
+                markers: false,
+                y_errors: Vec::new(),
+            });
+        }
         match fit {
             Ok(f) => {
                 println!(
@@ -484,22 +538,35 @@ fn figure(args: &Args) -> Result<(), String> {
             Err(e) => println!("einstein_limit dim={dim} not fitted: {e}"),
         }
     }
-    if args.full {
-        let header: Vec<String> = [
-            "dim",
-            "radius",
-            "r_eff",
-            "phi_eff",
-            "eta_r",
-            "intrinsic_viscosity",
-            "stderr",
-            "reynolds",
-        ]
-        .map(String::from)
-        .into();
-        let csv = args.output.path(&format!("{STEM}.csv"))?;
-        write_rows(&csv, &header, &rows)?;
-        println!("wrote {}", csv.display());
+    let header: Vec<String> = [
+        "dim",
+        "radius",
+        "r_eff",
+        "phi_eff",
+        "eta_r",
+        "intrinsic_viscosity",
+        "stderr",
+        "reynolds",
+    ]
+    .map(String::from)
+    .into();
+    let csv = args.output.path(&format!("{STEM}.csv"))?;
+    write_rows(&csv, &header, &rows)?;
+    let png = args.output.path(&format!("{STEM}.png"))?;
+    Figure {
+        title: "Intrinsic viscosity of resolved colloids".into(),
+        size: (900, 650),
+        panels: vec![Panel {
+            x_label: "effective radius R_eff / rc (Gibbs)".into(),
+            y_label: "[eta] = (eta_r - 1) / phi_eff".into(),
+            x_range: 0.0..X_MAX,
+            y_range: 0.0..4.0,
+            log_x: false,
+            legend_position: SeriesLabelPosition::LowerRight,
+            series,
+        }],
     }
+    .draw(&png)?;
+    println!("wrote {} and {}", csv.display(), png.display());
     Ok(())
 }
