@@ -84,6 +84,18 @@ struct Point {
     shear_rate: f64,
     equil: u64,
     steps: u64,
+    /// The colloid-solvent repulsion over the solvent's `a` (1: the same; left out of the
+    /// results file then, so that its records stay those of the runs without the option).
+    #[serde(default = "same_repulsion", skip_serializing_if = "is_same_repulsion")]
+    surface_repulsion: f64,
+}
+
+fn same_repulsion() -> f64 {
+    1.0
+}
+
+fn is_same_repulsion(factor: &f64) -> bool {
+    *factor == 1.0
 }
 
 /// What one run measured.
@@ -94,9 +106,9 @@ struct RunResult {
     box_viscosity: f64,
     box_stderr: f64,
     /// The colloid's Gibbs and half-density radii from the solvent's density about its centre
-    /// (0 for the solvent).
+    /// (0 and none for the solvent).
     gibbs_radius: f64,
-    half_density_radius: f64,
+    half_density_radius: Option<f64>,
     /// `<S_xy> / V` of the colloid, with its block error (0 for the solvent).
     particle_stress: f64,
     particle_stderr: f64,
@@ -136,17 +148,19 @@ fn solvent(dim: u8) -> Result<(Point, f64), Error> {
         shear_rate: SOLVENT_RATE,
         equil: EQUIL,
         steps: 0,
+        surface_repulsion: 1.0,
     };
     Ok((point, viscosity))
 }
 
-/// The colloid run of radius `radius`: the shear rate of [`REYNOLDS`], the box of [`PHI`].
-fn colloid_point(solvent: &Point, viscosity: f64, radius: f64, steps: u64) -> Point {
+/// The colloid run of radius `radius`: the shear rate of [`REYNOLDS`], the box of about `phi`
+/// (at least twice the colloid's diameter and cutoff).
+fn colloid_point(solvent: &Point, viscosity: f64, radius: f64, phi: f64, steps: u64) -> Point {
     let rate = REYNOLDS * viscosity / (solvent.density * radius * radius);
     let volume = match solvent.dim {
         2 => std::f64::consts::PI * radius * radius,
         _ => 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3),
-    } / PHI;
+    } / phi;
     let edge = volume
         .powf(1.0 / f64::from(solvent.dim))
         .round()
@@ -177,8 +191,16 @@ fn run_in<S: Space>(
     let b = PeriodicBox::<S>::cubic(point.edge)?;
     let thermostat =
         DpdThermostat::from_sigma_and_temperature(point.sigma, 1.0, 1.0, PowerLaw::new(point.s)?)?;
+    // Constituents are species 1 where the colloid-solvent repulsion differs.
+    let (a, k) = (point.a, point.surface_repulsion);
+    let force = if k == 1.0 {
+        SoftRepulsion::new(a, 1.0)?
+    } else {
+        let table = SpeciesPairTable::from_rows(vec![vec![a, k * a], vec![k * a, a]])?;
+        SoftRepulsion::per_species(table, 1.0)?
+    };
     let builder = Simulation::builder(b)
-        .pair_force(SoftRepulsion::new(point.a, 1.0)?)
+        .pair_force(force)
         .thermostat(thermostat)
         .time_step(point.dt)
         .seed(seed)
@@ -193,6 +215,7 @@ fn run_in<S: Space>(
         // The suspension builder keeps the solvent out of the filled colloid.
         let s = Suspension::builder(b, shape, point.density)
             .colloids(1)
+            .constituent_species(u32::from(point.surface_repulsion != 1.0))
             .cutoff(1.0)
             .seed(seed)
             .build()?;
@@ -226,7 +249,7 @@ fn run_in<S: Space>(
         sim.run_observed(point.steps, &mut every(SAMPLE_INTERVAL, sampler)?)?;
     }
     let (gibbs_radius, half_density_radius) = if sim.bodies().is_empty() {
-        (0.0, 0.0)
+        (0.0, None)
     } else {
         let r = profile.effective_radius(bulk_from)?;
         (r.gibbs, r.half_density)
@@ -282,6 +305,15 @@ struct Args {
     /// solvent [default: 40 000, --full 150 000].
     #[arg(long)]
     steps: Option<u64>,
+    /// The colloid-solvent repulsion as a multiple of the solvent's `a` (a less slippery,
+    /// less penetrable surface above 1).
+    #[arg(long, default_value_t = 1.0)]
+    surface_repulsion: f64,
+    /// Volume fractions of the smallest radius for a Huggins fit (`k_H`, which corrects the
+    /// other radii's [eta] to the dilute limit), three or more; none: no correction
+    /// [default: none; --full 0.035, 0.07, 0.12].
+    #[arg(long, value_delimiter = ',')]
+    huggins_phis: Option<Vec<f64>>,
     /// Seeds per point.
     #[arg(long, default_value_t = 1)]
     seeds: u64,
@@ -321,6 +353,29 @@ fn main() -> ExitCode {
     exit(figure(&Args::parse()))
 }
 
+/// What a run is for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Role {
+    Solvent,
+    /// A colloid at [`PHI`], one point of the radius series.
+    Colloid,
+    /// A colloid of the smallest radius at one of the Huggins fit's volume fractions.
+    Huggins,
+}
+
+/// One colloid run's measures (DPD units; `phi` at the Gibbs radius).
+struct Measures {
+    r_eff: f64,
+    phi: f64,
+    eta_r: Measured,
+    intrinsic: Measured,
+    reynolds: f64,
+}
+
+/// Steps of the Huggins runs over those of the radius series at the same radius: the fit's
+/// slope needs errors a few times below those of one point.
+const HUGGINS_STEPS: f64 = 3.0;
+
 fn figure(args: &Args) -> Result<(), String> {
     let text = |e: Error| e.to_string();
     let dims: Vec<u8> = match (args.dim, args.full) {
@@ -331,23 +386,38 @@ fn figure(args: &Args) -> Result<(), String> {
     let base_steps = args
         .steps
         .unwrap_or(if args.full { 150_000 } else { 40_000 });
+    let huggins_phis = args.huggins_phis.clone().unwrap_or(if args.full {
+        vec![0.035, 0.07, 0.12]
+    } else {
+        Vec::new()
+    });
     let mut points = Vec::new();
     for &dim in &dims {
         let (mut solvent_point, viscosity) = solvent(dim).map_err(text)?;
         solvent_point.steps = base_steps;
-        points.push(solvent_point.clone());
+        points.push((Role::Solvent, solvent_point.clone()));
         let radii = args.radii.clone().unwrap_or(match (dim, args.full) {
             (2, true) => vec![2.0, 3.0, 4.0, 6.0],
             (_, true) => vec![2.0, 3.0, 4.0],
             _ => vec![2.0, 3.0],
         });
-        for r in radii {
-            // At fixed Reynolds number and phi the error of [eta] from the box's stress grows
-            // as R / sqrt(steps) (the stress's noise falls as 1 / sqrt(V), V ~ R^d, the signal
-            // as gamma_dot ~ 1 / R^2, in 2D): steps grow as R^1.5 up to the base at R = 3, a
-            // compromise between equal errors (R^2 beyond) and the cost of the larger boxes.
-            let steps = (base_steps as f64 * (r / 3.0).powf(1.5).min(1.0)).round() as u64;
-            points.push(colloid_point(&solvent_point, viscosity, r, steps));
+        // At fixed Reynolds number and phi the error of [eta] from the box's stress grows as
+        // R / sqrt(steps) (the stress's noise falls as 1 / sqrt(V), V ~ R^d, the signal as
+        // gamma_dot ~ 1 / R^2, in 2D): steps grow as R^1.5 up to the base at R = 3, a
+        // compromise between equal errors (R^2 beyond) and the cost of the larger boxes.
+        let steps = |r: f64| base_steps as f64 * (r / 3.0).powf(1.5).min(1.0);
+        let colloid = |r: f64, phi: f64, steps: f64| Point {
+            surface_repulsion: args.surface_repulsion,
+            ..colloid_point(&solvent_point, viscosity, r, phi, steps.round() as u64)
+        };
+        for &r in &radii {
+            points.push((Role::Colloid, colloid(r, PHI, steps(r))));
+        }
+        if let Some(&smallest) = radii.iter().min_by(|a, b| a.total_cmp(b)) {
+            for &phi in &huggins_phis {
+                let point = colloid(smallest, phi, HUGGINS_STEPS * steps(smallest));
+                points.push((Role::Huggins, point));
+            }
         }
     }
     let path = match &args.results {
@@ -363,7 +433,8 @@ fn figure(args: &Args) -> Result<(), String> {
     let workers = args
         .threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let results = Sweep::with_seeds(points.clone(), args.seed..args.seed + args.seeds)
+    let sweep_points: Vec<Point> = points.iter().map(|(_, p)| p.clone()).collect();
+    let results = Sweep::with_seeds(sweep_points, args.seed..args.seed + args.seeds)
         .workers(workers)
         .results_file(&path)
         .run(run)
@@ -384,23 +455,26 @@ fn figure(args: &Args) -> Result<(), String> {
             |k: usize| -> Vec<RunResult> { results.for_point(k).map(|f| f.result).collect() };
         let solvent_index = points
             .iter()
-            .position(|p| p.dim == dim && p.radius == 0.0)
+            .position(|(role, p)| *role == Role::Solvent && p.dim == dim)
             .ok_or("no solvent point")?;
-        let solvent = runs(solvent_index);
-        let eta = over_seeds(&solvent, |r| (r.box_viscosity, r.box_stderr))?;
-        let mut fit_points = Vec::new();
-        for (k, p) in points
-            .iter()
-            .enumerate()
-            .filter(|(_, p)| p.dim == dim && p.radius > 0.0)
-        {
+        let eta = over_seeds(&runs(solvent_index), |r| (r.box_viscosity, r.box_stderr))?;
+        let mut measured = Vec::new();
+        for (k, (role, p)) in points.iter().enumerate() {
+            if *role == Role::Solvent || p.dim != dim {
+                continue;
+            }
             let colloid = runs(k);
             let first = colloid.first().ok_or("a missing run")?;
             // The radius the solvent sees: the Gibbs dividing surface of its density profile,
             // the mean over the seeds (their spread is far below the error of [eta]).
             let r_eff = colloid.iter().map(|r| r.gibbs_radius).sum::<f64>() / colloid.len() as f64;
-            let half =
-                colloid.iter().map(|r| r.half_density_radius).sum::<f64>() / colloid.len() as f64;
+            let half = colloid
+                .iter()
+                .map(|r| r.half_density_radius)
+                .sum::<Option<f64>>()
+                .map_or("none".into(), |h| {
+                    format!("{:.3}", h / colloid.len() as f64)
+                });
             let phi = match dim {
                 2 => params::effective_volume_fraction::<D2>(1, r_eff, first.volume),
                 _ => params::effective_volume_fraction::<D3>(1, r_eff, first.volume),
@@ -433,7 +507,7 @@ fn figure(args: &Args) -> Result<(), String> {
                 m.map_or("unresolved".into(), |(v, e)| format!("{v:.4}+-{e:.4}"))
             };
             println!(
-                "intrinsic dim={dim} radius={} r_eff={r_eff:.3} phi_eff={phi:.4} eta_r={:.4} intrinsic_viscosity={:.3} stderr={:.3} reynolds={reynolds:.2} r_half={half:.3} stresslet_intrinsic={:.3}+-{:.3} spin={} half_rate={:.4} slip={} seeds={}",
+                "intrinsic dim={dim} radius={} r_eff={r_eff:.3} phi_eff={phi:.4} eta_r={:.4} intrinsic_viscosity={:.3} stderr={:.3} reynolds={reynolds:.2} r_half={half} stresslet_intrinsic={:.3}+-{:.3} spin={} half_rate={:.4} slip={} seeds={} surface_repulsion={}{}",
                 p.radius,
                 eta_r.value,
                 intrinsic.value,
@@ -443,22 +517,80 @@ fn figure(args: &Args) -> Result<(), String> {
                 show(first.spin),
                 -p.shear_rate / 2.0,
                 show(first.slip),
-                colloid.len()
+                colloid.len(),
+                p.surface_repulsion,
+                if *role == Role::Huggins {
+                    " (huggins)"
+                } else {
+                    ""
+                }
             );
+            let m = Measures {
+                r_eff,
+                phi,
+                eta_r,
+                intrinsic,
+                reynolds,
+            };
+            measured.push((*role, p.radius, m));
+        }
+        // k_H from the smallest radius over its volume fractions, then [eta] of each radius
+        // in the dilute limit.
+        let huggins_points: Vec<rheology::ViscosityPoint> = measured
+            .iter()
+            .filter(|(role, ..)| *role == Role::Huggins)
+            .map(|(_, _, m)| rheology::ViscosityPoint::new(m.phi, m.eta_r))
+            .collect();
+        let huggins = if huggins_points.is_empty() {
+            None
+        } else {
+            let radius = measured
+                .iter()
+                .find(|(role, ..)| *role == Role::Huggins)
+                .map_or(0.0, |(_, r, _)| *r);
+            let h = rheology::fit_huggins(&huggins_points).map_err(text)?;
+            println!(
+                "huggins dim={dim} radius={radius} intrinsic_viscosity={:.3} stderr={:.3} huggins_coefficient={:.3} stderr={:.3} chi2={:.2} dof={}",
+                h.intrinsic_viscosity.value,
+                h.intrinsic_viscosity.standard_error,
+                h.huggins_coefficient.value,
+                h.huggins_coefficient.standard_error,
+                h.chi_square,
+                h.degrees_of_freedom
+            );
+            Some(h)
+        };
+        let mut fit_points = Vec::new();
+        for (role, radius, m) in &measured {
+            let dilute = match huggins {
+                Some(h) => {
+                    rheology::dilute_intrinsic_viscosity(m.intrinsic, m.phi, h.huggins_coefficient)
+                        .map_err(text)?
+                }
+                None => m.intrinsic,
+            };
             rows.push(vec![
                 dim.to_string(),
-                cell(p.radius),
-                cell(r_eff),
-                cell(phi),
-                cell(eta_r.value),
-                cell(intrinsic.value),
-                cell(intrinsic.standard_error),
-                cell(reynolds),
+                cell(*radius),
+                cell(m.r_eff),
+                cell(m.phi),
+                cell(m.eta_r.value),
+                cell(m.intrinsic.value),
+                cell(m.intrinsic.standard_error),
+                cell(m.reynolds),
+                cell(dilute.value),
+                cell(dilute.standard_error),
             ]);
-            fit_points.push(rheology::RadiusPoint {
-                radius: r_eff,
-                intrinsic_viscosity: intrinsic,
-            });
+            if *role == Role::Colloid {
+                println!(
+                    "dilute dim={dim} radius={radius} r_eff={:.3} intrinsic_viscosity={:.3} stderr={:.3}",
+                    m.r_eff, dilute.value, dilute.standard_error
+                );
+                fit_points.push(rheology::RadiusPoint {
+                    radius: m.r_eff,
+                    intrinsic_viscosity: dilute,
+                });
+            }
         }
         let fit = match dim {
             2 => rheology::fit_slip_intrinsic_viscosity::<D2>(&fit_points),
@@ -466,7 +598,7 @@ fn figure(args: &Args) -> Result<(), String> {
         };
         let shape = if dim == 2 { "discs" } else { "spheres" };
         series.push(Series {
-            label: format!("{shape}, measured"),
+            label: format!("{shape}, measured (dilute)"),
             points: fit_points
                 .iter()
                 .map(|f| (f.radius, f.intrinsic_viscosity.value))
@@ -533,6 +665,8 @@ fn figure(args: &Args) -> Result<(), String> {
                     cell(f.limit.value),
                     cell(f.limit.standard_error),
                     "0".into(),
+                    cell(f.limit.value),
+                    cell(f.limit.standard_error),
                 ]);
             }
             Err(e) => println!("einstein_limit dim={dim} not fitted: {e}"),
@@ -547,6 +681,8 @@ fn figure(args: &Args) -> Result<(), String> {
         "intrinsic_viscosity",
         "stderr",
         "reynolds",
+        "dilute_intrinsic_viscosity",
+        "dilute_stderr",
     ]
     .map(String::from)
     .into();

@@ -45,10 +45,13 @@ mod viscosity_figure;
 
 use common::plot::{Figure, Panel, Series};
 use common::{OutputArgs, cell, exit, write_rows};
-use dpd::observe::Measured;
+use dpd::observe::{EffectiveRadius, Measured};
+use dpd::params::effective_volume_fraction;
+use dpd::rheology::{measured_intrinsic_viscosity, particle_reynolds_number};
+use dpd::space::D2;
 use plotters::prelude::SeriesLabelPosition;
 use std::process::ExitCode;
-use viscosity::{RDF_BIN, STRESS_PARTS, StatePoint};
+use viscosity::{RDF_BIN, RDF_RANGE, STRESS_PARTS, StatePoint};
 use viscosity_figure::{Axis, Curve, FigureArgs, Row, ViscosityFigure, paper_point};
 
 const STEM: &str = "fig20_paper_colloid_map";
@@ -87,30 +90,6 @@ struct MapPoint {
     intrinsic_eff: Measured,
     /// `n gamma_dot R_eff^2 / eta_solvent`.
     reynolds: f64,
-}
-
-/// `[eta] = (eta_r - 1) / phi` with its error.
-fn intrinsic_viscosity(eta_r: Measured, phi: f64) -> Measured {
-    Measured {
-        value: (eta_r.value - 1.0) / phi,
-        standard_error: eta_r.standard_error / phi,
-    }
-}
-
-/// The effective radius from the solvent's `g(q)` around the colloids' centres (bins of
-/// `RDF_BIN`): the Gibbs dividing surface, the radius of the disc that excludes as much
-/// solvent, `pi R_eff^2 = integral (1 - g) 2 pi q dq` (exact for a step from 0 to 1, and
-/// defined also where the solvent reaches the centre).
-fn effective_radius(g: &[f64]) -> f64 {
-    let excluded: f64 = g
-        .iter()
-        .enumerate()
-        .map(|(k, &g)| {
-            let (inner, outer) = (k as f64 * RDF_BIN, (k + 1) as f64 * RDF_BIN);
-            (1.0 - g) * (outer * outer - inner * inner)
-        })
-        .sum();
-    excluded.max(0.0).sqrt()
 }
 
 /// A colloid of the map at `PHI`, with the run's statistics.
@@ -197,8 +176,18 @@ fn map_point(row: &Row) -> Result<MapPoint, String> {
         .centre_solvent_rdf
         .as_ref()
         .ok_or("a run without the centre-solvent RDF")?;
-    let r_eff = effective_radius(g);
-    let phi_eff = s.colloids as f64 * std::f64::consts::PI * r_eff * r_eff / point.edge.powi(2);
+    // The Gibbs radius (defined also where the solvent reaches the centre, as in a ring);
+    // the bulk beyond 2 rc, where g is flat for these small colloids.
+    let r_eff = EffectiveRadius::from_profile::<D2>(g, RDF_BIN, RDF_RANGE - 0.5)
+        .map_err(|e| e.to_string())?
+        .gibbs;
+    let phi_eff = effective_volume_fraction::<D2>(s.colloids, r_eff, point.edge.powi(2))
+        .map_err(|e| e.to_string())?;
+    let intrinsic = |phi: f64| {
+        Measured::new(phi, 0.0)
+            .and_then(|phi| measured_intrinsic_viscosity(eta_r, phi))
+            .map_err(|e| e.to_string())
+    };
     Ok(MapPoint {
         density: point.density,
         constituents: point.constituents,
@@ -207,9 +196,15 @@ fn map_point(row: &Row) -> Result<MapPoint, String> {
         r_eff,
         phi_eff,
         eta_r,
-        intrinsic: intrinsic_viscosity(eta_r, s.phi),
-        intrinsic_eff: intrinsic_viscosity(eta_r, phi_eff),
-        reynolds: point.density * point.shear_rate * r_eff * r_eff / row.solvent.viscosity.value,
+        intrinsic: intrinsic(s.phi)?,
+        intrinsic_eff: intrinsic(phi_eff)?,
+        reynolds: particle_reynolds_number(
+            point.density,
+            point.shear_rate,
+            r_eff,
+            row.solvent.viscosity.value,
+        )
+        .map_err(|e| e.to_string())?,
     })
 }
 

@@ -93,7 +93,7 @@ use crate::space::Space;
 mod intrinsic;
 
 pub use intrinsic::{
-    HugginsFit, RadiusPoint, SlipFit, einstein_with_slip, fit_huggins,
+    HugginsFit, RadiusPoint, SlipFit, dilute_intrinsic_viscosity, einstein_with_slip, fit_huggins,
     fit_slip_intrinsic_viscosity, measured_intrinsic_viscosity, particle_reynolds_number,
 };
 

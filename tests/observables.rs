@@ -1076,7 +1076,7 @@ fn step_profile_radius<S: Space>() {
             S::DIM
         );
         assert!(
-            (r.half_density - radius).abs() <= dr,
+            r.half_density.is_some_and(|h| (h - radius).abs() <= dr),
             "{}D {radius}: {r:?}",
             S::DIM
         );

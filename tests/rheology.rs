@@ -12,8 +12,8 @@ use dpd::rheology::{
     krieger_dougherty, relative_viscosity,
 };
 use dpd::rheology::{
-    RadiusPoint, einstein_with_slip, fit_huggins, fit_slip_intrinsic_viscosity,
-    measured_intrinsic_viscosity, particle_reynolds_number,
+    RadiusPoint, dilute_intrinsic_viscosity, einstein_with_slip, fit_huggins,
+    fit_slip_intrinsic_viscosity, measured_intrinsic_viscosity, particle_reynolds_number,
 };
 use dpd::space::{D2, D3};
 use rand::SeedableRng;
@@ -528,6 +528,59 @@ fn particle_reynolds_number_is_rho_gamma_r2_over_eta() {
     assert!(matches!(
         particle_reynolds_number(3.0, 0.1, 0.0, 1.2),
         Err(Error::NotPositive { .. })
+    ));
+}
+
+#[test]
+fn the_dilute_intrinsic_viscosity_inverts_huggins_law() {
+    // Oracle: Huggins' law forward, [eta]_phi = [eta] + k_H [eta]^2 phi, then solved back;
+    // the errors against central differences of the solution.
+    for (eta, k, phi) in [
+        (2.0, 0.8, 0.07),
+        (2.5, 5.2, 0.15),
+        (1.2, -0.5, 0.1),
+        (3.0, 0.0, 0.3),
+    ] {
+        let at_phi = |eta: f64, k: f64| eta + k * eta * eta * phi;
+        let solve = |m: f64, k: f64| {
+            dilute_intrinsic_viscosity(
+                Measured::new(m, 0.1).unwrap(),
+                phi,
+                Measured::new(k, 0.3).unwrap(),
+            )
+            .unwrap()
+        };
+        let m = at_phi(eta, k);
+        let dilute = solve(m, k);
+        assert!(
+            (dilute.value - eta).abs() < 1e-12,
+            "{eta} {k} {phi}: {dilute:?}"
+        );
+        let h = 1e-6;
+        let by_m = (solve(m + h, k).value - solve(m - h, k).value) / (2.0 * h);
+        let by_k = (solve(m, k + h).value - solve(m, k - h).value) / (2.0 * h);
+        let expected = (0.1 * by_m).hypot(0.3 * by_k);
+        assert!(
+            (dilute.standard_error - expected).abs() < 1e-7,
+            "{dilute:?} {expected}"
+        );
+    }
+    // No real root: k_H phi [eta]_phi below -1/4.
+    assert!(matches!(
+        dilute_intrinsic_viscosity(
+            Measured::new(2.0, 0.1).unwrap(),
+            0.5,
+            Measured::new(-1.0, 0.1).unwrap()
+        ),
+        Err(Error::OutOfRange { .. })
+    ));
+    assert!(matches!(
+        dilute_intrinsic_viscosity(
+            Measured::new(2.0, 0.1).unwrap(),
+            0.0,
+            Measured::new(1.0, 0.1).unwrap()
+        ),
+        Err(Error::OutOfRange { .. })
     ));
 }
 

@@ -292,7 +292,7 @@ impl<S: Space> SolventDensityProfile<S> {
 /// let radius = EffectiveRadius::from_profile::<D2>(&[0.0, 0.0, 9.0, 9.0], 0.5, 1.0)?;
 /// assert_eq!(radius.bulk_density, 9.0);
 /// assert!((radius.gibbs - 1.0).abs() < 1e-15);
-/// assert_eq!(radius.half_density, 1.0); // midway between the bin centres 0.75 and 1.25
+/// assert_eq!(radius.half_density, Some(1.0)); // midway between the bin centres 0.75 and 1.25
 /// # Ok::<(), dpd::Error>(())
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -300,8 +300,9 @@ pub struct EffectiveRadius {
     /// The bulk density `n_b`: the mean over the bulk bins, weighted by their volumes.
     pub bulk_density: f64,
     /// The distance at which the density first reaches `n_b / 2`, interpolated linearly
-    /// between the centres of the bins around it.
-    pub half_density: f64,
+    /// between the centres of the bins around it; `None` where the solvent reaches the centre
+    /// at half the bulk density or more (a ring or a sparse cluster of sites).
+    pub half_density: Option<f64>,
     /// The equimolar (Gibbs) dividing surface `R_G`: the radius of the step profile, 0 within
     /// it and `n_b` beyond, that lacks as much solvent as the measured one,
     /// `V_ball(R_G) = sum_k (1 - n_k / n_b) V_k` over the bins below the bulk. A step profile
@@ -317,9 +318,8 @@ impl EffectiveRadius {
     /// # Errors
     /// [`Error::NotPositive`] for a `dr` or `bulk_from` that is not positive and finite, or a
     /// bulk density that is not positive; [`Error::OutOfRange`] if `bulk_from` leaves no bin
-    /// below it or none from it on; [`Error::Observable`] if the density does not fall below
-    /// half the bulk's at the centre (no exclusion zone to measure) or the profile lacks no
-    /// solvent.
+    /// below it or none from it on; [`Error::Observable`] if the profile lacks no solvent (no
+    /// exclusion zone to measure).
     pub fn from_profile<S: Space>(density: &[f64], dr: f64, bulk_from: f64) -> Result<Self, Error> {
         let dr = positive("profile bin width dr", dr)?;
         let first_bulk = whole_bins(positive("bulk_from", bulk_from)? / dr).ceil();
@@ -340,14 +340,10 @@ impl EffectiveRadius {
         let bulk_density = positive("bulk density", amount / bulk_volume)?;
         let half = 0.5 * bulk_density;
         let half_density = match density.iter().position(|&n| n >= half) {
-            Some(0) | None => {
-                return Err(Error::Observable(
-                    "the solvent density does not rise from below half the bulk's to it",
-                ));
-            }
+            Some(0) | None => None,
             Some(k) => {
                 let (below, above) = (density[k - 1], density[k]);
-                (k as f64 - 0.5 + (half - below) / (above - below)) * dr
+                Some((k as f64 - 0.5 + (half - below) / (above - below)) * dr)
             }
         };
         let deficit: f64 = (0..first_bulk)

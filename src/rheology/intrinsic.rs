@@ -214,6 +214,65 @@ pub fn einstein_with_slip<S: Space>(radius: f64, slip_length: f64) -> Result<f64
     Ok(super::intrinsic_viscosity::<S>() * slip_factor(S::DIM, slip_length / r))
 }
 
+/// The dilute intrinsic viscosity `[eta]` from `[eta]_phi = (eta_r - 1) / phi` measured at one
+/// volume fraction `phi`, with a Huggins coefficient `k_H` measured elsewhere (e.g. by
+/// [`fit_huggins`] over several `phi` of the same colloid at a smaller radius): the root of
+/// Huggins' `[eta]_phi = [eta] + k_H [eta]^2 phi`,
+/// `[eta] = 2 [eta]_phi / (1 + sqrt(1 + 4 k_H phi [eta]_phi))` (the form without
+/// cancellation). The two errors, taken independent, enter to first order through
+/// `d[eta]/d[eta]_phi = 1 / (1 + 2 k_H phi [eta])` and `d[eta]/dk_H = -phi [eta]^2 / (1 + 2 k_H phi [eta])`.
+///
+/// ```
+/// use dpd::observe::Measured;
+/// use dpd::rheology::dilute_intrinsic_viscosity;
+/// // [eta] = 2, k_H = 0.8 at phi = 0.1: [eta]_phi = 2 + 0.8 * 4 * 0.1 = 2.32.
+/// let dilute = dilute_intrinsic_viscosity(
+///     Measured::new(2.32, 0.1)?,
+///     0.1,
+///     Measured::new(0.8, 0.0)?,
+/// )?;
+/// assert!((dilute.value - 2.0).abs() < 1e-12);
+/// assert!((dilute.standard_error - 0.1 / 1.32).abs() < 1e-12);
+/// # Ok::<(), dpd::Error>(())
+/// ```
+///
+/// # Errors
+/// [`Error::OutOfRange`] for `phi` outside `(0, 1)`, a bad standard error, or
+/// `1 + 4 k_H phi [eta]_phi < 0` (no real root); [`Error::NotFinite`] for a non-finite value.
+pub fn dilute_intrinsic_viscosity(
+    measured: Measured,
+    volume_fraction: f64,
+    huggins_coefficient: Measured,
+) -> Result<Measured, Error> {
+    measured.check("intrinsic viscosity at phi")?;
+    huggins_coefficient.check("Huggins coefficient")?;
+    let phi = finite("volume fraction phi", volume_fraction)?;
+    if !(phi > 0.0 && phi < 1.0) {
+        return Err(Error::OutOfRange {
+            name: "volume fraction phi",
+            value: phi,
+            range: "(0, 1)",
+        });
+    }
+    let (m, k) = (measured.value, huggins_coefficient.value);
+    let discriminant = 1.0 + 4.0 * k * phi * m;
+    if !(discriminant >= 0.0) {
+        return Err(Error::OutOfRange {
+            name: "1 + 4 k_H phi [eta]_phi",
+            value: discriminant,
+            range: "[0, inf)",
+        });
+    }
+    let dilute = 2.0 * m / (1.0 + discriminant.sqrt());
+    let slope = 1.0 + 2.0 * k * phi * dilute;
+    let error = (measured.standard_error / slope)
+        .hypot(phi * dilute * dilute * huggins_coefficient.standard_error / slope);
+    Ok(Measured {
+        value: derived_finite("dilute intrinsic viscosity", dilute)?,
+        standard_error: derived_finite("standard error of the dilute intrinsic viscosity", error)?,
+    })
+}
+
 /// `(1 + 2 x) / (1 + (d + 2) x)` for `x = b / R`.
 fn slip_factor(dim: usize, x: f64) -> f64 {
     (1.0 + 2.0 * x) / (1.0 + (dim as f64 + 2.0) * x)
