@@ -592,10 +592,29 @@ fn figure(args: &Args) -> Result<(), String> {
                 });
             }
         }
-        let fit = match dim {
-            2 => rheology::fit_slip_intrinsic_viscosity::<D2>(&fit_points),
-            _ => rheology::fit_slip_intrinsic_viscosity::<D3>(&fit_points),
+        // The limit from the line in 1 / R (one branch); the full slip form beside it.
+        let (fit, slip_fit) = match dim {
+            2 => (
+                rheology::extrapolate_intrinsic_viscosity::<D2>(&fit_points),
+                rheology::fit_slip_intrinsic_viscosity::<D2>(&fit_points),
+            ),
+            _ => (
+                rheology::extrapolate_intrinsic_viscosity::<D3>(&fit_points),
+                rheology::fit_slip_intrinsic_viscosity::<D3>(&fit_points),
+            ),
         };
+        match slip_fit {
+            Ok(f) => println!(
+                "slip_fit dim={dim} intrinsic_viscosity={:.3} stderr={:.3} slip_length={:.3} slip_stderr={:.3} chi2={:.2} dof={}",
+                f.limit.value,
+                f.limit.standard_error,
+                f.slip_length.value,
+                f.slip_length.standard_error,
+                f.chi_square,
+                f.degrees_of_freedom
+            ),
+            Err(e) => println!("slip_fit dim={dim} not fitted: {e}"),
+        }
         let shape = if dim == 2 { "discs" } else { "spheres" };
         series.push(Series {
             label: format!("{shape}, measured (dilute)"),
@@ -621,21 +640,17 @@ fn figure(args: &Args) -> Result<(), String> {
             y_errors: Vec::new(),
         });
         if let Ok(f) = &fit {
-            // The fitted form is Einstein's with slip scaled to the fitted limit.
+            // The fitted line [eta]_inf (1 - d b / R).
+            let d = f64::from(dim);
             let curve = (1..=60)
                 .map(|k| {
-                    let r = X_MAX * f64::from(k) / 60.0;
-                    let with_slip = match dim {
-                        2 => rheology::einstein_with_slip::<D2>(r, f.slip_length.value.max(0.0)),
-                        _ => rheology::einstein_with_slip::<D3>(r, f.slip_length.value.max(0.0)),
-                    };
-                    with_slip.map(|e| (r, e / einstein * f.limit.value))
+                    let r = 1.0 + (X_MAX - 1.0) * f64::from(k) / 60.0;
+                    (r, f.limit.value * (1.0 - d * f.slip_length.value / r))
                 })
-                .collect::<Result<Vec<_>, _>>()
-                .map_err(text)?;
+                .collect();
             series.push(Series {
                 label: format!(
-                    "{shape}, fit: limit {:.2} +- {:.2}, b = {:.2}",
+                    "{shape}, line in 1/R: limit {:.2} +- {:.2}, b = {:.2}",
                     f.limit.value, f.limit.standard_error, f.slip_length.value
                 ),
                 points: curve,

@@ -93,8 +93,9 @@ use crate::space::Space;
 mod intrinsic;
 
 pub use intrinsic::{
-    HugginsFit, RadiusPoint, SlipFit, dilute_intrinsic_viscosity, einstein_with_slip, fit_huggins,
-    fit_slip_intrinsic_viscosity, measured_intrinsic_viscosity, particle_reynolds_number,
+    HugginsFit, RadiusPoint, SlipFit, dilute_intrinsic_viscosity, einstein_with_slip,
+    extrapolate_intrinsic_viscosity, fit_huggins, fit_slip_intrinsic_viscosity,
+    measured_intrinsic_viscosity, particle_reynolds_number,
 };
 
 /// The intrinsic viscosity `[eta]` of rigid discs (cylinders) in 2D: 2 (Brady 1984).

@@ -12,8 +12,9 @@ use dpd::rheology::{
     krieger_dougherty, relative_viscosity,
 };
 use dpd::rheology::{
-    RadiusPoint, dilute_intrinsic_viscosity, einstein_with_slip, fit_huggins,
-    fit_slip_intrinsic_viscosity, measured_intrinsic_viscosity, particle_reynolds_number,
+    RadiusPoint, dilute_intrinsic_viscosity, einstein_with_slip, extrapolate_intrinsic_viscosity,
+    fit_huggins, fit_slip_intrinsic_viscosity, measured_intrinsic_viscosity,
+    particle_reynolds_number,
 };
 use dpd::space::{D2, D3};
 use rand::SeedableRng;
@@ -528,6 +529,66 @@ fn particle_reynolds_number_is_rho_gamma_r2_over_eta() {
     assert!(matches!(
         particle_reynolds_number(3.0, 0.1, 0.0, 1.2),
         Err(Error::NotPositive { .. })
+    ));
+}
+
+#[test]
+fn the_inverse_radius_extrapolation_meets_the_slip_form_to_second_order() {
+    // Oracle: the full slip form with b / R_min = 0.02 (2D) differs from its first order by
+    // 8 (b / R)^2 = 0.3% at most, so the line through exact data of the full form gives the
+    // limit and b to that order (the limit within twice that); with errors the fit's reported errors match the spread of
+    // noisy repeats (check_spread), as for the other fits.
+    let radii = [5.0, 7.5, 10.0, 15.0];
+    let exact: Vec<RadiusPoint> = radii
+        .iter()
+        .map(|&r| RadiusPoint {
+            radius: r,
+            intrinsic_viscosity: Measured::new(einstein_with_slip::<D2>(r, 0.1).unwrap(), 0.05)
+                .unwrap(),
+        })
+        .collect();
+    let fit = extrapolate_intrinsic_viscosity::<D2>(&exact).unwrap();
+    assert!(
+        (fit.limit.value - 2.0).abs() < 2.0 * 8.0 * 0.02f64.powi(2),
+        "{fit:?}"
+    );
+    // The line's slope through the neglected 8 L b^2 / R^2 is off by about
+    // 8 L b^2 (1 / R_min + 1 / R_max), so b by 8 b^2 (1 / R_min + 1 / R_max) / d = 0.011.
+    assert!((fit.slip_length.value - 0.1).abs() < 2.0 * 0.011, "{fit:?}");
+    assert_eq!(fit.degrees_of_freedom, 2);
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+    let (mut l, mut sl, mut b, mut sb) = (vec![], vec![], vec![], vec![]);
+    for _ in 0..SEEDS {
+        let noisy: Vec<RadiusPoint> = radii
+            .iter()
+            .map(|&r| {
+                let z: f64 = StandardNormal.sample(&mut rng);
+                RadiusPoint {
+                    radius: r,
+                    intrinsic_viscosity: Measured::new(2.0 * (1.0 - 0.2 / r) + 0.01 * z, 0.01)
+                        .unwrap(),
+                }
+            })
+            .collect();
+        let f = extrapolate_intrinsic_viscosity::<D2>(&noisy).unwrap();
+        l.push(f.limit.value);
+        sl.push(f.limit.standard_error);
+        b.push(f.slip_length.value);
+        sb.push(f.slip_length.standard_error);
+    }
+    check_spread("extrapolated limit", 2.0, &l, &sl);
+    check_spread("first-order slip length", 0.1, &b, &sb);
+    assert!(matches!(
+        extrapolate_intrinsic_viscosity::<D2>(&exact[..2]),
+        Err(Error::Fit(FitError::TooFewPoints { .. }))
+    ));
+    let same: Vec<RadiusPoint> = exact
+        .iter()
+        .map(|p| RadiusPoint { radius: 5.0, ..*p })
+        .collect();
+    assert!(matches!(
+        extrapolate_intrinsic_viscosity::<D2>(&same),
+        Err(Error::Fit(FitError::Singular))
     ));
 }
 

@@ -680,3 +680,87 @@ fn sheared_solvent_viscosity_against_the_paper_and_green_kubo() {
         "sheared {nemd:?} against Green-Kubo {gk:?}"
     );
 }
+
+// ---------------------------------------------------------------------------------------------
+// (f) The pipeline of figure 19, short: a resolved disc against the full run
+
+/// Figure 19's full run (`cargo run --release --example fig19_intrinsic_viscosity -- --full
+/// --dim 2`, docs/validation.md): the paper's 2D solvent's viscosity without the random virial
+/// at the shear rate 0.1 (20 x 20, 150 000 steps), and `eta_r` of one filled disc of radius 2
+/// in a 10 x 10 box (its Huggins series at phi_eff = 0.121, 245 000 steps), each with its
+/// block-averaged standard error.
+const FIG19_SOLVENT_VISCOSITY: (f64, f64) = (14.3653, 0.0203);
+const FIG19_DISC_RELATIVE_VISCOSITY: (f64, f64) = (1.2076, 0.0054);
+
+/// The same disc in the same box and solvent at the same shear rate for 30 000 steps (about
+/// 20 seconds; another seed, so independent of the full run): its box viscosity without the
+/// random virial must be the full run's `eta_0 eta_r` within 4 standard errors of the
+/// difference, its own block error combined with the full run's (the short run's error is
+/// about 3 times the full run's, so 4 of them are a third of `eta_r - 1`: a colloid that
+/// does not thicken the solvent, or whose excess halves or doubles, fails).
+#[test]
+fn a_resolved_disc_thickens_the_solvent_as_figure_19_measured() {
+    use dpd::body::{BodyShape, Suspension};
+    let a = repulsion_from_compressibility::<D2>(9.0, 1.0, 1.0, WATER_COMPRESSIBILITY).unwrap();
+    let b = PeriodicBox::<D2>::cubic(10.0).unwrap();
+    let disc = BodyShape::<D2>::filled_disc(2.0, 9.0).unwrap();
+    let s = Suspension::builder(b, disc, 9.0)
+        .colloids(1)
+        .cutoff(1.0)
+        .seed(7)
+        .build()
+        .unwrap();
+    let rate = 0.116;
+    let mut sim = Simulation::builder(b)
+        .particles(s.particles)
+        .bodies(s.bodies)
+        .pair_force(SoftRepulsion::new(a, 1.0).unwrap())
+        .thermostat(
+            DpdThermostat::from_sigma_and_temperature(3.0, 1.0, 1.0, PowerLaw::new(0.5).unwrap())
+                .unwrap(),
+        )
+        .time_step(0.01)
+        .seed(7)
+        .threads(1)
+        .shear_rate(rate)
+        .build()
+        .unwrap();
+    sim.run(2000).unwrap();
+    let mut without_random = TimeSeries::new();
+    {
+        let mut sampler = dpd::simulation::every(
+            5,
+            observe_fn(|_, p: Option<&PressureTensor<D2>>| {
+                let p = p.expect("asked for");
+                without_random.push(p.element(0, 1) - D2::tensor_element(p.random, 0, 1));
+                Ok(())
+            })
+            .with_pressure(),
+        )
+        .unwrap();
+        sim.run_observed(30_000, &mut sampler).unwrap();
+    }
+    let eta = shear_viscosity(&without_random, rate).unwrap();
+    let (eta0, eta0_err) = FIG19_SOLVENT_VISCOSITY;
+    let (eta_r, eta_r_err) = FIG19_DISC_RELATIVE_VISCOSITY;
+    let expected = eta0 * eta_r;
+    let band = eta
+        .standard_error
+        .hypot(eta0 * eta_r_err)
+        .hypot(eta_r * eta0_err);
+    eprintln!(
+        "disc R = 2: eta {:.3} +- {:.3}, eta_r {:.4}; full run {expected:.3} +- {band:.3}",
+        eta.value,
+        eta.standard_error,
+        eta.value / eta0
+    );
+    assert!(
+        (eta.value - expected).abs() < 4.0 * band,
+        "{eta:?} against the full run's {expected} +- {band}"
+    );
+    // And the disc does thicken it, far beyond the band.
+    assert!(
+        eta.value - eta0 > 8.0 * band,
+        "{eta:?} against the solvent's {eta0}"
+    );
+}

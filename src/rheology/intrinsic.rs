@@ -433,3 +433,99 @@ pub fn fit_slip_intrinsic_viscosity<S: Space>(points: &[RadiusPoint]) -> Result<
         degrees_of_freedom: points.len() - 2,
     })
 }
+
+/// Fits the leading order in `1 / R` of [`einstein_with_slip`]'s form,
+/// `[eta](R) = [eta]_inf (1 - d b / R)`, to `[eta]` measured at three or more radii: a
+/// straight line in `1 / R` by weighted least squares (the exact solution of the 2 x 2 normal
+/// equations), whose intercept is the limit `R -> infinity`. The slope is the first order of
+/// any finite-size effect, a slip length or an offset of the hydrodynamic radius from the
+/// radius that defined `phi`, so `b` may come out negative (a colloid larger than that
+/// radius). Where [`fit_slip_intrinsic_viscosity`] has two branches for data nearly flat in
+/// `R` (no slip at `[eta]_inf`, or a large slip at twice the value), this fit has one; it is
+/// the extrapolation to trust while `|b| / R` is small at every radius: the second order
+/// neglected, `d (d + 2) (b / R)^2`, is below 1% for `|b| / R` below 0.035 (2D) or 0.026 (3D).
+///
+/// ```
+/// use dpd::observe::Measured;
+/// use dpd::rheology::{RadiusPoint, extrapolate_intrinsic_viscosity};
+/// use dpd::space::D2;
+/// let points: Vec<RadiusPoint> = [2.0, 3.0, 4.0, 6.0]
+///     .iter()
+///     .map(|&r| RadiusPoint {
+///         radius: r,
+///         intrinsic_viscosity: Measured::new(2.0 * (1.0 - 2.0 * 0.1 / r), 0.1).unwrap(),
+///     })
+///     .collect();
+/// let fit = extrapolate_intrinsic_viscosity::<D2>(&points)?;
+/// assert!((fit.limit.value - 2.0).abs() < 1e-12);
+/// assert!((fit.slip_length.value - 0.1).abs() < 1e-12);
+/// assert!(fit.chi_square < 1e-20);
+/// # Ok::<(), dpd::Error>(())
+/// ```
+///
+/// # Errors
+/// [`Error::Fit`] for fewer than 3 points, radii that do not determine a slope (all equal),
+/// or a limit of zero (no slip length); [`Error::NotPositive`] for a radius or a standard
+/// error that is not positive; [`Error::NotFinite`] for a non-finite `[eta]`.
+pub fn extrapolate_intrinsic_viscosity<S: Space>(points: &[RadiusPoint]) -> Result<SlipFit, Error> {
+    if points.len() < 3 {
+        return Err(Error::Fit(FitError::TooFewPoints {
+            points: points.len(),
+            parameters: 2,
+        }));
+    }
+    // Normal equations of y = limit + slope x, x = 1 / R.
+    let mut a = [[0.0; 2]; 2];
+    let mut rhs = [0.0; 2];
+    for p in points {
+        let x = 1.0 / positive("radius", p.radius)?;
+        let y = finite("intrinsic viscosity", p.intrinsic_viscosity.value)?;
+        let s = positive(
+            "standard error of the intrinsic viscosity",
+            p.intrinsic_viscosity.standard_error,
+        )?;
+        let w = 1.0 / (s * s);
+        a[0][0] += w;
+        a[0][1] += w * x;
+        a[1][1] += w * x * x;
+        rhs[0] += w * y;
+        rhs[1] += w * x * y;
+    }
+    a[1][0] = a[0][1];
+    let cov = inverse(a).ok_or(Error::Fit(FitError::Singular))?;
+    let limit = cov[0][0] * rhs[0] + cov[0][1] * rhs[1];
+    let slope = cov[1][0] * rhs[0] + cov[1][1] * rhs[1];
+    if limit == 0.0 {
+        return Err(Error::Fit(FitError::ZeroIntrinsicViscosity));
+    }
+    let chi_square: f64 = points
+        .iter()
+        .map(|p| {
+            let e = p.intrinsic_viscosity;
+            ((limit + slope / p.radius - e.value) / e.standard_error).powi(2)
+        })
+        .sum();
+    // b = -slope / (d limit), its error to first order in both.
+    let d = S::DIM as f64;
+    let b = -slope / (d * limit);
+    let (db_dslope, db_dlimit) = (-1.0 / (d * limit), slope / (d * limit * limit));
+    let var_b = db_dslope * db_dslope * cov[1][1]
+        + db_dlimit * db_dlimit * cov[0][0]
+        + 2.0 * db_dslope * db_dlimit * cov[0][1];
+    let (se_limit, se_b) = (cov[0][0].sqrt(), var_b.max(0.0).sqrt());
+    // The covariance of (limit, b) through b's gradient.
+    let cov_limit_b = db_dlimit * cov[0][0] + db_dslope * cov[0][1];
+    Ok(SlipFit {
+        limit: Measured {
+            value: derived_finite("intrinsic viscosity limit", limit)?,
+            standard_error: derived_finite("standard error of the limit", se_limit)?,
+        },
+        slip_length: Measured {
+            value: derived_finite("slip length", b)?,
+            standard_error: derived_finite("standard error of the slip length", se_b)?,
+        },
+        correlation: cov_limit_b / (se_limit * se_b),
+        chi_square,
+        degrees_of_freedom: points.len() - 2,
+    })
+}
