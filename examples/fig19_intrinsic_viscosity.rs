@@ -1,12 +1,16 @@
 //! Figure 19 (beyond the paper): the intrinsic viscosity `[eta] = (eta_r - 1) / phi_eff` of
 //! resolved colloids, discs in 2D and spheres in 3D filled with sites at the solvent's density,
-//! against their radius, with the fit of Einstein's law with a slip length
-//! (`rheology::fit_slip_intrinsic_viscosity`) and its limit `R -> infinity` against Einstein's
-//! 2 (discs) and 5/2 (spheres).
+//! against their measured radius, brought to the dilute limit with the Huggins coefficient of a
+//! series of volume fractions at the smallest radius (`rheology::dilute_intrinsic_viscosity`),
+//! and extrapolated to `R -> infinity` along the line in `1 / R` that is the first order of
+//! Einstein's law with a slip length (`rheology::extrapolate_intrinsic_viscosity`; the full
+//! slip form, `fit_slip_intrinsic_viscosity`, is printed beside it), against Einstein's 2
+//! (discs) and 5/2 (spheres).
 //!
 //! ```text
 //! cargo run --release --example fig19_intrinsic_viscosity -- [--full] [--dim 2|3]
-//!     [--radii R,R,..] [--steps N] [--seeds K] [--threads T] [--results FILE] [--out DIR]
+//!     [--radii R,R,..] [--steps N] [--huggins-phis P,P,..] [--surface-repulsion K]
+//!     [--seeds K] [--threads T] [--results FILE] [--out DIR]
 //! ```
 //!
 //! Each colloid is one rigid body (reaction coupling, `H = 3000`) of sites on a hexagonal (2D)
@@ -238,7 +242,7 @@ fn run_in<S: Space>(
             kt.push(sim.kinetic_temperature());
             if has_bodies {
                 flow.sample(sim)?;
-                if sampled % PROFILE_INTERVAL == 0 {
+                if sampled.is_multiple_of(PROFILE_INTERVAL) {
                     profile.sample(sim)?;
                 }
             }

@@ -291,6 +291,12 @@ impl BodyShape<D2> {
     /// Cost: about `n pi radius^2` constituents (253 at `radius = 3`, `n = 9`), each a
     /// particle of the pair loop and tethered to its site.
     ///
+    /// Measured (figure 19, docs/validation.md; the paper's 2D solvent at `n = 9`, sheared at
+    /// particle Reynolds number 0.3): the solvent sees a disc of its Gibbs radius `R_eff`
+    /// (1.966, 2.846, 3.791, 5.721 for `radius` 2, 3, 4, 6) with no measurable slip, and the
+    /// dilute intrinsic viscosity at that radius is 1.90 +- 0.11, 1.91 +- 0.14, 1.97 +- 0.21 and
+    /// 2.03 +- 0.36, extrapolating to 2.03 +- 0.31 as `R -> infinity`: Einstein's 2 for discs.
+    ///
     /// ```
     /// use dpd::body::BodyShape;
     /// use dpd::space::D2;
@@ -316,7 +322,8 @@ impl BodyShape<D2> {
     ///
     /// A resolved colloid of surface sites only, about `2 pi radius / spacing` constituents
     /// against the `n pi radius^2` of a [`filled_disc`](Self::filled_disc): a spacing below
-    /// `d_bar` makes a surface the solvent crosses less readily than a filled disc's.
+    /// `d_bar` makes a surface the solvent crosses less readily than a filled disc's. Its
+    /// intrinsic viscosity is not measured (figure 19 measures the filled disc's).
     ///
     /// ```
     /// use dpd::body::BodyShape;
@@ -394,6 +401,8 @@ impl BodyShape<D3> {
     /// packing, its cells have volume `1 / n`, and with its covering radius `rho = c / 2`
     /// (the octahedral holes), `n 4/3 pi (radius - rho)^3 <= sites <= n 4/3 pi (radius +
     /// rho)^3`. Cost: about `n 4/3 pi radius^3` constituents (339 at `radius = 3`, `n = 3`).
+    /// Its intrinsic viscosity is not yet measured to Einstein's precision (a run of some
+    /// `10^10` particle steps; docs/validation.md, figure 19).
     ///
     /// ```
     /// use dpd::body::BodyShape;

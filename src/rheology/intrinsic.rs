@@ -256,7 +256,7 @@ pub fn dilute_intrinsic_viscosity(
     }
     let (m, k) = (measured.value, huggins_coefficient.value);
     let discriminant = 1.0 + 4.0 * k * phi * m;
-    if !(discriminant >= 0.0) {
+    if discriminant < 0.0 {
         return Err(Error::OutOfRange {
             name: "1 + 4 k_H phi [eta]_phi",
             value: discriminant,
