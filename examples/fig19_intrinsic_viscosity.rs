@@ -353,6 +353,19 @@ fn over_seeds(
     }
 }
 
+/// A fit of `[eta]` against the radius as the summary lines print it.
+fn fit_line(f: &rheology::SlipFit) -> String {
+    format!(
+        "intrinsic_viscosity={:.3} stderr={:.3} slip_length={:.3} slip_stderr={:.3} chi2={:.2} dof={}",
+        f.limit.value,
+        f.limit.standard_error,
+        f.slip_length.value,
+        f.slip_length.standard_error,
+        f.chi_square,
+        f.degrees_of_freedom
+    )
+}
+
 fn main() -> ExitCode {
     exit(figure(&Args::parse()))
 }
@@ -608,15 +621,7 @@ fn figure(args: &Args) -> Result<(), String> {
             ),
         };
         match slip_fit {
-            Ok(f) => println!(
-                "slip_fit dim={dim} intrinsic_viscosity={:.3} stderr={:.3} slip_length={:.3} slip_stderr={:.3} chi2={:.2} dof={}",
-                f.limit.value,
-                f.limit.standard_error,
-                f.slip_length.value,
-                f.slip_length.standard_error,
-                f.chi_square,
-                f.degrees_of_freedom
-            ),
+            Ok(f) => println!("slip_fit dim={dim} {}", fit_line(&f)),
             Err(e) => println!("slip_fit dim={dim} not fitted: {e}"),
         }
         let shape = if dim == 2 { "discs" } else { "spheres" };
@@ -666,15 +671,7 @@ fn figure(args: &Args) -> Result<(), String> {
         }
         match fit {
             Ok(f) => {
-                println!(
-                    "einstein_limit dim={dim} intrinsic_viscosity={:.3} stderr={:.3} slip_length={:.3} slip_stderr={:.3} chi2={:.2} dof={}",
-                    f.limit.value,
-                    f.limit.standard_error,
-                    f.slip_length.value,
-                    f.slip_length.standard_error,
-                    f.chi_square,
-                    f.degrees_of_freedom
-                );
+                println!("einstein_limit dim={dim} {}", fit_line(&f));
                 rows.push(vec![
                     dim.to_string(),
                     "inf".into(),

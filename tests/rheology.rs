@@ -12,9 +12,9 @@ use dpd::rheology::{
     krieger_dougherty, relative_viscosity,
 };
 use dpd::rheology::{
-    RadiusPoint, dilute_intrinsic_viscosity, einstein_with_slip, extrapolate_intrinsic_viscosity,
-    fit_huggins, fit_slip_intrinsic_viscosity, measured_intrinsic_viscosity,
-    particle_reynolds_number,
+    RadiusPoint, SlipFit, dilute_intrinsic_viscosity, einstein_with_slip,
+    extrapolate_intrinsic_viscosity, fit_huggins, fit_slip_intrinsic_viscosity,
+    measured_intrinsic_viscosity, particle_reynolds_number,
 };
 use dpd::space::{D2, D3};
 use rand::SeedableRng;
@@ -229,6 +229,44 @@ fn check_spread(name: &str, truth: f64, values: &[f64], errors: &[f64]) {
     );
     assert!((s.sd / s.reported - 1.0).abs() < sd_tolerance, "{name}");
     assert!((s.mean - truth).abs() < mean_tolerance, "{name}");
+}
+
+/// Fits `SEEDS` noisy copies of `exact` (each `[eta]` moved by its own standard error times a
+/// standard normal draw) with `fit`, and checks that the limits and slip lengths scatter about
+/// `limit` and `slip` as the fits' reported errors say (check_spread).
+fn check_radius_fit_spread(
+    name: &str,
+    seed: u64,
+    exact: &[RadiusPoint],
+    fit: impl Fn(&[RadiusPoint]) -> SlipFit,
+    (limit, slip): (f64, f64),
+) {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let (mut l, mut sl, mut b, mut sb) = (vec![], vec![], vec![], vec![]);
+    for _ in 0..SEEDS {
+        let noisy: Vec<RadiusPoint> = exact
+            .iter()
+            .map(|p| {
+                let z: f64 = StandardNormal.sample(&mut rng);
+                let e = p.intrinsic_viscosity;
+                RadiusPoint {
+                    radius: p.radius,
+                    intrinsic_viscosity: Measured::new(
+                        e.value + e.standard_error * z,
+                        e.standard_error,
+                    )
+                    .unwrap(),
+                }
+            })
+            .collect();
+        let f = fit(&noisy);
+        l.push(f.limit.value);
+        sl.push(f.limit.standard_error);
+        b.push(f.slip_length.value);
+        sb.push(f.slip_length.standard_error);
+    }
+    check_spread(&format!("{name} limit"), limit, &l, &sl);
+    check_spread(&format!("{name} slip length"), slip, &b, &sb);
 }
 
 /// Checks that the mean `chi^2` over the fits is `dof` within 4 standard errors of the mean of
@@ -556,28 +594,20 @@ fn the_inverse_radius_extrapolation_meets_the_slip_form_to_second_order() {
     // 8 L b^2 (1 / R_min + 1 / R_max), so b by 8 b^2 (1 / R_min + 1 / R_max) / d = 0.011.
     assert!((fit.slip_length.value - 0.1).abs() < 2.0 * 0.011, "{fit:?}");
     assert_eq!(fit.degrees_of_freedom, 2);
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
-    let (mut l, mut sl, mut b, mut sb) = (vec![], vec![], vec![], vec![]);
-    for _ in 0..SEEDS {
-        let noisy: Vec<RadiusPoint> = radii
-            .iter()
-            .map(|&r| {
-                let z: f64 = StandardNormal.sample(&mut rng);
-                RadiusPoint {
-                    radius: r,
-                    intrinsic_viscosity: Measured::new(2.0 * (1.0 - 0.2 / r) + 0.01 * z, 0.01)
-                        .unwrap(),
-                }
-            })
-            .collect();
-        let f = extrapolate_intrinsic_viscosity::<D2>(&noisy).unwrap();
-        l.push(f.limit.value);
-        sl.push(f.limit.standard_error);
-        b.push(f.slip_length.value);
-        sb.push(f.slip_length.standard_error);
-    }
-    check_spread("extrapolated limit", 2.0, &l, &sl);
-    check_spread("first-order slip length", 0.1, &b, &sb);
+    let line: Vec<RadiusPoint> = radii
+        .iter()
+        .map(|&r| RadiusPoint {
+            radius: r,
+            intrinsic_viscosity: Measured::new(2.0 * (1.0 - 0.2 / r), 0.01).unwrap(),
+        })
+        .collect();
+    check_radius_fit_spread(
+        "extrapolation",
+        11,
+        &line,
+        |p| extrapolate_intrinsic_viscosity::<D2>(p).unwrap(),
+        (2.0, 0.1),
+    );
     assert!(matches!(
         extrapolate_intrinsic_viscosity::<D2>(&exact[..2]),
         Err(Error::Fit(FitError::TooFewPoints { .. }))
@@ -757,32 +787,14 @@ fn slip_fit_recovers_limit_and_slip_length() {
     // Noisy data (errors of 0.001, where the model is linear over the scatter of b; at 0.01
     // the limit and b, correlated at -0.99, scatter 1.7 times more than the curvature says): the
     // estimates scatter as their reported errors say (check_spread's tolerances).
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(8);
-    let (mut l, mut sl, mut bs, mut sb) = (vec![], vec![], vec![], vec![]);
     let exact = slip_points::<D2>(&[2.0, 3.0, 4.0, 6.0, 8.0], 2.0, 1.0, 0.001);
-    for _ in 0..SEEDS {
-        let noisy: Vec<RadiusPoint> = exact
-            .iter()
-            .map(|p| {
-                let z: f64 = StandardNormal.sample(&mut rng);
-                RadiusPoint {
-                    radius: p.radius,
-                    intrinsic_viscosity: Measured::new(
-                        p.intrinsic_viscosity.value + 0.001 * z,
-                        0.001,
-                    )
-                    .unwrap(),
-                }
-            })
-            .collect();
-        let f = fit_slip_intrinsic_viscosity::<D2>(&noisy).unwrap();
-        l.push(f.limit.value);
-        sl.push(f.limit.standard_error);
-        bs.push(f.slip_length.value);
-        sb.push(f.slip_length.standard_error);
-    }
-    check_spread("slip fit [eta]_inf", 2.0, &l, &sl);
-    check_spread("slip fit b", 1.0, &bs, &sb);
+    check_radius_fit_spread(
+        "slip fit",
+        8,
+        &exact,
+        |p| fit_slip_intrinsic_viscosity::<D2>(p).unwrap(),
+        (2.0, 1.0),
+    );
     // Too few radii.
     assert!(fit_slip_intrinsic_viscosity::<D2>(&exact[..1]).is_err());
 }
