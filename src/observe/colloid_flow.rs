@@ -210,7 +210,8 @@ impl ColloidFlow {
     /// The colloids' mean velocity along x relative to the imposed flow at their centres and to
     /// the whole system's mean velocity relative to that flow, `U = sum m (v - u(r)) / M` (the
     /// Lees-Edwards boundaries leave it free): `V_x - gamma_dot (Y - L_y / 2) - U_x` (DPD units
-    /// `length / time`), with its block-averaged standard error: zero for colloids that move with the flow.
+    /// `length / time`), with its block-averaged standard error: zero for colloids that move
+    /// with the flow.
     ///
     /// # Errors
     /// As [`particle_stress`](Self::particle_stress).

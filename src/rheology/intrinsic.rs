@@ -137,28 +137,14 @@ pub struct HugginsFit {
 /// Krieger-Dougherty fits.
 pub fn fit_huggins(points: &[ViscosityPoint]) -> Result<HugginsFit, Error> {
     let data = Data::new(points, 2)?;
-    let (mut a, mut g) = ([[0.0; 2]; 2], [0.0; 2]);
-    for ((&phi, &eta), &weight) in data.phi.iter().zip(&data.eta).zip(&data.weight) {
-        let (w, basis) = (weight * weight, [phi, phi * phi]);
-        for k in 0..2 {
-            g[k] += w * basis[k] * (eta - 1.0);
-            for l in 0..2 {
-                a[k][l] += w * basis[k] * basis[l];
-            }
-        }
-    }
-    let cov = inverse(a).ok_or_else(|| Error::Fit(FitError::Singular))?;
-    let c = [
-        cov[0][0] * g[0] + cov[0][1] * g[1],
-        cov[1][0] * g[0] + cov[1][1] * g[1],
-    ];
+    let rows = data.phi.iter().zip(&data.eta).zip(&data.weight);
+    let (c, cov) = linear_least_squares(
+        rows.map(|((&phi, &eta), &weight)| ([phi, phi * phi], eta - 1.0, weight * weight)),
+    )?;
     if c[0] == 0.0 {
         return Err(Error::Fit(FitError::ZeroIntrinsicViscosity));
     }
-    let grad = [-2.0 * c[1] / c[0].powi(3), 1.0 / (c[0] * c[0])];
-    let var_k = grad[0] * grad[0] * cov[0][0]
-        + 2.0 * grad[0] * grad[1] * cov[0][1]
-        + grad[1] * grad[1] * cov[1][1];
+    let var_k = propagated_variance([-2.0 * c[1] / c[0].powi(3), 1.0 / (c[0] * c[0])], cov);
     let chi_square = points
         .iter()
         .map(|p| {
@@ -220,7 +206,8 @@ pub fn einstein_with_slip<S: Space>(radius: f64, slip_length: f64) -> Result<f64
 /// Huggins' `[eta]_phi = [eta] + k_H [eta]^2 phi`,
 /// `[eta] = 2 [eta]_phi / (1 + sqrt(1 + 4 k_H phi [eta]_phi))` (the form without
 /// cancellation). The two errors, taken independent, enter to first order through
-/// `d[eta]/d[eta]_phi = 1 / (1 + 2 k_H phi [eta])` and `d[eta]/dk_H = -phi [eta]^2 / (1 + 2 k_H phi [eta])`.
+/// `d[eta]/d[eta]_phi = 1 / (1 + 2 k_H phi [eta])` and
+/// `d[eta]/dk_H = -phi [eta]^2 / (1 + 2 k_H phi [eta])`.
 ///
 /// ```
 /// use dpd::observe::Measured;
@@ -333,22 +320,7 @@ pub struct SlipFit {
 /// data are flat in `R`: no slip length is determined); [`Error::NotPositive`] for a radius or
 /// a standard error that is not positive; [`Error::NotFinite`] for a non-finite `[eta]`.
 pub fn fit_slip_intrinsic_viscosity<S: Space>(points: &[RadiusPoint]) -> Result<SlipFit, Error> {
-    if points.len() < 3 {
-        return Err(Error::Fit(FitError::TooFewPoints {
-            points: points.len(),
-            parameters: 2,
-        }));
-    }
-    let mut data = Vec::with_capacity(points.len());
-    for p in points {
-        let r = positive("radius", p.radius)?;
-        let y = finite("intrinsic viscosity", p.intrinsic_viscosity.value)?;
-        let s = positive(
-            "standard error of the intrinsic viscosity",
-            p.intrinsic_viscosity.standard_error,
-        )?;
-        data.push((r, y, 1.0 / (s * s)));
-    }
+    let data = radius_data(points)?;
     let dim = S::DIM;
     let r_min = data.iter().map(|d| d.0).fold(f64::INFINITY, f64::min);
     // The best limit at slip length b, and chi^2 there.
@@ -468,33 +440,10 @@ pub fn fit_slip_intrinsic_viscosity<S: Space>(points: &[RadiusPoint]) -> Result<
 /// or a limit of zero (no slip length); [`Error::NotPositive`] for a radius or a standard
 /// error that is not positive; [`Error::NotFinite`] for a non-finite `[eta]`.
 pub fn extrapolate_intrinsic_viscosity<S: Space>(points: &[RadiusPoint]) -> Result<SlipFit, Error> {
-    if points.len() < 3 {
-        return Err(Error::Fit(FitError::TooFewPoints {
-            points: points.len(),
-            parameters: 2,
-        }));
-    }
-    // Normal equations of y = limit + slope x, x = 1 / R.
-    let mut a = [[0.0; 2]; 2];
-    let mut rhs = [0.0; 2];
-    for p in points {
-        let x = 1.0 / positive("radius", p.radius)?;
-        let y = finite("intrinsic viscosity", p.intrinsic_viscosity.value)?;
-        let s = positive(
-            "standard error of the intrinsic viscosity",
-            p.intrinsic_viscosity.standard_error,
-        )?;
-        let w = 1.0 / (s * s);
-        a[0][0] += w;
-        a[0][1] += w * x;
-        a[1][1] += w * x * x;
-        rhs[0] += w * y;
-        rhs[1] += w * x * y;
-    }
-    a[1][0] = a[0][1];
-    let cov = inverse(a).ok_or(Error::Fit(FitError::Singular))?;
-    let limit = cov[0][0] * rhs[0] + cov[0][1] * rhs[1];
-    let slope = cov[1][0] * rhs[0] + cov[1][1] * rhs[1];
+    // y = limit + slope / R.
+    let data = radius_data(points)?;
+    let ([limit, slope], cov) =
+        linear_least_squares(data.iter().map(|&(r, y, w)| ([1.0, 1.0 / r], y, w)))?;
     if limit == 0.0 {
         return Err(Error::Fit(FitError::ZeroIntrinsicViscosity));
     }
@@ -509,9 +458,7 @@ pub fn extrapolate_intrinsic_viscosity<S: Space>(points: &[RadiusPoint]) -> Resu
     let d = S::DIM as f64;
     let b = -slope / (d * limit);
     let (db_dslope, db_dlimit) = (-1.0 / (d * limit), slope / (d * limit * limit));
-    let var_b = db_dslope * db_dslope * cov[1][1]
-        + db_dlimit * db_dlimit * cov[0][0]
-        + 2.0 * db_dslope * db_dlimit * cov[0][1];
+    let var_b = propagated_variance([db_dlimit, db_dslope], cov);
     let (se_limit, se_b) = (cov[0][0].sqrt(), var_b.max(0.0).sqrt());
     // The covariance of (limit, b) through b's gradient.
     let cov_limit_b = db_dlimit * cov[0][0] + db_dslope * cov[0][1];
@@ -528,4 +475,55 @@ pub fn extrapolate_intrinsic_viscosity<S: Space>(points: &[RadiusPoint]) -> Resu
         chi_square,
         degrees_of_freedom: points.len() - 2,
     })
+}
+
+/// The points of a fit against the radius, checked, as `(R, [eta], 1 / sigma^2)`.
+fn radius_data(points: &[RadiusPoint]) -> Result<Vec<(f64, f64, f64)>, Error> {
+    if points.len() < 3 {
+        return Err(Error::Fit(FitError::TooFewPoints {
+            points: points.len(),
+            parameters: 2,
+        }));
+    }
+    points
+        .iter()
+        .map(|p| {
+            let r = positive("radius", p.radius)?;
+            let y = finite("intrinsic viscosity", p.intrinsic_viscosity.value)?;
+            let s = positive(
+                "standard error of the intrinsic viscosity",
+                p.intrinsic_viscosity.standard_error,
+            )?;
+            Ok((r, y, 1.0 / (s * s)))
+        })
+        .collect()
+}
+
+/// Weighted least squares of `y = c_0 f_0 + c_1 f_1` over rows `([f_0, f_1], y, weight)`: the
+/// exact solution of the 2 x 2 normal equations, with the covariance of `c` (their inverse).
+fn linear_least_squares(
+    rows: impl IntoIterator<Item = ([f64; 2], f64, f64)>,
+) -> Result<([f64; 2], [[f64; 2]; 2]), Error> {
+    let (mut a, mut g) = ([[0.0; 2]; 2], [0.0; 2]);
+    for (basis, y, w) in rows {
+        for k in 0..2 {
+            g[k] += w * basis[k] * y;
+            for l in 0..2 {
+                a[k][l] += w * basis[k] * basis[l];
+            }
+        }
+    }
+    let cov = inverse(a).ok_or(Error::Fit(FitError::Singular))?;
+    let c = [
+        cov[0][0] * g[0] + cov[0][1] * g[1],
+        cov[1][0] * g[0] + cov[1][1] * g[1],
+    ];
+    Ok((c, cov))
+}
+
+/// The first-order variance `grad^T cov grad` of a function of two estimates.
+fn propagated_variance(grad: [f64; 2], cov: [[f64; 2]; 2]) -> f64 {
+    grad[0] * grad[0] * cov[0][0]
+        + 2.0 * grad[0] * grad[1] * cov[0][1]
+        + grad[1] * grad[1] * cov[1][1]
 }
