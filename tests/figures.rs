@@ -356,6 +356,7 @@ fn figure_args(out: &std::path::Path) -> FigureArgs {
         steps: None,
         equil: None,
         edge: None,
+        phis: None,
         threads: None,
         results: None,
         colloid: viscosity::ColloidArgs {

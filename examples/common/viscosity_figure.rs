@@ -24,7 +24,7 @@
 //! shear thinning, if any, lowers the default's concentrated points (figure 18 measures it).
 //! `--full` is the paper's: 10 seeds of 300 000 steps (after 20 000), the volume fractions
 //! [`FULL_PHIS`], the shear rate 0.1 for `phi <= 0.1` and 0.01 above. `--seeds`, `--steps` (at
-//! least 320: 64 samples), `--equil` and `--box` override either.
+//! least 320: 64 samples), `--equil`, `--box` and `--phis` override either.
 //!
 //! Runs are independent (one thread each, side by side on `--threads` cores; shared by the
 //! ranks of an MPI job under `mpirun` with the feature `mpi`, README), so a figure takes about
@@ -95,6 +95,10 @@ pub struct FigureArgs {
     /// Box edge L (L x L) [default: 20, the paper's].
     #[arg(long = "box")]
     pub edge: Option<f64>,
+    /// Volume fractions (eq 23) of the figures against it [default: 0.1, 0.3, 0.5; --full
+    /// 0.05, 0.1, 0.2, .., 0.7].
+    #[arg(long, value_delimiter = ',')]
+    pub phis: Option<Vec<f64>>,
     /// Runs side by side (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -139,7 +143,11 @@ impl FigureArgs {
     /// at the run's rate for that fraction, with the run's statistics.
     #[allow(dead_code)] // all figures but 18
     pub fn phi_sweep(&self, base: &StatePoint) -> Vec<StatePoint> {
-        let phis: &[f64] = if self.full { &FULL_PHIS } else { &DEFAULT_PHIS };
+        let phis: &[f64] = match &self.phis {
+            Some(phis) => phis,
+            None if self.full => &FULL_PHIS,
+            None => &DEFAULT_PHIS,
+        };
         phis.iter()
             .map(|&phi| {
                 let shear_rate = if self.full && phi > DILUTE_LIMIT {
@@ -226,6 +234,12 @@ impl FigureArgs {
             ("-steps", self.steps.map(|s| s.to_string())),
             ("-equil", self.equil.map(|s| s.to_string())),
             ("-box", self.edge.map(|s| s.to_string())),
+            (
+                "-phis",
+                self.phis
+                    .as_ref()
+                    .map(|p| p.iter().map(f64::to_string).collect::<Vec<_>>().join(",")),
+            ),
             (
                 "-",
                 Some(self.colloid.colloid().name()).filter(|c| c != "paper"),
