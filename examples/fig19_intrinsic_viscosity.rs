@@ -235,7 +235,7 @@ fn run_in<S: Space>(
     {
         let has_bodies = !sim.bodies().is_empty();
         let mut sampled = 0u64;
-        let sampler = observe_fn(|sim: &Simulation<S, _, _, _, _>, pressure| {
+        let sampler = observe_fn(|sim: &dyn View<S>, pressure| {
             if let Some(p) = pressure {
                 pxy.push(p.element(0, 1) - S::tensor_element(p.random, 0, 1));
             }

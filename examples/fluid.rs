@@ -323,21 +323,11 @@ fn run<S: Space>(args: &Args) -> Result<String, String> {
         .map(|path| LammpsDumpWriter::create(path).and_then(|w| every(args.every, w)))
         .transpose()
         .map_err(text)?;
-    let periodic_save = match (args.save_every, &args.save) {
-        (Some(interval), Some(path)) => Some(
-            every(
-                interval,
-                observe_fn(move |sim: &Simulation<S, _, _, _>, _| sim.save_checkpoint(path)),
-            )
-            .map_err(text)?,
-        ),
-        _ => None,
-    };
     let bar = progress_bar(equil + args.system.steps);
     // A resumed run starts at the checkpoint's step; the bar counts this run's steps.
     let first_step = sim.current_step();
     let progress = || {
-        observe_fn(|sim: &Simulation<S, _, _, _>, _| {
+        observe_fn(|sim: &dyn View<S>, _| {
             bar.set_position(sim.current_step() - first_step);
             Ok(())
         })
@@ -363,12 +353,18 @@ fn run<S: Space>(args: &Args) -> Result<String, String> {
     .with_pressure();
     let mut observers = (
         every(SAMPLE_INTERVAL, sampler).map_err(text)?,
-        Timed::new((thermo, xyz, dump, periodic_save)),
+        Timed::new((thermo, xyz, dump)),
         progress(),
     );
     let start = Instant::now();
-    sim.run_observed(args.system.steps, &mut observers)
-        .map_err(text)?;
+    // Periodic checkpoints count in the throughput: the run pauses for them.
+    match (args.save_every, &args.save) {
+        (Some(interval), Some(path)) => {
+            sim.run_checkpointed(args.system.steps, interval, path, &mut observers)
+        }
+        _ => sim.run_observed(args.system.steps, &mut observers),
+    }
+    .map_err(text)?;
     let elapsed = start.elapsed();
     let files_time = observers.1.elapsed;
     drop(observers);

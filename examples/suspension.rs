@@ -341,7 +341,7 @@ fn run<S: Space>(args: &Args, shape: BodyShape<S>) -> Result<String, String> {
     // A resumed run starts at the checkpoint's step; the bar counts this run's steps.
     let first_step = sim.current_step();
     let progress = || {
-        observe_fn(|sim: &Simulation<S, _, _, _, _>, _| {
+        observe_fn(|sim: &dyn View<S>, _| {
             bar.set_position(sim.current_step() - first_step);
             Ok(())
         })
@@ -351,7 +351,7 @@ fn run<S: Space>(args: &Args, shape: BodyShape<S>) -> Result<String, String> {
     bar.set_message("production");
     let mut sums = [0.0; 4];
     let mut samples = 0u64;
-    let sampler = observe_fn(|sim: &Simulation<S, _, _, _, _>, _| {
+    let sampler = observe_fn(|sim: &dyn View<S>, _| {
         let values = [
             sim.kinetic_temperature(),
             sim.body_translational_temperature().unwrap_or(f64::NAN),

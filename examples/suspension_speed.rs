@@ -29,6 +29,7 @@
 mod filled_discs;
 
 use clap::Parser;
+use dpd::simulation::View;
 use std::process::ExitCode;
 use std::time::Instant;
 

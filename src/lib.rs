@@ -116,7 +116,7 @@ pub mod prelude {
         BlockAverage, MeanSquaredDisplacement, PressureTensor, RadialDistribution, TimeSeries,
     };
     pub use crate::particles::ParticleSet;
-    pub use crate::simulation::{Simulation, SimulationBuilder};
+    pub use crate::simulation::{Simulation, SimulationBuilder, View};
     pub use crate::space::{D2, D3, Space};
     pub use crate::thermostat::{DpdThermostat, NoThermostat, NoiseDistribution, PairThermostat};
     pub use crate::weight::{Linear, PowerLaw, WeightFunction};

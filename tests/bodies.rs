@@ -34,8 +34,6 @@ const EPS: f64 = f64::EPSILON;
 /// The paper's spring stiffness.
 const H: f64 = 3000.0;
 
-type Sim<S> = Simulation<S, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet>;
-
 /// The tests' random inputs, from fixed seeds.
 struct Rng(rand_xoshiro::Xoshiro256PlusPlus);
 
@@ -366,7 +364,7 @@ fn suspension<S: Fixture>(
     dt: f64,
     seed: u64,
     threads: usize,
-) -> Sim<S> {
+) -> DpdSimulation<S> {
     let b = PeriodicBox::<S>::cubic(edge).expect("box");
     let s = Suspension::builder(b, shape, S::density())
         .volume_fraction(phi)
@@ -455,7 +453,7 @@ struct Equipartition {
 
 /// The conservative pair force on particle `id`, summed by brute force over every other
 /// particle (an oracle independent of the pair loop).
-fn conservative_force<S: Fixture>(sim: &Sim<S>, id: u32) -> S::Vector {
+fn conservative_force<S: Fixture>(sim: &DpdSimulation<S>, id: u32) -> S::Vector {
     let p = sim.particles();
     let b = sim.periodic_box();
     let slot = p.slot_of_id()[id as usize] as usize;
@@ -484,7 +482,7 @@ fn conservative_force<S: Fixture>(sim: &Sim<S>, id: u32) -> S::Vector {
 /// measured here with the conservative force by brute force, and the variance less it is the
 /// exact `kT / H` (up to velocity Verlet's harmonic bias).
 fn measure<S: Fixture>(
-    sim: &mut Sim<S>,
+    sim: &mut DpdSimulation<S>,
     equilibration: u64,
     every: u64,
     samples: usize,
@@ -690,7 +688,7 @@ fn paper_coupling_conserves_particle_momentum_and_body_temperature_d2() {
 const COUPLINGS: [Coupling; 2] = [Coupling::Paper, Coupling::Reaction];
 
 /// A small suspension: 324 particles and 8 discs (2D) or 192 particles and 5 cubes (3D).
-fn small<S: Fixture>(coupling: Coupling, threads: usize) -> Sim<S> {
+fn small<S: Fixture>(coupling: Coupling, threads: usize) -> DpdSimulation<S> {
     let edge = if S::DIM == 2 { 6.0 } else { 4.0 };
     suspension::<S>(S::colloid(), edge, 0.2, coupling, 0.005, 9, threads)
 }
@@ -850,7 +848,7 @@ fn two_discs(
     dt: f64,
     mass_scale: f64,
     edit: impl FnOnce(&mut BodySet<D2>),
-) -> Result<Sim<D2>, Error> {
+) -> Result<DpdSimulation<D2>, Error> {
     let b = PeriodicBox::<D2>::cubic(10.0)?;
     let disc = BodyShape::<D2>::disc(4, 0.5)?;
     let body = |k: u32| BodyState::<D2> {

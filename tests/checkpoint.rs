@@ -152,28 +152,25 @@ macro_rules! restart_tests {
 restart_tests!(d2, D2);
 restart_tests!(d3, D3);
 
-/// Periodic checkpoints through the observer hook: a run that fails at step 170 (an observer
+/// Periodic checkpoints (`run_checkpointed`): a run that fails at step 170 (an observer
 /// error standing in for a crash) has left the checkpoint of step 150, and a run resumed from
 /// it reaches step 200 in exactly the state of a run that never failed.
 #[test]
 fn periodic_checkpoints_lose_nothing_when_a_run_fails() {
-    use dpd::simulation::{every, observe_fn};
+    use dpd::simulation::observe_fn;
     let dir = tempfile::tempdir().expect("temporary directory");
     let path = path_in(&dir, "periodic.chk");
     let mut crashed = fluid::<D2, _>(VelocityVerlet::new(), 1);
-    let save = every(
-        50,
-        observe_fn(|sim: &Fluid<D2, VelocityVerlet>, _| sim.save_checkpoint(&path)),
-    )
-    .expect("interval");
-    let crash = observe_fn(|sim: &Fluid<D2, VelocityVerlet>, _| {
+    let mut crash = observe_fn(|sim: &dyn View<D2>, _| {
         if sim.current_step() == 170 {
             Err(Error::Observable("simulated crash"))
         } else {
             Ok(())
         }
     });
-    let error = crashed.run_observed(200, &mut (save, crash)).unwrap_err();
+    let error = crashed
+        .run_checkpointed(200, 50, &path, &mut crash)
+        .unwrap_err();
     assert_eq!(error, Error::Observable("simulated crash"));
     assert_eq!(crashed.current_step(), 170);
 

@@ -33,7 +33,7 @@ fn l1<S: Space>(v: S::Vector) -> f64 {
 }
 
 /// The slot of each id: `slots[id]` is where particle `id` sits now.
-fn slots_by_id<S: Space, F, T, I>(sim: &Simulation<S, F, T, I>) -> Vec<usize> {
+fn slots_by_id<S: Space>(sim: &dyn View<S>) -> Vec<usize> {
     let p = sim.particles();
     let slots: Vec<usize> = p.slot_of_id().iter().map(|&k| k as usize).collect();
     assert!(
@@ -46,7 +46,7 @@ fn slots_by_id<S: Space, F, T, I>(sim: &Simulation<S, F, T, I>) -> Vec<usize> {
 }
 
 /// The force on each particle after the last evaluation, in id order.
-fn forces_by_id<S: Space, F, T, I>(sim: &Simulation<S, F, T, I>) -> Vec<S::Vector> {
+fn forces_by_id<S: Space>(sim: &dyn View<S>) -> Vec<S::Vector> {
     let forces = sim.particles().forces();
     slots_by_id(sim).iter().map(|&k| forces[k]).collect()
 }
@@ -836,9 +836,7 @@ fn noise_is_uncorrelated_between_steps_pairs_and_seeds() {
 // (g) determinism
 // ---------------------------------------------------------------------------------------------
 
-type Dpd<S> = Simulation<S, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet>;
-
-fn build_fluid<S: Space>(edge: f64, density: f64, seed: u64) -> Dpd<S> {
+fn build_fluid<S: Space>(edge: f64, density: f64, seed: u64) -> DpdSimulation<S> {
     let periodic_box = PeriodicBox::<S>::cubic(edge).unwrap();
     Simulation::builder(periodic_box)
         .particles(ParticleSet::random_fluid(&periodic_box, density, 1.0, 21).unwrap())
@@ -855,7 +853,7 @@ fn build_fluid<S: Space>(edge: f64, density: f64, seed: u64) -> Dpd<S> {
 }
 
 /// Positions and velocities as bits, in id order (independent of the cell sorting).
-fn state_bits<S: Space>(sim: &Dpd<S>) -> Vec<u64> {
+fn state_bits<S: Space>(sim: &DpdSimulation<S>) -> Vec<u64> {
     let p = sim.particles();
     let mut bits = Vec::new();
     for k in slots_by_id(sim) {

@@ -43,7 +43,7 @@ fn worst_energy_error<I: Integrator + Clone>(integrator: I, dt: f64) -> Result<f
 
 /// The particles of a simulation as input for a new one (in slot order, which is fine here:
 /// ids are relabelled consistently).
-fn state_of<F, T, I>(sim: &Simulation<D3, F, T, I>) -> ParticleSet<D3> {
+fn state_of(sim: &dyn View<D3>) -> ParticleSet<D3> {
     let p = sim.particles();
     ParticleSet {
         positions: p.positions().to_vec(),

@@ -12,9 +12,7 @@ use dpd::observe::PressureTensor;
 use dpd::prelude::*;
 use dpd::simulation::{Needs, Observer, every, observe_fn};
 
-type Fluid<S> = Simulation<S, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet>;
-
-fn fluid<S: Space>(edge: f64) -> Fluid<S> {
+fn fluid<S: Space>(edge: f64) -> DpdSimulation<S> {
     common::two_species_fluid(edge, 21)
 }
 
@@ -28,7 +26,7 @@ struct Recorder {
     fail_at: Option<u64>,
 }
 
-impl<S: Space, F, T, I> Observer<S, F, T, I> for Recorder {
+impl<S: Space> Observer<S> for Recorder {
     fn needs(&self, step: u64) -> Needs {
         match (step.is_multiple_of(self.interval), self.wants_pressure) {
             (false, _) => Needs::Nothing,
@@ -39,7 +37,7 @@ impl<S: Space, F, T, I> Observer<S, F, T, I> for Recorder {
 
     fn observe(
         &mut self,
-        sim: &Simulation<S, F, T, I>,
+        sim: &dyn View<S>,
         pressure: Option<&PressureTensor<S>>,
     ) -> Result<(), Error> {
         let step = sim.current_step();
@@ -114,7 +112,7 @@ fn every_counts_steps_from_the_start_across_runs() {
     let mut steps = Vec::new();
     let mut observer = every(
         5,
-        observe_fn(|sim: &Fluid<D2>, _| {
+        observe_fn(|sim: &dyn View<D2>, _| {
             steps.push(sim.current_step());
             Ok(())
         }),
@@ -135,7 +133,7 @@ fn an_observer_error_stops_the_run_after_flushing_and_keeps_what_was_written() {
     let path = std::env::temp_dir().join(format!("dpd-observers-{}.xyz", std::process::id()));
     let mut failing = recorder(1, false);
     failing.fail_at = Some(13);
-    let mut observers: Vec<Box<dyn Observer<_, _, _, _> + Send>> = vec![
+    let mut observers: Vec<Box<dyn Observer<_> + Send>> = vec![
         Box::new(every(5, XyzWriter::create(&path).expect("xyz")).expect("every")),
         Box::new(failing),
     ];
@@ -220,12 +218,7 @@ fn the_thermo_log_needs_a_pressure() {
     let sim = fluid::<D2>(6.0);
     let mut log = ThermoLog::new(Vec::new(), "memory", &sim, "").expect("log");
     assert_eq!(
-        <ThermoLog<Vec<u8>> as Observer<
-            D2,
-            SoftRepulsion,
-            DpdThermostat<PowerLaw>,
-            VelocityVerlet,
-        >>::needs(&log, 1),
+        <ThermoLog<Vec<u8>> as Observer<D2>>::needs(&log, 1),
         Needs::Pressure
     );
     assert!(matches!(log.observe(&sim, None), Err(Error::Observable(_))));

@@ -11,13 +11,16 @@ use dpd::prelude::*;
 use dpd::simulation::Checkpoint;
 use glam::DVec2;
 
-type Fluid<S> = Simulation<S, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet>;
-
 /// The paper's 2D solvent (n = 3, a = 25, sigma = 3 so gamma = 4.5, kT = 1, s = 1/2) or the
 /// Groot-Warren 3D one in a box of `edge`, sheared at `rate` through the builder (`None`: not
 /// at all), with the Groot-Warren integrator so that the predicted velocities cross the
 /// boundary too.
-fn fluid<S: Space>(edge: f64, rate: Option<f64>, skin: Option<f64>, threads: usize) -> Fluid<S> {
+fn fluid<S: Space>(
+    edge: f64,
+    rate: Option<f64>,
+    skin: Option<f64>,
+    threads: usize,
+) -> DpdSimulation<S> {
     let b = PeriodicBox::<S>::cubic(edge).expect("box");
     let builder = Simulation::builder(b)
         .particles(ParticleSet::random_fluid(&b, 3.0, 1.0, 5).expect("particles"))
@@ -39,7 +42,7 @@ fn fluid<S: Space>(edge: f64, rate: Option<f64>, skin: Option<f64>, threads: usi
     .expect("simulation")
 }
 
-fn hash_after<S: Space>(mut sim: Fluid<S>, steps: u64) -> u64 {
+fn hash_after<S: Space>(mut sim: DpdSimulation<S>, steps: u64) -> u64 {
     for step in 0..steps {
         if step % 5 == 0 {
             sim.step_with_pressure().expect("step");

@@ -333,11 +333,9 @@ fn a_truncated_or_foreign_lammps_dump_is_a_file_format_error_naming_the_line() {
 // colloids
 // ---------------------------------------------------------------------------------------------
 
-type Colloids<S> = Simulation<S, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet>;
-
 /// A small suspension at density 3: three 4-site discs in a 6 x 6 box (108 particles) in 2D,
 /// two 7-site octahedra in a 4 x 4 x 4 box (192 particles) in 3D.
-fn suspension<S: Space>(shape: BodyShape<S>, edge: f64, colloids: usize) -> Colloids<S> {
+fn suspension<S: Space>(shape: BodyShape<S>, edge: f64, colloids: usize) -> DpdSimulation<S> {
     let b = PeriodicBox::<S>::cubic(edge).expect("box");
     let s = Suspension::builder(b, shape, 3.0)
         .colloids(colloids)
@@ -356,11 +354,11 @@ fn suspension<S: Space>(shape: BodyShape<S>, edge: f64, colloids: usize) -> Coll
         .expect("simulation")
 }
 
-fn discs() -> Colloids<D2> {
+fn discs() -> DpdSimulation<D2> {
     suspension(BodyShape::paper_disc(4, 3.0).expect("disc"), 6.0, 3)
 }
 
-fn octahedra() -> Colloids<D3> {
+fn octahedra() -> DpdSimulation<D3> {
     suspension(
         BodyShape::octahedron(0.3, true).expect("octahedron"),
         4.0,
@@ -370,7 +368,7 @@ fn octahedra() -> Colloids<D3> {
 
 /// Frames every 5 steps over 15 steps with both writers read back exactly, molecule ids
 /// included, and the molecule ids say what `Bodies::body_of` says.
-fn colloid_round_trip<S: Space>(mut sim: Colloids<S>) {
+fn colloid_round_trip<S: Space>(mut sim: DpdSimulation<S>) {
     let [expected, xyz, dump] = write_and_read_back(&mut sim, &format!("colloids-{}d", S::DIM), 5);
     assert_eq!(xyz, expected, "XYZ round trip with bodies, {}D", S::DIM);
     assert_eq!(

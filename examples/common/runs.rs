@@ -24,14 +24,14 @@ impl<O> Timed<O> {
     }
 }
 
-impl<S: Space, F, T, I, B, O: Observer<S, F, T, I, B>> Observer<S, F, T, I, B> for Timed<O> {
+impl<S: Space, O: Observer<S>> Observer<S> for Timed<O> {
     fn needs(&self, step: u64) -> Needs {
         self.observer.needs(step)
     }
 
     fn observe(
         &mut self,
-        sim: &Simulation<S, F, T, I, B>,
+        sim: &dyn View<S>,
         pressure: Option<&PressureTensor<S>>,
     ) -> Result<(), Error> {
         let start = Instant::now();

@@ -403,7 +403,7 @@ fn run_in<S: Space>(
     let mut sim = builder.build()?;
     let mut progress = every(
         REPORT_INTERVAL,
-        observe_fn(|_: &Simulation<S, _, _, _, _>, _| {
+        observe_fn(|_: &dyn View<S>, _| {
             report(REPORT_INTERVAL);
             Ok(())
         }),
@@ -420,7 +420,7 @@ fn run_in<S: Space>(
         {
             let mut temperature = every(
                 SAMPLE_INTERVAL,
-                observe_fn(|sim: &Simulation<S, _, _, _, _>, _| {
+                observe_fn(|sim: &dyn View<S>, _| {
                     kt.push(sim.kinetic_temperature());
                     Ok(())
                 }),
@@ -441,7 +441,7 @@ fn run_in<S: Space>(
             )
         };
         {
-            let sampler = observe_fn(|sim: &Simulation<S, _, _, _, _>, pressure| {
+            let sampler = observe_fn(|sim: &dyn View<S>, pressure| {
                 if let Some(p) = pressure {
                     pxy.push(p.element(0, 1));
                     without_random.push(p.element(0, 1) - S::tensor_element(p.random, 0, 1));
@@ -454,7 +454,7 @@ fn run_in<S: Space>(
             })
             .with_pressure();
             let mut sampler = every(SAMPLE_INTERVAL, sampler)?;
-            let structure = observe_fn(|sim: &Simulation<S, _, _, _, _>, _| match &mut rdf {
+            let structure = observe_fn(|sim: &dyn View<S>, _| match &mut rdf {
                 Some(rdf) => rdf.sample(sim),
                 None => Ok(()),
             });

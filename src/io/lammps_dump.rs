@@ -42,7 +42,7 @@ use crate::boundary::PeriodicBox;
 use crate::error::Error;
 use crate::io::Frame;
 use crate::observe::PressureTensor;
-use crate::simulation::{Observer, Simulation};
+use crate::simulation::{Observer, View};
 use crate::space::Space;
 use std::fs::File;
 use std::io::{BufRead, BufReader, Write};
@@ -93,10 +93,7 @@ impl<W: Write> LammpsDumpWriter<W> {
     ///
     /// # Errors
     /// As [`write`](Self::write).
-    pub fn write_simulation<S: Space, F, T, I, B>(
-        &mut self,
-        sim: &Simulation<S, F, T, I, B>,
-    ) -> Result<(), Error> {
+    pub fn write_simulation<S: Space>(&mut self, sim: &dyn View<S>) -> Result<(), Error> {
         self.output.simulation(sim, &DumpText)
     }
 
@@ -158,10 +155,10 @@ impl FrameText for DumpText {
     }
 }
 
-impl<S: Space, F, T, I, B, W: Write> Observer<S, F, T, I, B> for LammpsDumpWriter<W> {
+impl<S: Space, W: Write> Observer<S> for LammpsDumpWriter<W> {
     fn observe(
         &mut self,
-        sim: &Simulation<S, F, T, I, B>,
+        sim: &dyn View<S>,
         _pressure: Option<&PressureTensor<S>>,
     ) -> Result<(), Error> {
         self.write_simulation(sim)

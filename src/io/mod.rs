@@ -10,7 +10,7 @@
 //! [Colloids](#colloids)).
 //!
 //! Every writer is also an [`Observer`](crate::simulation::Observer), so that
-//! [`Simulation::run_observed`] writes it on the steps [`every`](crate::simulation::every)
+//! [`Simulation::run_observed`](crate::Simulation::run_observed) writes it on the steps [`every`](crate::simulation::every)
 //! selects. Trajectories are written in particle-id order whatever the engine's internal
 //! (cell-sorted) order, with every number in the shortest decimal form that reads back as the
 //! same `f64` (Rust's `{:?}`), so that reading a frame back gives the state bit for bit; the
@@ -108,7 +108,7 @@ use crate::body::Bodies;
 use crate::boundary::PeriodicBox;
 use crate::error::Error;
 use crate::particles::ParticleSet;
-use crate::simulation::Simulation;
+use crate::simulation::View;
 use crate::space::Space;
 use std::fmt::Display;
 use std::io::{BufRead, BufWriter, Write};
@@ -138,7 +138,7 @@ pub struct Frame<S: Space> {
 impl<S: Space> Frame<S> {
     /// The state of `sim` now, in particle-id order; [`molecules`](Self::molecules) is `Some`
     /// when the simulation has bodies.
-    pub fn of<F, T, I, B>(sim: &Simulation<S, F, T, I, B>) -> Self {
+    pub fn of(sim: &dyn View<S>) -> Self {
         let p = sim.particles();
         let by_id =
             |array: &[S::Vector]| p.slot_of_id().iter().map(|&k| array[k as usize]).collect();
@@ -249,9 +249,9 @@ impl<W: Write> FrameOutput<W> {
     }
 
     /// Writes the current state of `sim` as `text` and hands it to the operating system.
-    pub(crate) fn simulation<S: Space, F, T, I, B>(
+    pub(crate) fn simulation<S: Space>(
         &mut self,
-        sim: &Simulation<S, F, T, I, B>,
+        sim: &dyn View<S>,
         text: &impl FrameText,
     ) -> Result<(), Error> {
         let rows = Rows::of_simulation(sim);
@@ -322,7 +322,7 @@ impl<'a, S: Space> Rows<'a, S> {
     }
 
     /// The rows of a running simulation (in cell order, read through its id-to-slot table).
-    pub(crate) fn of_simulation<F, T, I, B>(sim: &'a Simulation<S, F, T, I, B>) -> Self {
+    pub(crate) fn of_simulation(sim: &'a dyn View<S>) -> Self {
         let p = sim.particles();
         Self {
             step: sim.current_step(),

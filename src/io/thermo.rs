@@ -1,13 +1,9 @@
 //! The thermo log: one CSV row per observed step.
 
-use crate::body::Tether;
 use crate::error::Error;
-use crate::force::PairForce;
-use crate::integrate::Integrator;
 use crate::observe::PressureTensor;
-use crate::simulation::{Needs, Observer, Simulation};
+use crate::simulation::{Needs, Observer, View};
 use crate::space::Space;
-use crate::thermostat::PairThermostat;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -18,11 +14,11 @@ use std::path::{Path, PathBuf};
 /// |---|---|---|
 /// | `step` | steps since the start | - |
 /// | `time` | `step * dt` | DPD time |
-/// | `kT` | kinetic temperature, [`Simulation::kinetic_temperature`] | DPD energy |
+/// | `kT` | kinetic temperature, [`View::kinetic_temperature`] | DPD energy |
 /// | `pressure` | `tr(P) / d` of the pressure tensor of eq 17 ([`PressureTensor`]) | DPD pressure |
 /// | `p_xx`, `p_yy`, (`p_zz`), `p_xy`, (`p_xz`, `p_yz`) | elements of `P` (symmetric) | DPD pressure |
-/// | `kinetic_energy` | particles and bodies, [`Simulation::kinetic_energy`] | DPD energy |
-/// | `potential_energy` | pair and tether energy, [`Simulation::potential_energy`] | DPD energy |
+/// | `kinetic_energy` | particles and bodies, [`View::kinetic_energy`] | DPD energy |
+/// | `potential_energy` | pair and tether energy, [`View::potential_energy`] | DPD energy |
 ///
 /// (DPD pressure units: energy per volume in 3D, per area in 2D.) The first line is a comment
 /// naming the run: `# dpd thermo log: dimension=2 particles=3600 box=20x20 dt=0.01 seed=1
@@ -68,9 +64,9 @@ impl ThermoLog<File> {
     ///
     /// # Errors
     /// [`Error::Io`] if the file cannot be created or written.
-    pub fn create<S: Space, F: PairForce, T: PairThermostat, I, B: Tether>(
+    pub fn create<S: Space>(
         path: impl AsRef<Path>,
-        sim: &Simulation<S, F, T, I, B>,
+        sim: &dyn View<S>,
         note: &str,
     ) -> Result<Self, Error> {
         let path = path.as_ref();
@@ -84,10 +80,10 @@ impl<W: Write> ThermoLog<W> {
     ///
     /// # Errors
     /// [`Error::Io`] if writing fails.
-    pub fn new<S: Space, F: PairForce, T: PairThermostat, I, B: Tether>(
+    pub fn new<S: Space>(
         out: W,
         path: impl Into<PathBuf>,
-        sim: &Simulation<S, F, T, I, B>,
+        sim: &dyn View<S>,
         note: &str,
     ) -> Result<Self, Error> {
         let mut log = Self {
@@ -127,13 +123,13 @@ impl<W: Write> ThermoLog<W> {
     }
 
     /// Appends the row of `sim`'s current step, with `pressure` the pressure tensor of that
-    /// step (from [`Simulation::step_with_pressure`]).
+    /// step (from [`Simulation::step_with_pressure`](crate::Simulation::step_with_pressure)).
     ///
     /// # Errors
     /// [`Error::Io`] if writing fails.
-    pub fn write<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>(
+    pub fn write<S: Space>(
         &mut self,
-        sim: &Simulation<S, F, T, I, B>,
+        sim: &dyn View<S>,
         pressure: &PressureTensor<S>,
     ) -> Result<(), Error> {
         let io = |e: std::io::Error| Error::io(&self.path, e);
@@ -179,22 +175,14 @@ fn tensor_elements<S: Space>() -> impl Iterator<Item = (usize, usize)> {
     diagonal.chain(upper)
 }
 
-impl<S, F, T, I, B, W> Observer<S, F, T, I, B> for ThermoLog<W>
-where
-    S: Space,
-    F: PairForce,
-    T: PairThermostat,
-    I: Integrator,
-    B: Tether,
-    W: Write,
-{
+impl<S: Space, W: Write> Observer<S> for ThermoLog<W> {
     fn needs(&self, _step: u64) -> Needs {
         Needs::Pressure
     }
 
     fn observe(
         &mut self,
-        sim: &Simulation<S, F, T, I, B>,
+        sim: &dyn View<S>,
         pressure: Option<&PressureTensor<S>>,
     ) -> Result<(), Error> {
         let pressure = pressure.ok_or(Error::Observable(

@@ -37,7 +37,7 @@ use crate::boundary::PeriodicBox;
 use crate::error::Error;
 use crate::io::Frame;
 use crate::observe::PressureTensor;
-use crate::simulation::{Observer, Simulation};
+use crate::simulation::{Observer, View};
 use crate::space::Space;
 use std::fs::File;
 use std::io::{BufRead, BufReader, Write};
@@ -173,10 +173,7 @@ impl<W: Write> XyzWriter<W> {
     ///
     /// # Errors
     /// As [`write`](Self::write).
-    pub fn write_simulation<S: Space, F, T, I, B>(
-        &mut self,
-        sim: &Simulation<S, F, T, I, B>,
-    ) -> Result<(), Error> {
+    pub fn write_simulation<S: Space>(&mut self, sim: &dyn View<S>) -> Result<(), Error> {
         self.output.simulation(sim, &self.names)
     }
 
@@ -239,10 +236,10 @@ impl FrameText for SpeciesNames {
     }
 }
 
-impl<S: Space, F, T, I, B, W: Write> Observer<S, F, T, I, B> for XyzWriter<W> {
+impl<S: Space, W: Write> Observer<S> for XyzWriter<W> {
     fn observe(
         &mut self,
-        sim: &Simulation<S, F, T, I, B>,
+        sim: &dyn View<S>,
         _pressure: Option<&PressureTensor<S>>,
     ) -> Result<(), Error> {
         self.write_simulation(sim)

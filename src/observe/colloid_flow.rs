@@ -52,16 +52,17 @@
 //! [`PressureTensor::stress`]: crate::observe::PressureTensor::stress
 //! [`SimulationBuilder::interactions_within_bodies`]: crate::SimulationBuilder::interactions_within_bodies
 
-use crate::body::{Coupling, Tether};
+use crate::body::Coupling;
 use crate::error::Error;
 use crate::observe::Measured;
-use crate::observe::{PressureTensor, TimeSeries};
-use crate::simulation::{Needs, Observer, Simulation};
+use crate::observe::TimeSeries;
+use crate::simulation::View;
 use crate::space::Space;
 
 /// Time series of the colloids' stresslet, spin and slip in a run with rigid bodies; an
-/// [`Observer`] that samples after every step it sees (wrap it in
-/// [`every`](crate::simulation::every) to sample less often). The estimator and which forces enter: docs/physics.md, section 11.
+/// [`Observer`](crate::simulation::Observer) that samples after every step it sees (wrap it in
+/// [`every`](crate::simulation::every) to sample less often). The estimator and which forces
+/// enter: docs/physics.md, section 11.
 ///
 /// ```
 /// use dpd::body::{BodyShape, Suspension};
@@ -118,10 +119,7 @@ impl ColloidFlow {
     ///
     /// # Errors
     /// [`Error::Observable`] for a simulation without bodies.
-    pub fn sample<S: Space, F, T, I, B: Tether>(
-        &mut self,
-        sim: &Simulation<S, F, T, I, B>,
-    ) -> Result<(), Error> {
+    pub fn sample<S: Space>(&mut self, sim: &dyn View<S>) -> Result<(), Error> {
         let bodies = sim.bodies();
         if bodies.is_empty() {
             return Err(Error::Observable(
@@ -229,20 +227,6 @@ fn unit<S: Space>(axis: usize) -> S::Vector {
     let mut e = S::zero();
     e[axis] = 1.0;
     e
-}
-
-impl<S: Space, F, T, I, B: Tether> Observer<S, F, T, I, B> for ColloidFlow {
-    fn needs(&self, _step: u64) -> Needs {
-        Needs::State
-    }
-
-    fn observe(
-        &mut self,
-        sim: &Simulation<S, F, T, I, B>,
-        _pressure: Option<&PressureTensor<S>>,
-    ) -> Result<(), Error> {
-        self.sample(sim)
-    }
 }
 
 #[cfg(test)]

@@ -5,7 +5,7 @@
 use super::whole_bins;
 use crate::boundary::PeriodicBox;
 use crate::error::{Error, positive};
-use crate::simulation::Simulation;
+use crate::simulation::View;
 use crate::space::Space;
 
 /// The solvent's number density `n(r)` at distance `r` from a colloid's centre, averaged over
@@ -120,7 +120,7 @@ impl<S: Space> SolventDensityProfile<S> {
     ///
     /// # Errors
     /// [`Error::Observable`] if the simulation's box is not the one the profile was made for.
-    pub fn sample<F, T, I, B>(&mut self, sim: &Simulation<S, F, T, I, B>) -> Result<(), Error> {
+    pub fn sample(&mut self, sim: &dyn View<S>) -> Result<(), Error> {
         super::check_box(
             sim.periodic_box(),
             &self.periodic_box,

@@ -1,4 +1,4 @@
-//! Observables: temperature and energies (methods of [`Simulation`](crate::Simulation)), the
+//! Observables: temperature and energies (methods of [`View`], which every simulation is), the
 //! pressure tensor, the radial distribution function, the mean squared displacement, time
 //! averages with error bars, the conservative force field around a colloid, the solvent's
 //! density around colloids, and the shear viscosity.
@@ -15,6 +15,12 @@
 //! | flow profile across the gap of a sheared box | [`VelocityProfile`] |
 //! | colloids in shear: stresslet (particle stress), spin, slip against the flow | [`ColloidFlow`] |
 //! | solvent density around colloid centres, a colloid's effective radius (half density, Gibbs dividing surface) | [`SolventDensityProfile`], [`EffectiveRadius`] |
+//!
+//! The samplers of the state (RDF, MSD, profiles, [`ColloidFlow`], [`GreenKubo`]) are
+//! [`Observer`]s: put them in a tuple with others, restrict them with
+//! [`every`](crate::simulation::every), and give them to
+//! [`run_observed`](crate::Simulation::run_observed); or call their `sample` with any
+//! `&dyn View`.
 //!
 //! The items of [`viscosity`] are also re-exported here; the estimators' derivations (the
 //! dissipative viscosity, the Green-Kubo formula for DPD and its lag-zero pitfall) are in
@@ -38,11 +44,42 @@ pub use profile::VelocityProfile;
 pub use rdf::{ColloidPair, RadialDistribution};
 pub use stats::{BlockAverage, BlockLevel, MIN_BLOCKS, Measured, TimeSeries};
 pub use stress::PressureTensor;
+
+use crate::error::Error;
+use crate::simulation::{Observer, View};
+use crate::space::Space;
+
 pub use viscosity::{
     DissipativeViscosity, GreenKubo, GreenKuboBlock, GreenKuboViscosity, MIN_GREEN_KUBO_BLOCKS,
     MIN_SHEAR_SAMPLES, RunningViscosity, SeedCombination, StressCorrelation, combine_seeds,
     shear_viscosity,
 };
+
+/// The samplers whose `sample(&dyn View<S>)` takes one sample of the state are observers of
+/// every step they are given (wrap them in [`every`](crate::simulation::every) for fewer).
+macro_rules! sampling_observers {
+    ($($sampler:ty),+) => {
+        $(
+            impl<S: Space> Observer<S> for $sampler {
+                fn observe(
+                    &mut self,
+                    sim: &dyn View<S>,
+                    _pressure: Option<&PressureTensor<S>>,
+                ) -> Result<(), Error> {
+                    self.sample(sim)
+                }
+            }
+        )+
+    };
+}
+
+sampling_observers!(
+    RadialDistribution<S>,
+    MeanSquaredDisplacement<S>,
+    SolventDensityProfile<S>,
+    VelocityProfile,
+    ColloidFlow
+);
 
 /// Checks that `simulation_box` is the box an observable was made for (`own`); `message`
 /// names the observable in the error.

@@ -2,11 +2,8 @@
 
 use crate::boundary::PeriodicBox;
 use crate::error::Error;
-use crate::force::PairForce;
-use crate::integrate::Integrator;
-use crate::simulation::Simulation;
+use crate::simulation::View;
 use crate::space::Space;
-use crate::thermostat::PairThermostat;
 
 /// The number of interleaved particle groups (ids `k`, `k + G`, `k + 2G`, ...) whose separate
 /// mean squared displacements give the error of the diffusion coefficient.
@@ -88,12 +85,7 @@ impl<S: Space> MeanSquaredDisplacement<S> {
     /// # Errors
     /// As [`sample_positions`](Self::sample_positions), and [`Error::Observable`] if the
     /// simulation's box is not the one the MSD was made for.
-    pub fn sample<F, T, I, B>(&mut self, sim: &Simulation<S, F, T, I, B>) -> Result<(), Error>
-    where
-        F: PairForce,
-        T: PairThermostat,
-        I: Integrator,
-    {
+    pub fn sample(&mut self, sim: &dyn View<S>) -> Result<(), Error> {
         super::check_box(
             sim.periodic_box(),
             &self.periodic_box,

@@ -2,7 +2,7 @@
 
 use crate::error::Error;
 use crate::observe::{Measured, TimeSeries};
-use crate::simulation::Simulation;
+use crate::simulation::View;
 use crate::space::Space;
 
 /// The mean x velocity of the particles in slabs of `y` across the box, sample by sample: in
@@ -74,10 +74,7 @@ impl VelocityProfile {
     /// # Errors
     /// [`Error::Observable`] if a slab is empty (use fewer slabs), or if the box's height
     /// changed since the first sample.
-    pub fn sample<S: Space, F, T, I, B>(
-        &mut self,
-        sim: &Simulation<S, F, T, I, B>,
-    ) -> Result<(), Error> {
+    pub fn sample<S: Space>(&mut self, sim: &dyn View<S>) -> Result<(), Error> {
         let periodic_box = sim.periodic_box();
         let height = periodic_box.edges()[1];
         if *self.height.get_or_insert(height) != height {

@@ -2,12 +2,9 @@
 
 use crate::boundary::PeriodicBox;
 use crate::error::{Error, positive};
-use crate::force::PairForce;
-use crate::integrate::Integrator;
 use crate::neighbor::CellList;
-use crate::simulation::Simulation;
+use crate::simulation::View;
 use crate::space::Space;
-use crate::thermostat::PairThermostat;
 use std::io::Write;
 
 /// The pairs of a colloid RDF ([`RadialDistribution::around_colloids`]).
@@ -300,12 +297,7 @@ impl<S: Space> RadialDistribution<S> {
     ///
     /// # Errors
     /// [`Error::Observable`] if the simulation's box is not the one the RDF was made for.
-    pub fn sample<F, T, I, B>(&mut self, sim: &Simulation<S, F, T, I, B>) -> Result<(), Error>
-    where
-        F: PairForce,
-        T: PairThermostat,
-        I: Integrator,
-    {
+    pub fn sample(&mut self, sim: &dyn View<S>) -> Result<(), Error> {
         super::check_box(
             sim.periodic_box(),
             &self.periodic_box,

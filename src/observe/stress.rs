@@ -7,7 +7,7 @@ use crate::space::Space;
 /// `P = (1/V) [ sum_i m_i V_i (x) V_i + sum_(pairs) r_ij (x) (F_C + F_D + F_R)_ij ]`,
 ///
 /// plus, with rigid bodies, the virial of their tethers and links (below),
-/// with `V_i` the peculiar velocity ([`Simulation::peculiar_velocity`](crate::Simulation::peculiar_velocity) less its mean: relative to the
+/// with `V_i` the peculiar velocity ([`Simulation::peculiar_velocity`](crate::simulation::View::peculiar_velocity) less its mean: relative to the
 /// centre-of-mass velocity, and to the imposed flow under shear). Each part is
 /// already divided by the volume (area in 2D), in DPD pressure units. Average many of them
 /// for the thermodynamic pressure.

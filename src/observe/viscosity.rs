@@ -42,13 +42,12 @@
 //! # Ok::<(), dpd::Error>(())
 //! ```
 
-use crate::Simulation;
 use crate::boundary::PeriodicBox;
 use crate::error::{Error, finite, positive};
 use crate::neighbor::CellList;
 use crate::observe::{Measured, PressureTensor, TimeSeries};
 use crate::rng::NoiseStream;
-use crate::simulation::{Needs, Observer};
+use crate::simulation::{Needs, Observer, View};
 use crate::space::Space;
 use crate::thermostat::PairThermostat;
 
@@ -286,10 +285,7 @@ impl<S: Space> DissipativeViscosity<S> {
     ///
     /// # Errors
     /// As [`sample_positions`](Self::sample_positions).
-    pub fn sample<F, T: PairThermostat, I, B>(
-        &mut self,
-        sim: &Simulation<S, F, T, I, B>,
-    ) -> Result<f64, Error> {
+    pub fn sample(&mut self, sim: &dyn View<S>) -> Result<f64, Error> {
         let bodies = sim.bodies();
         let ids = sim.particles().ids();
         let exclude_within = !bodies.is_empty() && !bodies.interact_within();
@@ -329,7 +325,7 @@ impl<S: Space> DissipativeViscosity<S> {
         self.sum(periodic_box, positions, thermostat, |_, _| false)
     }
 
-    fn sum<T: PairThermostat>(
+    fn sum<T: PairThermostat + ?Sized>(
         &mut self,
         periodic_box: &PeriodicBox<S>,
         positions: &[S::Vector],
@@ -757,18 +753,14 @@ impl<S: Space> GreenKubo<S> {
 
     /// Takes the sample of the simulation's current step, whose pressure tensor is
     /// `pressure` (what [`Observer::observe`] does; for a loop over
-    /// [`Simulation::step_with_pressure`] instead of observers).
+    /// [`Simulation::step_with_pressure`](crate::Simulation::step_with_pressure) instead of observers).
     ///
     /// # Errors
     /// [`Error::Observable`] when the box volume, the time step or the temperature differ
     /// from those of the first sample, or no temperature is known (a thermostat that reports
     /// none and no [`with_temperature`](Self::with_temperature)); the errors of
     /// [`DissipativeViscosity::sample`].
-    pub fn sample<F, T: PairThermostat, I, B>(
-        &mut self,
-        sim: &Simulation<S, F, T, I, B>,
-        pressure: &PressureTensor<S>,
-    ) -> Result<(), Error> {
+    pub fn sample(&mut self, sim: &dyn View<S>, pressure: &PressureTensor<S>) -> Result<(), Error> {
         let temperature = self
             .temperature
             .or_else(|| sim.thermostat().temperature())
@@ -989,7 +981,7 @@ fn spread_error(values: impl ExactSizeIterator<Item = f64> + Clone) -> f64 {
     (variance / n).sqrt()
 }
 
-impl<S: Space, F, T: PairThermostat, I, B> Observer<S, F, T, I, B> for GreenKubo<S> {
+impl<S: Space> Observer<S> for GreenKubo<S> {
     fn needs(&self, step: u64) -> Needs {
         if step.is_multiple_of(self.interval) {
             Needs::Pressure
@@ -1000,7 +992,7 @@ impl<S: Space, F, T: PairThermostat, I, B> Observer<S, F, T, I, B> for GreenKubo
 
     fn observe(
         &mut self,
-        sim: &Simulation<S, F, T, I, B>,
+        sim: &dyn View<S>,
         pressure: Option<&PressureTensor<S>>,
     ) -> Result<(), Error> {
         let pressure = pressure.ok_or(Error::Observable(

@@ -73,12 +73,15 @@ use std::path::Path;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
-use super::{Settings, Simulation, SimulationBuilder};
-use crate::body::{BodySet, Coupling, HarmonicTether};
+use super::{Observer, Settings, Simulation, SimulationBuilder};
+use crate::body::{BodySet, Coupling, HarmonicTether, Tether};
 use crate::boundary::PeriodicBox;
 use crate::error::Error;
+use crate::force::PairForce;
+use crate::integrate::Integrator;
 use crate::particles::ParticleSet;
 use crate::space::Space;
+use crate::thermostat::PairThermostat;
 
 /// The version of the checkpoint format this build writes and reads.
 pub const CHECKPOINT_FORMAT_VERSION: u32 = 3;
@@ -441,6 +444,69 @@ impl<S: Space, F: Clone, T: Clone, I: Clone, B: Clone> Simulation<S, F, T, I, B>
         B: Serialize,
     {
         self.checkpoint().save(path)
+    }
+}
+
+impl<S, F, T, I, B> Simulation<S, F, T, I, B>
+where
+    S: Space,
+    F: PairForce + Clone + Serialize,
+    T: PairThermostat + Clone + Serialize,
+    I: Integrator + Clone + Serialize,
+    B: Tether + Clone + Serialize,
+{
+    /// As [`run_observed`](Self::run_observed), saving a checkpoint to `path`
+    /// ([`save_checkpoint`](Self::save_checkpoint)) after every step that is a multiple of
+    /// `interval` (counted from the simulation's start, so a resumed run keeps the grid), once
+    /// the observer has seen that step and flushed. A run that fails leaves the checkpoint of
+    /// the last multiple before the failure, from which it resumes bit for bit.
+    ///
+    /// ```
+    /// use dpd::prelude::*;
+    /// use dpd::simulation::{Checkpoint, observe_fn};
+    /// let b = PeriodicBox::<D2>::cubic(5.0)?;
+    /// let mut sim = Simulation::builder(b)
+    ///     .particles(ParticleSet::random_fluid(&b, 3.0, 1.0, 1)?)
+    ///     .pair_force(SoftRepulsion::new(25.0, 1.0)?)
+    ///     .time_step(0.01)
+    ///     .build()?;
+    /// let dir = tempfile::tempdir().unwrap();
+    /// let path = dir.path().join("run.chk");
+    /// let mut nothing = observe_fn(|_, _| Ok(()));
+    /// sim.run_checkpointed(25, 10, &path, &mut nothing)?;
+    /// let saved = Checkpoint::<D2, SoftRepulsion, NoThermostat, VelocityVerlet>::load(&path)?;
+    /// assert_eq!((saved.step, sim.current_step()), (20, 25));
+    /// # Ok::<(), dpd::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// [`Error::NotPositive`] for an interval of zero; as `run_observed`; as
+    /// [`Checkpoint::save`].
+    pub fn run_checkpointed<O>(
+        &mut self,
+        steps: u64,
+        interval: u64,
+        path: &Path,
+        observer: &mut O,
+    ) -> Result<(), Error>
+    where
+        O: Observer<S> + Send + ?Sized,
+    {
+        if interval == 0 {
+            return Err(Error::NotPositive {
+                name: "checkpoint interval (steps)",
+                value: 0.0,
+            });
+        }
+        let end = self.step.saturating_add(steps);
+        while self.step < end {
+            let next = (self.step / interval + 1).saturating_mul(interval).min(end);
+            self.run_observed(next - self.step, observer)?;
+            if self.step.is_multiple_of(interval) {
+                self.save_checkpoint(path)?;
+            }
+        }
+        Ok(())
     }
 }
 

@@ -43,6 +43,9 @@ pub use checkpoint::{CHECKPOINT_FORMAT_VERSION, Checkpoint};
 mod observer;
 pub use observer::{Every, Needs, ObserveFn, Observer, every, observe_fn};
 
+mod view;
+pub use view::View;
+
 /// The skin used when neither the thermostat nor the initial velocities give a temperature to
 /// choose one from (DPD length units).
 pub const FALLBACK_SKIN: f64 = 0.3;
@@ -674,54 +677,9 @@ impl<S: Space> Simulation<S, NoForce, NoThermostat, VelocityVerlet> {
 }
 
 impl<S: Space, F, T, I, B> Simulation<S, F, T, I, B> {
-    /// The rigid bodies (colloids), in body order.
-    pub fn bodies(&self) -> &Bodies<S> {
-        &self.bodies
-    }
-
     /// The tether law of the bodies' constituents.
     pub fn tether(&self) -> &B {
         &self.tether
-    }
-
-    /// The bodies' translational temperature, their centre velocities measured against the
-    /// particles' mean velocity and the imposed flow ([`peculiar_velocity`]); `None` without
-    /// bodies.
-    ///
-    /// [`peculiar_velocity`]: Self::peculiar_velocity
-    pub fn body_translational_temperature(&self) -> Option<f64> {
-        let mean = self.mean_peculiar_velocity();
-        self.bodies
-            .translational_temperature(|r| mean + self.periodic_box.streaming_velocity(r))
-    }
-
-    /// The mean squared extension `<|r_i - r_site|^2>` of the constituents' tethers (DPD
-    /// length units squared); `None` without bodies.
-    pub fn mean_squared_extension(&self) -> Option<f64> {
-        let (sum, count) = self
-            .tether_extensions()
-            .fold((0.0, 0usize), |(sum, count), d| {
-                (sum + S::dot(d, d), count + 1)
-            });
-        (count > 0).then(|| sum / count as f64)
-    }
-
-    /// Each constituent's extension `r_i - r_site` (DPD length units), body by body in the
-    /// order of [`Bodies::constituents`].
-    pub fn tether_extensions(&self) -> impl Iterator<Item = S::Vector> + '_ {
-        let p = &self.particles;
-        self.bodies
-            .extensions(&self.periodic_box, &p.positions, p.slot_of_id())
-    }
-
-    /// The particles, in the simulation's current (cell) order.
-    pub fn particles(&self) -> &Particles<S> {
-        &self.particles
-    }
-
-    /// The periodic box.
-    pub fn periodic_box(&self) -> &PeriodicBox<S> {
-        &self.periodic_box
     }
 
     /// The conservative pair force.
@@ -737,31 +695,6 @@ impl<S: Space, F, T, I, B> Simulation<S, F, T, I, B> {
     /// The integrator.
     pub fn integrator(&self) -> &I {
         &self.integrator
-    }
-
-    /// The time step `dt`.
-    pub fn time_step(&self) -> f64 {
-        self.dt
-    }
-
-    /// The number of steps taken since the start.
-    pub fn current_step(&self) -> u64 {
-        self.step
-    }
-
-    /// The simulated time, `steps * dt`.
-    pub fn time(&self) -> f64 {
-        self.step as f64 * self.dt
-    }
-
-    /// The seed of the pair noise.
-    pub fn seed(&self) -> u64 {
-        self.noise.seed()
-    }
-
-    /// The mass of each species.
-    pub fn species_masses(&self) -> &[f64] {
-        &self.masses
     }
 
     /// The number of threads the simulation runs on.
@@ -782,142 +715,6 @@ impl<S: Space, F, T, I, B> Simulation<S, F, T, I, B> {
     /// rebuilt once some particle has moved more than half the skin.
     pub fn neighbor_skin(&self) -> f64 {
         self.neighbors.skin()
-    }
-
-    // Whole-system measures (particles and bodies) have the plain names (`momentum`,
-    // `kinetic_energy`, `potential_energy`, `total_mass`); the particles' part is `particle_*`,
-    // the bodies' is on `Bodies`.
-
-    /// The momentum of particles and bodies, `sum m v + sum M V`: conserved to round-off
-    /// with [`Coupling::Reaction`] (see [`crate::body`]); without bodies, the particles'.
-    ///
-    /// ```
-    /// use dpd::prelude::*;
-    /// let b = PeriodicBox::<D2>::cubic(6.0)?;
-    /// let mut sim = Simulation::builder(b)
-    ///     .particles(ParticleSet::random_fluid(&b, 3.0, 1.0, 2)?)
-    ///     .pair_force(SoftRepulsion::new(25.0, 1.0)?)
-    ///     .time_step(0.01)
-    ///     .build()?;
-    /// let before = sim.momentum();
-    /// sim.run(50)?;
-    /// // Pair forces are exact opposites (fixed-point sums): momentum is conserved to round-off.
-    /// assert!((sim.momentum() - before).length() < 1e-10);
-    /// assert_eq!(sim.momentum(), sim.particle_momentum());
-    /// # Ok::<(), dpd::Error>(())
-    /// ```
-    pub fn momentum(&self) -> S::Vector {
-        self.particle_momentum() + self.bodies.momentum()
-    }
-
-    /// The particles' momentum `sum m v` (the constituents of bodies included, the bodies not).
-    pub fn particle_momentum(&self) -> S::Vector {
-        let p = &self.particles;
-        p.velocities
-            .iter()
-            .zip(&p.species)
-            .fold(S::zero(), |acc, (&v, &s)| acc + v * self.masses[s as usize])
-    }
-
-    /// The mass of particles and bodies.
-    pub fn total_mass(&self) -> f64 {
-        self.particle_mass() + self.bodies.masses().iter().sum::<f64>()
-    }
-
-    /// The particles' mass `sum m` (the constituents of bodies included, the bodies not).
-    pub fn particle_mass(&self) -> f64 {
-        self.particles
-            .species
-            .iter()
-            .map(|&s| self.masses[s as usize])
-            .sum()
-    }
-
-    /// The centre-of-mass velocity of particles and bodies, [`momentum`](Self::momentum) over
-    /// [`total_mass`](Self::total_mass).
-    pub fn centre_of_mass_velocity(&self) -> S::Vector {
-        self.momentum() * (1.0 / self.total_mass())
-    }
-
-    /// The kinetic energy of particles and bodies (the bodies' translation and rotation);
-    /// without bodies, the particles'.
-    pub fn kinetic_energy(&self) -> f64 {
-        self.particle_kinetic_energy()
-            + self.bodies.translational_energy()
-            + self.bodies.rotational_energy()
-    }
-
-    /// The particles' kinetic energy `sum m v^2 / 2`.
-    pub fn particle_kinetic_energy(&self) -> f64 {
-        let p = &self.particles;
-        0.5 * p
-            .velocities
-            .iter()
-            .zip(&p.species)
-            .map(|(&v, &s)| self.masses[s as usize] * S::dot(v, v))
-            .sum::<f64>()
-    }
-
-    /// The particles' kinetic temperature `sum m |V|^2 / (d (N - 1))` of their peculiar
-    /// velocities `V` ([`peculiar_velocity`](Self::peculiar_velocity)): the centre-of-mass
-    /// motion carries `d` of the `d N` degrees of freedom, and pairwise forces conserve it. The
-    /// bodies' temperatures are [`body_translational_temperature`] and
-    /// [`Bodies::rotational_temperature`].
-    ///
-    /// [`body_translational_temperature`]: Self::body_translational_temperature
-    pub fn kinetic_temperature(&self) -> f64 {
-        let n = self.particles.len() as f64;
-        let dof = S::DIM as f64 * (n - 1.0);
-        if !self.periodic_box.is_sheared() {
-            let p = self.particle_momentum();
-            let peculiar =
-                self.particle_kinetic_energy() - 0.5 * S::dot(p, p) / self.particle_mass();
-            return 2.0 * peculiar / dof;
-        }
-        let p = &self.particles;
-        let mean = self.mean_peculiar_velocity();
-        let sum: f64 = (0..p.len())
-            .map(|k| {
-                let v = self.peculiar_velocity(k) - mean;
-                self.masses[p.species[k] as usize] * S::dot(v, v)
-            })
-            .sum();
-        sum / dof
-    }
-
-    /// The velocity of the particle in slot `k` relative to the imposed flow,
-    /// `v - gamma_dot (y - L_y / 2) e_x` in a sheared box (its velocity otherwise). The
-    /// peculiar velocity of temperatures and of the kinetic stress is this, less its
-    /// mass-weighted mean over the particles (the centre-of-mass velocity without shear).
-    ///
-    /// ```
-    /// use dpd::prelude::*;
-    /// let b = PeriodicBox::<D2>::cubic(6.0)?;
-    /// let sim = Simulation::builder(b)
-    ///     .particles(ParticleSet::random_fluid(&b, 3.0, 1.0, 2)?)
-    ///     .pair_force(SoftRepulsion::new(25.0, 1.0)?)
-    ///     .time_step(0.01)
-    ///     .shear_rate(0.5)
-    ///     .build()?;
-    /// // The builder added the flow to the thermal velocities; this takes it back out.
-    /// let p = sim.particles();
-    /// let u = sim.periodic_box().streaming_velocity(p.positions()[0]);
-    /// assert_eq!(sim.peculiar_velocity(0), p.velocities()[0] - u);
-    /// # Ok::<(), dpd::Error>(())
-    /// ```
-    pub fn peculiar_velocity(&self, k: usize) -> S::Vector {
-        let p = &self.particles;
-        p.velocities[k] - self.periodic_box.streaming_velocity(p.positions[k])
-    }
-
-    /// The mass-weighted mean of [`peculiar_velocity`](Self::peculiar_velocity) over the
-    /// particles: the centre-of-mass velocity, bit for bit, without shear.
-    fn mean_peculiar_velocity(&self) -> S::Vector {
-        let p = &self.particles;
-        let momentum = (0..p.len()).fold(S::zero(), |acc, k| {
-            acc + self.peculiar_velocity(k) * self.masses[p.species[k] as usize]
-        });
-        momentum * (1.0 / self.particle_mass())
     }
 }
 
@@ -1200,7 +997,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
 
     fn pressure_tensor_from(&self, virial: PairVirial<S>) -> PressureTensor<S> {
         let p = &self.particles;
-        let mean = self.mean_peculiar_velocity();
+        let mean = view::mean_peculiar_velocity(self);
         let mut kinetic = S::zero_tensor();
         for (k, &s) in p.species.iter().enumerate() {
             let peculiar = self.peculiar_velocity(k) - mean;
@@ -1223,87 +1020,6 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
             S::scale_tensor(virial.springs, inverse_volume),
             S::scale_tensor(virial.links, inverse_volume),
         )
-    }
-
-    /// A 64-bit FNV-1a hash of the bit patterns of every position and velocity, in particle-id
-    /// order: equal hashes mean (with overwhelming probability) bit-identical states, so runs
-    /// with different thread counts, or a restart, can be compared cheaply.
-    pub fn state_hash(&self) -> u64 {
-        let p = &self.particles;
-        let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
-        for id in 0..p.len() {
-            let slot = p.slot_of(id);
-            for v in [p.positions[slot], p.velocities[slot]] {
-                for axis in 0..S::DIM {
-                    fnv1a(&mut hash, v[axis]);
-                }
-            }
-        }
-        let b = &self.bodies;
-        for k in 0..b.len() {
-            for v in [b.positions[k], b.velocities[k]] {
-                for axis in 0..S::DIM {
-                    fnv1a(&mut hash, v[axis]);
-                }
-            }
-            let (q, l) = (b.orientations[k], b.angular_momenta[k]);
-            for x in S::rotation_components(q)
-                .into_iter()
-                .chain(S::angular_components(l))
-            {
-                fnv1a(&mut hash, x);
-            }
-        }
-        hash
-    }
-
-    /// The potential energy: the conservative [`pair_energy`](Self::pair_energy) plus the
-    /// [`tether_energy`](Self::tether_energy).
-    pub fn potential_energy(&self) -> f64 {
-        self.pair_energy() + self.tether_energy()
-    }
-
-    /// The energy of the constituents' tethers to their bodies' sites (zero without bodies).
-    pub fn tether_energy(&self) -> f64 {
-        let p = &self.particles;
-        self.bodies.tether_energy(
-            &self.periodic_box,
-            &self.tether,
-            &p.positions,
-            &p.slot_of_id,
-        )
-    }
-
-    /// The conservative potential energy, summed over the pairs closer than the force's
-    /// cutoff. Coincident pairs count, with `U(0)`, although they feel no force (the pair loop
-    /// has no direction for them).
-    pub fn pair_energy(&self) -> f64 {
-        let p = &self.particles;
-        let cutoff = self.force.cutoff();
-        let b = &self.bodies;
-        let same_body = |i: usize, j: usize| {
-            !b.interact_within()
-                && b.body_of(p.ids[i])
-                    .is_some_and(|k| b.body_of(p.ids[j]) == Some(k))
-        };
-        let mut energy = 0.0;
-        for i in 0..p.len() {
-            self.neighbors.for_each_candidate(i, |j| {
-                let d = self.periodic_box.separation(p.positions[i], p.positions[j]);
-                let r = S::dot(d, d).sqrt();
-                if r < cutoff && !same_body(i, j) {
-                    energy += self.force.energy(p.species[i], p.species[j], r);
-                }
-            });
-        }
-        energy
-    }
-}
-
-/// Folds the bits of `x` into an FNV-1a hash.
-fn fnv1a(hash: &mut u64, x: f64) {
-    for byte in x.to_bits().to_le_bytes() {
-        *hash = (*hash ^ u64::from(byte)).wrapping_mul(0x0000_0100_0000_01b3);
     }
 }
 

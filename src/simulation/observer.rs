@@ -39,8 +39,8 @@
 //! # Ok::<(), dpd::Error>(())
 //! ```
 
-use super::Simulation;
-use crate::body::{HarmonicTether, Tether};
+use super::{Simulation, View};
+use crate::body::Tether;
 use crate::error::Error;
 use crate::force::PairForce;
 use crate::integrate::Integrator;
@@ -60,11 +60,10 @@ pub enum Needs {
     Pressure,
 }
 
-/// Code called by [`Simulation::run_observed`] after the steps it asks for.
-///
-/// `S`, `F`, `T`, `I`, `B` are those of the simulation observed; an observer that works for any
-/// simulation (the trajectory writers of [`crate::io`]) implements the trait for all of them.
-pub trait Observer<S: Space, F, T, I, B = HarmonicTether> {
+/// Code called by [`Simulation::run_observed`] after the steps it asks for, with a
+/// [`View`] of the simulation in the space `S`: an observer works with any force, thermostat,
+/// integrator and tether.
+pub trait Observer<S: Space> {
     /// What the observer needs after step `step` (counted from the simulation's start, so the
     /// first step of a fresh simulation is 1). The default: the state after every step.
     fn needs(&self, step: u64) -> Needs {
@@ -82,7 +81,7 @@ pub trait Observer<S: Space, F, T, I, B = HarmonicTether> {
     /// error of the observer's own type goes in [`Error::external`].
     fn observe(
         &mut self,
-        sim: &Simulation<S, F, T, I, B>,
+        sim: &dyn View<S>,
         pressure: Option<&PressureTensor<S>>,
     ) -> Result<(), Error>;
 
@@ -109,7 +108,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
     /// the step it observed. Either way the error of the run comes first, then that of `flush`.
     pub fn run_observed<O>(&mut self, steps: u64, observer: &mut O) -> Result<(), Error>
     where
-        O: Observer<S, F, T, I, B> + Send + ?Sized,
+        O: Observer<S> + Send + ?Sized,
     {
         let threads = self.threads.clone();
         let run = threads.install(|| {
@@ -170,7 +169,7 @@ impl<O> Every<O> {
     }
 }
 
-impl<S: Space, F, T, I, B, O: Observer<S, F, T, I, B>> Observer<S, F, T, I, B> for Every<O> {
+impl<S: Space, O: Observer<S>> Observer<S> for Every<O> {
     fn needs(&self, step: u64) -> Needs {
         if step.is_multiple_of(self.interval) {
             self.observer.needs(step)
@@ -181,7 +180,7 @@ impl<S: Space, F, T, I, B, O: Observer<S, F, T, I, B>> Observer<S, F, T, I, B> f
 
     fn observe(
         &mut self,
-        sim: &Simulation<S, F, T, I, B>,
+        sim: &dyn View<S>,
         pressure: Option<&PressureTensor<S>>,
     ) -> Result<(), Error> {
         self.observer.observe(sim, pressure)
@@ -202,10 +201,10 @@ pub struct ObserveFn<C> {
 /// An observer that calls `callback(sim, pressure)` after every step (wrap it in [`every`] for
 /// fewer); `pressure` is `None` unless [`with_pressure`](ObserveFn::with_pressure) asked for
 /// it. For progress reports, samples of an observable, stopping criteria (return an error).
-pub fn observe_fn<S, F, T, I, B, C>(callback: C) -> ObserveFn<C>
+pub fn observe_fn<S, C>(callback: C) -> ObserveFn<C>
 where
     S: Space,
-    C: FnMut(&Simulation<S, F, T, I, B>, Option<&PressureTensor<S>>) -> Result<(), Error>,
+    C: FnMut(&dyn View<S>, Option<&PressureTensor<S>>) -> Result<(), Error>,
 {
     ObserveFn {
         callback,
@@ -224,10 +223,10 @@ impl<C> ObserveFn<C> {
     }
 }
 
-impl<S, F, T, I, B, C> Observer<S, F, T, I, B> for ObserveFn<C>
+impl<S, C> Observer<S> for ObserveFn<C>
 where
     S: Space,
-    C: FnMut(&Simulation<S, F, T, I, B>, Option<&PressureTensor<S>>) -> Result<(), Error>,
+    C: FnMut(&dyn View<S>, Option<&PressureTensor<S>>) -> Result<(), Error>,
 {
     fn needs(&self, _step: u64) -> Needs {
         self.needs
@@ -235,21 +234,21 @@ where
 
     fn observe(
         &mut self,
-        sim: &Simulation<S, F, T, I, B>,
+        sim: &dyn View<S>,
         pressure: Option<&PressureTensor<S>>,
     ) -> Result<(), Error> {
         (self.callback)(sim, pressure)
     }
 }
 
-impl<S: Space, F, T, I, B, O: Observer<S, F, T, I, B> + ?Sized> Observer<S, F, T, I, B> for &mut O {
+impl<S: Space, O: Observer<S> + ?Sized> Observer<S> for &mut O {
     fn needs(&self, step: u64) -> Needs {
         (**self).needs(step)
     }
 
     fn observe(
         &mut self,
-        sim: &Simulation<S, F, T, I, B>,
+        sim: &dyn View<S>,
         pressure: Option<&PressureTensor<S>>,
     ) -> Result<(), Error> {
         (**self).observe(sim, pressure)
@@ -260,14 +259,14 @@ impl<S: Space, F, T, I, B, O: Observer<S, F, T, I, B> + ?Sized> Observer<S, F, T
     }
 }
 
-impl<S: Space, F, T, I, B, O: Observer<S, F, T, I, B> + ?Sized> Observer<S, F, T, I, B> for Box<O> {
+impl<S: Space, O: Observer<S> + ?Sized> Observer<S> for Box<O> {
     fn needs(&self, step: u64) -> Needs {
         (**self).needs(step)
     }
 
     fn observe(
         &mut self,
-        sim: &Simulation<S, F, T, I, B>,
+        sim: &dyn View<S>,
         pressure: Option<&PressureTensor<S>>,
     ) -> Result<(), Error> {
         (**self).observe(sim, pressure)
@@ -280,14 +279,14 @@ impl<S: Space, F, T, I, B, O: Observer<S, F, T, I, B> + ?Sized> Observer<S, F, T
 
 /// An optional observer (an output file the user may or may not have asked for): `None`
 /// observes nothing.
-impl<S: Space, F, T, I, B, O: Observer<S, F, T, I, B>> Observer<S, F, T, I, B> for Option<O> {
+impl<S: Space, O: Observer<S>> Observer<S> for Option<O> {
     fn needs(&self, step: u64) -> Needs {
         self.as_ref().map_or(Needs::Nothing, |o| o.needs(step))
     }
 
     fn observe(
         &mut self,
-        sim: &Simulation<S, F, T, I, B>,
+        sim: &dyn View<S>,
         pressure: Option<&PressureTensor<S>>,
     ) -> Result<(), Error> {
         self.as_mut().map_or(Ok(()), |o| o.observe(sim, pressure))
@@ -299,7 +298,7 @@ impl<S: Space, F, T, I, B, O: Observer<S, F, T, I, B>> Observer<S, F, T, I, B> f
 }
 
 /// Observers in a slice or `Vec` are called in order; each sees the steps it asked for.
-impl<S: Space, F, T, I, B, O: Observer<S, F, T, I, B>> Observer<S, F, T, I, B> for [O] {
+impl<S: Space, O: Observer<S>> Observer<S> for [O] {
     fn needs(&self, step: u64) -> Needs {
         self.iter()
             .map(|o| o.needs(step))
@@ -309,7 +308,7 @@ impl<S: Space, F, T, I, B, O: Observer<S, F, T, I, B>> Observer<S, F, T, I, B> f
 
     fn observe(
         &mut self,
-        sim: &Simulation<S, F, T, I, B>,
+        sim: &dyn View<S>,
         pressure: Option<&PressureTensor<S>>,
     ) -> Result<(), Error> {
         let step = sim.current_step();
@@ -331,14 +330,14 @@ impl<S: Space, F, T, I, B, O: Observer<S, F, T, I, B>> Observer<S, F, T, I, B> f
     }
 }
 
-impl<S: Space, F, T, I, B, O: Observer<S, F, T, I, B>> Observer<S, F, T, I, B> for Vec<O> {
+impl<S: Space, O: Observer<S>> Observer<S> for Vec<O> {
     fn needs(&self, step: u64) -> Needs {
         self.as_slice().needs(step)
     }
 
     fn observe(
         &mut self,
-        sim: &Simulation<S, F, T, I, B>,
+        sim: &dyn View<S>,
         pressure: Option<&PressureTensor<S>>,
     ) -> Result<(), Error> {
         self.as_mut_slice().observe(sim, pressure)
@@ -353,7 +352,7 @@ impl<S: Space, F, T, I, B, O: Observer<S, F, T, I, B>> Observer<S, F, T, I, B> f
 /// every one and returns the first error.
 macro_rules! tuple_observer {
     ($($name:ident),+) => {
-        impl<S: Space, F, T, I, B, $($name: Observer<S, F, T, I, B>),+> Observer<S, F, T, I, B>
+        impl<S: Space, $($name: Observer<S>),+> Observer<S>
             for ($($name,)+)
         {
             fn needs(&self, step: u64) -> Needs {
@@ -364,7 +363,7 @@ macro_rules! tuple_observer {
 
             fn observe(
                 &mut self,
-                sim: &Simulation<S, F, T, I, B>,
+                sim: &dyn View<S>,
                 pressure: Option<&PressureTensor<S>>,
             ) -> Result<(), Error> {
                 let step = sim.current_step();
