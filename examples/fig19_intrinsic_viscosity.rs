@@ -10,6 +10,7 @@
 //! ```text
 //! cargo run --release --example fig19_intrinsic_viscosity -- [--full] [--dim 2|3]
 //!     [--radii R,R,..] [--steps N] [--huggins-phis P,P,..] [--surface-repulsion K]
+//!     [--construction filled|shell]
 //!     [--seeds K] [--threads T] [--results FILE] [--out DIR]
 //! ```
 //!
@@ -92,6 +93,25 @@ struct Point {
     /// results file then, so that its records stay those of the runs without the option).
     #[serde(default = "same_repulsion", skip_serializing_if = "is_same_repulsion")]
     surface_repulsion: f64,
+    /// How the colloid is built (filled: left out of the results file, as for the repulsion).
+    #[serde(default, skip_serializing_if = "Construction::is_filled")]
+    construction: Construction,
+}
+
+/// A resolved colloid's sites: filled at the solvent's density, or only a shell at the radius,
+/// `d_bar / 2` apart (denser than the solvent, so that no solvent particle slips between them).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+enum Construction {
+    #[default]
+    Filled,
+    Shell,
+}
+
+impl Construction {
+    fn is_filled(&self) -> bool {
+        *self == Construction::Filled
+    }
 }
 
 fn same_repulsion() -> f64 {
@@ -153,12 +173,14 @@ fn solvent(dim: u8) -> Result<(Point, f64), Error> {
         equil: EQUIL,
         steps: 0,
         surface_repulsion: 1.0,
+        construction: Construction::Filled,
     };
     Ok((point, viscosity))
 }
 
 /// The colloid run of radius `radius`: the shear rate of [`REYNOLDS`], the box of about `phi`
-/// (at least twice the colloid's diameter and cutoff).
+/// (at least `2 R + 5`: the rims of the colloid and its nearest image 5 rc apart, room for the
+/// bulk beyond the structured layer of the density profile).
 fn colloid_point(solvent: &Point, viscosity: f64, radius: f64, phi: f64, steps: u64) -> Point {
     let rate = REYNOLDS * viscosity / (solvent.density * radius * radius);
     let volume = match solvent.dim {
@@ -168,7 +190,7 @@ fn colloid_point(solvent: &Point, viscosity: f64, radius: f64, phi: f64, steps: 
     let edge = volume
         .powf(1.0 / f64::from(solvent.dim))
         .round()
-        .max(2.0 * (2.0 * radius + 1.0));
+        .max(2.0 * radius + 5.0);
     Point {
         radius,
         edge,
@@ -181,12 +203,26 @@ fn colloid_point(solvent: &Point, viscosity: f64, radius: f64, phi: f64, steps: 
 }
 
 fn run(point: &Point, seed: u64) -> Result<RunResult, Error> {
+    let shell = point.construction == Construction::Shell;
     match point.dim {
-        2 => run_in::<D2>(point, seed, BodyShape::<D2>::filled_disc),
-        _ => run_in::<D3>(point, seed, BodyShape::<D3>::filled_sphere),
+        2 => run_in::<D2>(point, seed, |r, n| {
+            if shell {
+                BodyShape::shell_disc(r, 0.5 * params::mean_spacing::<D2>(n)?)
+            } else {
+                BodyShape::filled_disc(r, n)
+            }
+        }),
+        _ => run_in::<D3>(point, seed, |r, n| {
+            if shell {
+                BodyShape::shell_sphere(r, 0.5 * params::mean_spacing::<D3>(n)?)
+            } else {
+                BodyShape::filled_sphere(r, n)
+            }
+        }),
     }
 }
 
+/// One run of `point` with colloids of `shape(radius, density)`.
 fn run_in<S: Space>(
     point: &Point,
     seed: u64,
@@ -313,6 +349,10 @@ struct Args {
     /// less penetrable surface above 1).
     #[arg(long, default_value_t = 1.0)]
     surface_repulsion: f64,
+    /// The colloids' sites: filled at the solvent's density, or a shell at the radius d_bar / 2
+    /// apart with no solvent inside.
+    #[arg(long, value_enum, default_value_t = Construction::Filled)]
+    construction: Construction,
     /// Volume fractions of the smallest radius for a Huggins fit (`k_H`, which corrects the
     /// other radii's [eta] to the dilute limit), three or more; none: no correction
     /// [default: none; --full 0.035, 0.07, 0.12].
@@ -425,6 +465,7 @@ fn figure(args: &Args) -> Result<(), String> {
         let steps = |r: f64| base_steps as f64 * (r / 3.0).powf(1.5).min(1.0);
         let colloid = |r: f64, phi: f64, steps: f64| Point {
             surface_repulsion: args.surface_repulsion,
+            construction: args.construction,
             ..colloid_point(&solvent_point, viscosity, r, phi, steps.round() as u64)
         };
         for &r in &radii {
@@ -524,7 +565,7 @@ fn figure(args: &Args) -> Result<(), String> {
                 m.map_or("unresolved".into(), |(v, e)| format!("{v:.4}+-{e:.4}"))
             };
             println!(
-                "intrinsic dim={dim} radius={} r_eff={r_eff:.3} phi_eff={phi:.4} eta_r={:.4} intrinsic_viscosity={:.3} stderr={:.3} reynolds={reynolds:.2} r_half={half} stresslet_intrinsic={:.3}+-{:.3} spin={} half_rate={:.4} slip={} seeds={} surface_repulsion={}{}",
+                "intrinsic dim={dim} radius={} r_eff={r_eff:.3} phi_eff={phi:.4} eta_r={:.4} intrinsic_viscosity={:.3} stderr={:.3} reynolds={reynolds:.2} r_half={half} stresslet_intrinsic={:.3}+-{:.3} spin={} half_rate={:.4} slip={} seeds={} surface_repulsion={} construction={:?}{}",
                 p.radius,
                 eta_r.value,
                 intrinsic.value,
@@ -536,6 +577,7 @@ fn figure(args: &Args) -> Result<(), String> {
                 show(first.slip),
                 colloid.len(),
                 p.surface_repulsion,
+                p.construction,
                 if *role == Role::Huggins {
                     " (huggins)"
                 } else {
