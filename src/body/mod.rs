@@ -69,12 +69,14 @@
 //! ```
 
 mod bodies;
+mod checks;
 mod shape;
 mod suspension;
 mod tether;
 
 pub use bodies::{Bodies, BodySet, BodyState, Coupling};
+pub use checks::check_overlaps;
+pub(crate) use checks::{check_colloid_size, check_spring_time_step};
 pub use shape::{BodyShape, PAPER_SITE_RADIUS_RATIO};
-pub(crate) use suspension::check_colloid_size;
-pub use suspension::{Placement, Suspension, SuspensionBuilder, check_overlaps};
+pub use suspension::{Placement, Suspension, SuspensionBuilder};
 pub use tether::{HarmonicTether, PAPER_SPRING_STIFFNESS, Tether};

@@ -73,7 +73,8 @@ use std::path::Path;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
-use super::{Observer, Settings, Simulation, SimulationBuilder};
+use super::builder::Settings;
+use super::{Observer, Simulation, SimulationBuilder};
 use crate::body::{BodySet, Coupling, HarmonicTether, Tether};
 use crate::boundary::PeriodicBox;
 use crate::error::Error;

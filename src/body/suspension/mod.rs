@@ -3,6 +3,7 @@
 //!
 //! See [`Suspension`] for what is drawn how.
 
+use crate::body::checks::{CentreGrid, check_colloid_size, first_overlap};
 use crate::body::{BodySet, BodyShape, BodyState};
 use crate::boundary::PeriodicBox;
 use crate::error::{Error, positive};
@@ -94,7 +95,7 @@ impl Default for Placement {
 ///   all particles is then taken from every particle and every body centre, so that the
 ///   particles' total momentum is zero and the constituents still move with their bodies.
 ///
-/// [`check_overlaps`] checks any set of bodies for overlapping colloids.
+/// [`check_overlaps`](crate::body::check_overlaps) checks any set of bodies for overlapping colloids.
 ///
 /// ```
 /// use dpd::body::{BodyShape, Placement, Suspension};
@@ -581,111 +582,6 @@ impl<S: Space> SuspensionBuilder<S> {
     }
 }
 
-/// [`Error::ColloidTooLarge`] unless a colloid of radius `radius`, its diameter plus the
-/// interaction cutoff, fits in half the shortest edge of the box, so that it cannot meet its
-/// own periodic image.
-pub(crate) fn check_colloid_size<S: Space>(
-    periodic_box: &PeriodicBox<S>,
-    radius: f64,
-    cutoff: f64,
-) -> Result<(), Error> {
-    let (diameter, edge) = (2.0 * radius, S::min_element(periodic_box.edges()));
-    if diameter + cutoff > 0.5 * edge {
-        return Err(Error::ColloidTooLarge {
-            diameter,
-            cutoff,
-            edge,
-            needed: 2.0 * (diameter + cutoff),
-        });
-    }
-    Ok(())
-}
-
-/// Checks that no two bodies overlap: that every two centres are at least the sum of their
-/// shapes' radii apart ([`BodyShape::radius`], periodic minimum image). Takes time linear in
-/// the number of bodies (a cell grid).
-///
-/// ```
-/// use dpd::body::{check_overlaps, BodySet, BodyShape, BodyState};
-/// use dpd::boundary::PeriodicBox;
-/// use dpd::space::{D2, Space};
-/// use dpd::Error;
-/// use glam::DVec2;
-/// let b = PeriodicBox::<D2>::cubic(10.0)?;
-/// let disc = |x: f64, first: u32| BodyState::<D2> {
-///     shape: 0,
-///     position: DVec2::new(x, 5.0),
-///     orientation: D2::identity_rotation(),
-///     velocity: DVec2::ZERO,
-///     angular_momentum: 0.0,
-///     constituents: (first..first + 4).collect(),
-/// };
-/// let shapes = vec![BodyShape::<D2>::disc(4, 0.5)?];
-/// let set = BodySet { shapes, bodies: vec![disc(0.2, 0), disc(9.5, 4)] };
-/// // 0.7 apart across the periodic boundary, less than 0.5 + 0.5.
-/// let Err(Error::Overlap { first: 0, second: 1, distance, minimum }) = check_overlaps(&b, &set)
-/// else { panic!() };
-/// assert!((distance - 0.7).abs() < 1e-12 && minimum == 1.0);
-/// # Ok::<(), dpd::Error>(())
-/// ```
-///
-/// # Errors
-/// [`Error::Overlap`] for the overlapping pair with the lowest second index (and, of those,
-/// the lowest first); [`Error::Bodies`] for a body whose shape index is out of range.
-pub fn check_overlaps<S: Space>(
-    periodic_box: &PeriodicBox<S>,
-    bodies: &BodySet<S>,
-) -> Result<(), Error> {
-    let radii: Vec<f64> = bodies
-        .bodies
-        .iter()
-        .enumerate()
-        .map(|(k, body)| {
-            bodies
-                .shapes
-                .get(body.shape as usize)
-                .map(BodyShape::radius)
-                .ok_or_else(|| {
-                    Error::Bodies(format!(
-                        "body {k} has shape {}, but there are {} shapes",
-                        body.shape,
-                        bodies.shapes.len()
-                    ))
-                })
-        })
-        .collect::<Result<_, Error>>()?;
-    match first_overlap(periodic_box, bodies, &radii) {
-        Some((first, second, distance, minimum)) => Err(Error::Overlap {
-            first,
-            second,
-            distance,
-            minimum,
-        }),
-        None => Ok(()),
-    }
-}
-
-/// The overlapping pair `(first, second, distance, minimum)` of [`check_overlaps`] for bodies
-/// of radii `radii`, if any.
-fn first_overlap<S: Space>(
-    periodic_box: &PeriodicBox<S>,
-    bodies: &BodySet<S>,
-    radii: &[f64],
-) -> Option<(usize, usize, f64, f64)> {
-    let reach = 2.0 * radii.iter().copied().fold(0.0, f64::max);
-    let mut grid = CentreGrid::new(periodic_box, reach, radii.len());
-    for (second, body) in bodies.bodies.iter().enumerate() {
-        let position = periodic_box.wrap(body.position);
-        if let Some((first, distance, minimum)) =
-            grid.first_closer(position, |j| radii[j] + radii[second])
-        {
-            return Some((first, second, distance, minimum));
-        }
-        grid.insert(position);
-    }
-    None
-}
-
 /// The volume fraction of `count` balls of diameter `diameter` in the box.
 fn packing_fraction<S: Space>(periodic_box: &PeriodicBox<S>, count: usize, diameter: f64) -> f64 {
     count as f64 * S::shell_volume(0.0, 0.5 * diameter) / periodic_box.volume()
@@ -865,108 +761,6 @@ fn nearest_distance<S: Space>(edges: S::Vector, basis: &[[f64; 3]], counts: [usi
         }
     }
     nearest.sqrt()
-}
-
-/// Centres sorted into a periodic grid of cells at least `reach` wide, to find those within
-/// `reach` of a point among the 3^d cells around it.
-struct CentreGrid<'a, S: Space> {
-    periodic_box: &'a PeriodicBox<S>,
-    counts: [usize; 3],
-    cells: Vec<Vec<u32>>,
-    centres: Vec<S::Vector>,
-}
-
-impl<'a, S: Space> CentreGrid<'a, S> {
-    /// A grid for about `expected` centres: cells at least `reach` wide, and wide enough that
-    /// there are no more cells than centres (so that it takes memory and time linear in them
-    /// however small `reach` is).
-    fn new(periodic_box: &'a PeriodicBox<S>, reach: f64, expected: usize) -> Self {
-        let edges = periodic_box.edges();
-        let spread = (periodic_box.volume() / expected.max(1) as f64).powf(1.0 / S::DIM as f64);
-        let width = reach.max(spread);
-        let mut counts: [usize; 3] = std::array::from_fn(|a| {
-            if a < S::DIM {
-                ((edges[a] / width).floor() as usize).max(1)
-            } else {
-                1
-            }
-        });
-        // In a very elongated box the per-axis rounding can still make far more cells than
-        // centres (found by tests/fuzz.rs: a damaged checkpoint's box asked for 10^15 cells);
-        // fewer, wider cells stay correct.
-        while counts.iter().fold(1usize, |a, &c| a.saturating_mul(c)) > expected.max(1) {
-            let widest = (0..3).max_by_key(|&a| counts[a]).unwrap_or(0);
-            counts[widest] = (counts[widest] / 2).max(1);
-        }
-        Self {
-            periodic_box,
-            counts,
-            cells: vec![Vec::new(); counts.iter().product()],
-            centres: Vec::with_capacity(expected),
-        }
-    }
-
-    /// The cell coordinates of a point in the box.
-    fn coordinates(&self, r: S::Vector) -> [usize; 3] {
-        let edges = self.periodic_box.edges();
-        std::array::from_fn(|a| {
-            if a < S::DIM {
-                ((r[a] / edges[a] * self.counts[a] as f64) as usize).min(self.counts[a] - 1)
-            } else {
-                0
-            }
-        })
-    }
-
-    fn index(&self, c: [usize; 3]) -> usize {
-        c[0] + self.counts[0] * (c[1] + self.counts[1] * c[2])
-    }
-
-    /// Adds the centre `r` (inside the box) as number `centres.len()`.
-    fn insert(&mut self, r: S::Vector) {
-        let cell = self.index(self.coordinates(r));
-        self.cells[cell].push(self.centres.len() as u32);
-        self.centres.push(r);
-    }
-
-    /// The lowest-numbered centre `j` closer to `r` than `minimum(j)` (at most `reach`), with
-    /// its distance and minimum.
-    fn first_closer(
-        &self,
-        r: S::Vector,
-        minimum: impl Fn(usize) -> f64,
-    ) -> Option<(usize, f64, f64)> {
-        let c = self.coordinates(r);
-        // The cells along each axis within one cell of `c`, each once.
-        let around: [Vec<usize>; 3] = std::array::from_fn(|a| {
-            let n = self.counts[a];
-            if n < 3 {
-                (0..n).collect()
-            } else {
-                vec![(c[a] + n - 1) % n, c[a], (c[a] + 1) % n]
-            }
-        });
-        let mut found: Option<(usize, f64, f64)> = None;
-        for &z in &around[2] {
-            for &y in &around[1] {
-                for &x in &around[0] {
-                    for &j in &self.cells[self.index([x, y, z])] {
-                        let j = j as usize;
-                        if found.is_some_and(|(k, ..)| k < j) {
-                            continue;
-                        }
-                        let d = self.periodic_box.minimum_image(r - self.centres[j]);
-                        let distance = S::dot(d, d).sqrt();
-                        let m = minimum(j);
-                        if distance < m {
-                            found = Some((j, distance, m));
-                        }
-                    }
-                }
-            }
-        }
-        found
-    }
 }
 
 /// A standard normal variate.

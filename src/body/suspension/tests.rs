@@ -1,6 +1,7 @@
 //! Tests of the suspension builder: counts, eq 23, placement, velocities, errors.
 
 use super::*;
+use crate::body::check_overlaps;
 use crate::space::{D2, D3};
 use glam::{DVec2, DVec3};
 use std::f64::consts::PI;
