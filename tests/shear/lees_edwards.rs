@@ -6,7 +6,7 @@
 //! box of the origin (two images out cover the x shift of up to half an edge). Every test is
 //! generic over the dimension; proptest runs with fixed seeds and no persistence files.
 
-mod common;
+use crate::common;
 use common::config;
 use dpd::boundary::PeriodicBox;
 use dpd::neighbor::CellList;

@@ -3,7 +3,9 @@
 //! sheared boundary, and the physics of the steady flow (linear profile, peculiar temperature,
 //! momentum).
 
+#[path = "../common/mod.rs"]
 mod common;
+mod lees_edwards;
 
 use dpd::body::{BodyShape, Coupling, Suspension};
 use dpd::observe::{TimeSeries, VelocityProfile};

@@ -18,7 +18,9 @@
 //!
 //! Run with `--nocapture` to see the measured numbers.
 
+#[path = "../common/mod.rs"]
 mod common;
+mod rigid_bodies;
 
 use dpd::body::{
     BodySet, BodyShape, BodyState, Coupling, HarmonicTether, PAPER_SITE_RADIUS_RATIO, Placement,

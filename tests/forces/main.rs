@@ -9,7 +9,9 @@
 //! for `D2` and `D3` by `dimension_tests!` at the bottom. Proptest runs use fixed seeds and no
 //! failure-persistence files.
 
+#[path = "../common/mod.rs"]
 mod common;
+mod force_field;
 use common::config;
 use dpd::prelude::*;
 use dpd::rng::NoiseStream;

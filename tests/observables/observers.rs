@@ -4,7 +4,7 @@
 //! on an observer's error after flushing, and the thermo log's rows hold what the simulation
 //! reports. Everything is deterministic (fixed seeds), so comparisons are exact.
 
-mod common;
+use crate::common;
 
 use dpd::Error;
 use dpd::io::{ThermoLog, XyzReader, XyzWriter};
