@@ -33,9 +33,12 @@
 //! `-gamma_dot / 2` and its slip against the flow.
 //!
 //! Solvents: 2D, the paper's (n = 9, `a` from eq 30, sigma = 3, s = 1/2, kT = 1, rc = 1,
-//! dt = 0.01, `eta` = 13.9); 3D, n = 3, a = 25, sigma = 3, s = 1/2, dt = 0.01 (Groot and
-//! Warren's repulsion with the paper's `w_D`, which is 1.7 times as viscous as their s = 2 and so
-//! allows a shear rate 1.7 times higher at the same Reynolds number).
+//! dt = 0.01, `eta` = 13.9); 3D, n = 3, a = 25 (Groot and Warren's repulsion), sigma = 6,
+//! s = 1/2, kT = 1, dt = 0.01, `eta` = 4.4. The 3D friction is high on purpose: at a fixed
+//! Reynolds number the shear rate grows as `eta`, the stress's noise only as `sqrt(eta)`, so the
+//! relative error of `[eta]` falls as `eta^(-3/2)`; sigma = 6 (`gamma` = 18) is 2.7 times as
+//! viscous as sigma = 3 and needs about 20 times fewer steps, with the same kinetic temperature
+//! (`kT` = 1.004 under shear at both).
 //!
 //! Runs are independent (`ensemble::Sweep`, one thread each, shared by the ranks of an MPI job
 //! under `mpirun` with the feature `mpi`), written to `target/figures/STEM[-full].jsonl` as
@@ -147,7 +150,7 @@ struct RunResult {
 
 /// The solvent of each dimension (module docs), with `eta` for planning the shear rate.
 fn solvent(dim: u8) -> Result<(Point, f64), Error> {
-    let (density, a, viscosity) = match dim {
+    let (density, a, sigma, viscosity) = match dim {
         2 => (
             9.0,
             params::repulsion_from_compressibility::<D2>(
@@ -156,9 +159,10 @@ fn solvent(dim: u8) -> Result<(Point, f64), Error> {
                 1.0,
                 params::WATER_COMPRESSIBILITY,
             )?,
+            3.0,
             13.9,
         ),
-        _ => (3.0, 25.0, 1.3),
+        _ => (3.0, 25.0, 6.0, 4.4),
     };
     let point = Point {
         dim,
@@ -166,7 +170,7 @@ fn solvent(dim: u8) -> Result<(Point, f64), Error> {
         edge: if dim == 2 { 20.0 } else { 10.0 },
         density,
         a,
-        sigma: 3.0,
+        sigma,
         s: 0.5,
         dt: 0.01,
         shear_rate: SOLVENT_RATE,
@@ -179,8 +183,7 @@ fn solvent(dim: u8) -> Result<(Point, f64), Error> {
 }
 
 /// The colloid run of radius `radius`: the shear rate of [`REYNOLDS`], the box of about `phi`
-/// (at least `2 R + 5`: the rims of the colloid and its nearest image 5 rc apart, room for the
-/// bulk beyond the structured layer of the density profile).
+/// (at least twice the colloid's diameter and cutoff, the suspension builder's least).
 fn colloid_point(solvent: &Point, viscosity: f64, radius: f64, phi: f64, steps: u64) -> Point {
     let rate = REYNOLDS * viscosity / (solvent.density * radius * radius);
     let volume = match solvent.dim {
@@ -190,7 +193,7 @@ fn colloid_point(solvent: &Point, viscosity: f64, radius: f64, phi: f64, steps: 
     let edge = volume
         .powf(1.0 / f64::from(solvent.dim))
         .round()
-        .max(2.0 * radius + 5.0);
+        .max(2.0 * (2.0 * radius + 1.0));
     Point {
         radius,
         edge,
