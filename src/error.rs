@@ -162,7 +162,7 @@ pub enum Error {
     /// bodies, a site count that differs from the shape's, an unknown shape, a non-finite
     /// body state.
     #[error("bodies: {0}")]
-    Bodies(String),
+    Bodies(BodiesError),
     /// Two colloids are closer than the minimum centre distance that keeps them apart.
     #[error(
         "colloids {first} and {second} overlap: their centres are {distance} apart, less than the minimum {minimum}"
@@ -180,7 +180,7 @@ pub enum Error {
     /// A suspension cannot be built as asked: the volume fraction or colloid count cannot be
     /// reached in this box, or random insertion found no room.
     #[error("suspension: {0}")]
-    Suspension(String),
+    Suspension(SuspensionError),
     /// The colloids asked for do not fit in the box with their centres at least `min_distance`
     /// apart: random insertion found no room for the next one in 10 000 draws in a row, or
     /// even on the lattice that keeps them farthest apart two are closer, or (for shapes that
@@ -393,6 +393,133 @@ impl<E: std::error::Error + ?Sized> std::error::Error for Shared<E> {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         self.0.source()
     }
+}
+
+/// Why rigid bodies do not fit the particles they are made of ([`Error::Bodies`]).
+#[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum BodiesError {
+    /// A body names a shape that is not in the set.
+    #[error("body {body} has shape {shape}, but there are {shapes} shapes")]
+    UnknownShape {
+        /// The body's index.
+        body: usize,
+        /// The shape index it names.
+        shape: u32,
+        /// The number of shapes.
+        shapes: usize,
+    },
+    /// A body's constituent list is not as long as its shape's site list.
+    #[error("body {body} has {constituents} constituents for the {sites} sites of its shape")]
+    SiteCount {
+        /// The body's index.
+        body: usize,
+        /// Its constituents.
+        constituents: usize,
+        /// Its shape's sites.
+        sites: usize,
+    },
+    /// A body's centre is outside the box, or its velocity or angular momentum is not finite.
+    #[error(
+        "body {body} has a position outside the box or a non-finite velocity or angular momentum"
+    )]
+    InvalidState {
+        /// The body's index.
+        body: usize,
+    },
+    /// A body names a particle id beyond the particles.
+    #[error("body {body} names particle {id}, but there are {particles} particles")]
+    UnknownParticle {
+        /// The body's index.
+        body: usize,
+        /// The particle id.
+        id: u32,
+        /// The number of particles.
+        particles: usize,
+    },
+    /// A particle is a constituent of two bodies.
+    #[error("particle {id} is a constituent of bodies {first} and {second}")]
+    SharedParticle {
+        /// The particle id.
+        id: u32,
+        /// The first body that names it.
+        first: usize,
+        /// The second.
+        second: usize,
+    },
+    /// A body's constituents differ in mass: its sites are its centre of mass only for equal
+    /// masses.
+    #[error(
+        "the constituents of body {body} differ in mass; a body's sites are its centre of mass only for equal masses"
+    )]
+    UnequalMasses {
+        /// The body's index.
+        body: usize,
+    },
+    /// A checkpoint's body forces or torques are not one per body.
+    #[error("the checkpoint has {forces} body forces and {torques} torques for {bodies} bodies")]
+    ForceCount {
+        /// The forces given.
+        forces: usize,
+        /// The torques given.
+        torques: usize,
+        /// The bodies.
+        bodies: usize,
+    },
+}
+
+/// Why a suspension cannot be built as asked ([`Error::Suspension`]).
+#[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum SuspensionError {
+    /// The volume fraction asked for is outside `[0, 1)`.
+    #[error("the volume fraction phi = {phi} must lie in [0, 1)")]
+    VolumeFractionOutOfRange {
+        /// The volume fraction asked for.
+        phi: f64,
+    },
+    /// A positive volume fraction rounds to no colloid.
+    #[error(
+        "a volume fraction of {phi} rounds to zero colloids of {sites} particles among {capacity}: the smallest positive volume fraction in this box is one colloid's, {smallest}; ask for more, or for a larger box or density"
+    )]
+    NoColloid {
+        /// The volume fraction asked for.
+        phi: f64,
+        /// The particles of one colloid.
+        sites: usize,
+        /// The particles the box holds at the density asked for.
+        capacity: usize,
+        /// One colloid's volume fraction, `sites / capacity`.
+        smallest: f64,
+    },
+    /// The colloids' constituents would take every particle the box holds.
+    #[error(
+        "{colloids} colloids of {sites} particles need {constituents} of the {capacity} particles the box holds at density {density}, leaving no solvent; at most {most} colloids fit"
+    )]
+    NoSolvent {
+        /// The colloids asked for.
+        colloids: usize,
+        /// The particles of one colloid.
+        sites: usize,
+        /// Their constituents together.
+        constituents: usize,
+        /// The particles the box holds at the density asked for.
+        capacity: usize,
+        /// The number density.
+        density: f64,
+        /// The most colloids that leave one solvent particle.
+        most: usize,
+    },
+    /// The minimum centre distance asked for would let colloids overlap.
+    #[error(
+        "the minimum centre distance {min_distance} is less than the colloid diameter {diameter}: colloids could overlap"
+    )]
+    MinDistanceBelowDiameter {
+        /// The minimum centre distance asked for.
+        min_distance: f64,
+        /// The colloid's diameter.
+        diameter: f64,
+    },
 }
 
 /// Why a least-squares fit of [`rheology`](crate::rheology) failed ([`Error::Fit`]).

@@ -2,7 +2,7 @@
 
 use crate::body::{BodyShape, Tether};
 use crate::boundary::PeriodicBox;
-use crate::error::Error;
+use crate::error::{BodiesError, Error};
 use crate::parallel::Threads;
 use crate::space::Space;
 use serde::{Deserialize, Serialize};
@@ -186,46 +186,45 @@ impl<S: Space> Bodies<S> {
         };
         for (k, b) in set.bodies.into_iter().enumerate() {
             let shape = set.shapes.get(b.shape as usize).ok_or_else(|| {
-                Error::Bodies(format!(
-                    "body {k} has shape {}, but there are {} shapes",
-                    b.shape,
-                    set.shapes.len()
-                ))
+                Error::Bodies(BodiesError::UnknownShape {
+                    body: k,
+                    shape: b.shape,
+                    shapes: set.shapes.len(),
+                })
             })?;
             if b.constituents.len() != shape.len() {
-                return Err(Error::Bodies(format!(
-                    "body {k} has {} constituents for the {} sites of its shape",
-                    b.constituents.len(),
-                    shape.len()
-                )));
+                return Err(Error::Bodies(BodiesError::SiteCount {
+                    body: k,
+                    constituents: b.constituents.len(),
+                    sites: shape.len(),
+                }));
             }
             if !periodic_box.contains(b.position)
                 || !S::is_finite(b.velocity)
                 || !S::angular_dot(b.angular_momentum, b.angular_momentum).is_finite()
             {
-                return Err(Error::Bodies(format!(
-                    "body {k} has a position outside the box or a non-finite velocity or angular momentum"
-                )));
+                return Err(Error::Bodies(BodiesError::InvalidState { body: k }));
             }
             let mut mass = None;
             for &id in &b.constituents {
                 let owner = bodies.body_of.get_mut(id as usize).ok_or_else(|| {
-                    Error::Bodies(format!(
-                        "body {k} names particle {id}, but there are {particle_count} particles"
-                    ))
+                    Error::Bodies(BodiesError::UnknownParticle {
+                        body: k,
+                        id,
+                        particles: particle_count,
+                    })
                 })?;
                 if *owner != NO_BODY {
-                    return Err(Error::Bodies(format!(
-                        "particle {id} is a constituent of bodies {} and {k}",
-                        *owner
-                    )));
+                    return Err(Error::Bodies(BodiesError::SharedParticle {
+                        id,
+                        first: *owner as usize,
+                        second: k,
+                    }));
                 }
                 *owner = k as u32;
                 let m = mass_of_id(id);
                 if mass.is_some_and(|first| first != m) {
-                    return Err(Error::Bodies(format!(
-                        "the constituents of body {k} differ in mass; a body's sites are its centre of mass only for equal masses"
-                    )));
+                    return Err(Error::Bodies(BodiesError::UnequalMasses { body: k }));
                 }
                 mass = Some(m);
             }
@@ -635,12 +634,11 @@ impl<S: Space> Bodies<S> {
         torques: &[S::Angular],
     ) -> Result<(), Error> {
         if forces.len() != self.len() || torques.len() != self.len() {
-            return Err(Error::Bodies(format!(
-                "the checkpoint has {} body forces and {} torques for {} bodies",
-                forces.len(),
-                torques.len(),
-                self.len()
-            )));
+            return Err(Error::Bodies(BodiesError::ForceCount {
+                forces: forces.len(),
+                torques: torques.len(),
+                bodies: self.len(),
+            }));
         }
         self.forces.copy_from_slice(forces);
         self.torques.copy_from_slice(torques);

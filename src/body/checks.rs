@@ -4,7 +4,7 @@
 
 use crate::body::{Bodies, BodySet, BodyShape, Coupling, Tether};
 use crate::boundary::PeriodicBox;
-use crate::error::{Error, positive};
+use crate::error::{BodiesError, Error, positive};
 use crate::space::Space;
 
 /// [`Error::ColloidTooLarge`] unless a colloid of radius `radius`, its diameter plus the
@@ -72,11 +72,11 @@ pub fn check_overlaps<S: Space>(
                 .get(body.shape as usize)
                 .map(BodyShape::radius)
                 .ok_or_else(|| {
-                    Error::Bodies(format!(
-                        "body {k} has shape {}, but there are {} shapes",
-                        body.shape,
-                        bodies.shapes.len()
-                    ))
+                    Error::Bodies(BodiesError::UnknownShape {
+                        body: k,
+                        shape: body.shape,
+                        shapes: bodies.shapes.len(),
+                    })
                 })
         })
         .collect::<Result<_, Error>>()?;

@@ -6,7 +6,7 @@
 use crate::body::checks::{CentreGrid, check_colloid_size, first_overlap};
 use crate::body::{BodySet, BodyShape, BodyState};
 use crate::boundary::PeriodicBox;
-use crate::error::{Error, positive};
+use crate::error::{Error, SuspensionError, positive};
 use crate::params::{mean_spacing, volume_fraction};
 use crate::particles::ParticleSet;
 use crate::space::Space;
@@ -415,18 +415,18 @@ impl<S: Space> SuspensionBuilder<S> {
             Amount::Colloids(k) => k,
             Amount::VolumeFraction(phi) => {
                 if !(0.0..1.0).contains(&phi) {
-                    return Err(Error::Suspension(format!(
-                        "the volume fraction phi = {phi} must lie in [0, 1)"
-                    )));
+                    return Err(Error::Suspension(
+                        SuspensionError::VolumeFractionOutOfRange { phi },
+                    ));
                 }
                 let k = (phi * capacity as f64 / p as f64).round() as usize;
                 if k == 0 && phi > 0.0 {
-                    return Err(Error::Suspension(format!(
-                        "a volume fraction of {phi} rounds to zero colloids of {p} particles among \
-                         {capacity}: the smallest positive volume fraction in this box is one \
-                         colloid's, {}; ask for more, or for a larger box or density",
-                        p as f64 / capacity as f64
-                    )));
+                    return Err(Error::Suspension(SuspensionError::NoColloid {
+                        phi,
+                        sites: p,
+                        capacity,
+                        smallest: p as f64 / capacity as f64,
+                    }));
                 }
                 k
             }
@@ -438,12 +438,14 @@ impl<S: Space> SuspensionBuilder<S> {
         let solvent = match self.shape.excluded_radius() {
             None => {
                 if constituents >= capacity {
-                    return Err(Error::Suspension(format!(
-                        "{colloids} colloids of {p} particles need {constituents} of the {capacity} \
-                         particles the box holds at density {density}, leaving no solvent; at \
-                         most {} colloids fit",
-                        (capacity - 1) / p
-                    )));
+                    return Err(Error::Suspension(SuspensionError::NoSolvent {
+                        colloids,
+                        sites: p,
+                        constituents,
+                        capacity,
+                        density,
+                        most: (capacity - 1) / p,
+                    }));
                 }
                 capacity - constituents
             }
@@ -477,10 +479,12 @@ impl<S: Space> SuspensionBuilder<S> {
             Placement::Random { .. } => {
                 let min_distance = match min_distance {
                     Some(d) if d < diameter => {
-                        return Err(Error::Suspension(format!(
-                            "the minimum centre distance {d} is less than the colloid diameter \
-                             {diameter}: colloids could overlap"
-                        )));
+                        return Err(Error::Suspension(
+                            SuspensionError::MinDistanceBelowDiameter {
+                                min_distance: d,
+                                diameter,
+                            },
+                        ));
                     }
                     Some(d) => d,
                     None => diameter + mean_spacing::<S>(density)?,

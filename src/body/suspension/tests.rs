@@ -2,6 +2,7 @@
 
 use super::*;
 use crate::body::check_overlaps;
+use crate::error::SuspensionError;
 use crate::space::{D2, D3};
 use glam::{DVec2, DVec3};
 use std::f64::consts::PI;
@@ -34,9 +35,9 @@ fn closest_pair<S: Space>(b: &PeriodicBox<S>, set: &BodySet<S>) -> (f64, usize, 
     closest
 }
 
-fn suspension_message(e: Error) -> String {
+fn suspension_error(e: Error) -> SuspensionError {
     match e {
-        Error::Suspension(message) => message,
+        Error::Suspension(reason) => reason,
         other => panic!("expected Error::Suspension, got {other:?}"),
     }
 }
@@ -441,20 +442,36 @@ fn errors() {
     // Volume fractions outside [0, 1).
     for phi in [-0.1, 1.0, 1.5, f64::NAN] {
         let e = paper_builder().volume_fraction(phi).build().unwrap_err();
-        assert!(suspension_message(e).contains("[0, 1)"));
+        assert!(matches!(
+            suspension_error(e),
+            SuspensionError::VolumeFractionOutOfRange { .. }
+        ));
     }
     // A positive volume fraction that rounds to no colloid: half a colloid is 2 / 3600.
     let e = paper_builder().volume_fraction(0.0005).build().unwrap_err();
-    let message = suspension_message(e);
-    assert!(message.contains("rounds to zero colloids"), "{message}");
+    let reason = suspension_error(e);
+    assert!(
+        matches!(
+            reason,
+            SuspensionError::NoColloid {
+                sites: 4,
+                capacity: 3600,
+                ..
+            }
+        ),
+        "{reason}"
+    );
     // Colloids that need all the particles, or more.
     for k in [900, 901, usize::MAX] {
         let e = paper_builder().colloids(k).build().unwrap_err();
-        let message = suspension_message(e);
-        assert!(message.contains("at most 899 colloids"), "{message}");
+        let reason = suspension_error(e);
+        assert!(
+            matches!(reason, SuspensionError::NoSolvent { most: 899, .. }),
+            "{reason}"
+        );
     }
     let e = paper_builder().volume_fraction(0.9999).build().unwrap_err();
-    suspension_message(e);
+    suspension_error(e);
     // A minimum distance below the diameter.
     let e = paper_builder()
         .colloids(2)
@@ -463,7 +480,13 @@ fn errors() {
         })
         .build()
         .unwrap_err();
-    assert!(suspension_message(e).contains("could overlap"));
+    assert_eq!(
+        suspension_error(e),
+        SuspensionError::MinDistanceBelowDiameter {
+            min_distance: 0.1,
+            diameter: 2.0 * BodyShape::paper_disc(4, 9.0).unwrap().reach()
+        }
+    );
     // Random insertion finds no room: discs 5 apart fit about 16 times in 20 x 20.
     let e = paper_builder()
         .colloids(40)
