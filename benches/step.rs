@@ -15,10 +15,7 @@ use dpd::body::{BodyShape, Placement, Suspension};
 use dpd::prelude::*;
 use std::hint::black_box;
 
-#[path = "../examples/common/filled_discs.rs"]
-mod filled_discs;
-
-type Fluid<S> = Simulation<S, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet>;
+use dpd_figures::filled_discs;
 
 /// The solvent in `periodic_box`: repulsion `a`, weight exponent `s`, time step `dt`.
 fn solvent<S: Space>(
@@ -36,7 +33,14 @@ fn solvent<S: Space>(
         .time_step(dt)
 }
 
-fn fluid<S: Space>(edge: f64, density: f64, a: f64, s: f64, dt: f64, shear_rate: f64) -> Fluid<S> {
+fn fluid<S: Space>(
+    edge: f64,
+    density: f64,
+    a: f64,
+    s: f64,
+    dt: f64,
+    shear_rate: f64,
+) -> DpdSimulation<S> {
     let b = PeriodicBox::<S>::cubic(edge)
         .and_then(|b| b.with_shear_rate(shear_rate))
         .expect("box");
@@ -49,7 +53,7 @@ fn fluid<S: Space>(edge: f64, density: f64, a: f64, s: f64, dt: f64, shear_rate:
 }
 
 /// The 2D solvent with 4-constituent discs at phi = 0.3.
-fn suspension(edge: f64) -> Fluid<D2> {
+fn suspension(edge: f64) -> DpdSimulation<D2> {
     let b = PeriodicBox::<D2>::cubic(edge).expect("box");
     let disc = BodyShape::<D2>::paper_disc(4, 9.0).expect("disc");
     let colloids = Suspension::builder(b, disc, 9.0)
@@ -66,7 +70,7 @@ fn suspension(edge: f64) -> Fluid<D2> {
     sim
 }
 
-fn bench<S: Space>(c: &mut Criterion, name: &str, mut sim: Fluid<S>) {
+fn bench<S: Space>(c: &mut Criterion, name: &str, mut sim: DpdSimulation<S>) {
     let mut group = c.benchmark_group(name);
     group.throughput(Throughput::Elements(sim.particles().len() as u64));
     group.bench_function("pair forces", |b| {

@@ -14,10 +14,8 @@
 //! the temperatures, the tethers' extensions against `r0`, and the RDF of the solvent around
 //! the colloids' centres and of the centres among themselves. It takes a few seconds.
 
-mod common;
-#[path = "common/rdf_sweep.rs"]
-#[allow(dead_code)] // only its RDF landmarks and block errors are used here
-mod rdf_sweep;
+use dpd_figures as common;
+use dpd_figures::rdf_sweep;
 
 use dpd::body::{BodyShape, Suspension, Tether};
 use dpd::observe::{ColloidPair, RadialDistribution, TimeSeries};

@@ -16,7 +16,7 @@
 //! 181 rows) and `DIR/figNN_*.png`: two panels, `a_eff` (dashed, as in the paper) and `a_ij`
 //! (solid), because one is a length and the other a force. Default `DIR`: `target/figures`.
 
-mod common;
+use dpd_figures as common;
 
 use clap::Parser;
 use common::OutputArgs;

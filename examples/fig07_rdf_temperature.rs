@@ -12,11 +12,9 @@
 //! `..._summary.csv` (one row per curve) and `.png`; default `DIR` is `target/figures`. The
 //! default run takes about a minute on two cores (`dq = 0.02`, a smaller `dt` at low kT, where
 //! the friction is stronger); `--full` is the paper's `dt = dq = 0.001`. The physics and the
-//! schedule are those of `examples/common/rdf_sweep.rs`.
+//! schedule are those of `figures/src/rdf_sweep.rs`.
 
-mod common;
-#[path = "common/rdf_sweep.rs"]
-mod rdf_sweep;
+use dpd_figures::rdf_sweep;
 
 use rdf_sweep::{StatePoint, Sweep};
 use std::process::ExitCode;

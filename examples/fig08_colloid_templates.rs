@@ -13,7 +13,7 @@
 //! 3D rows with 6 and 8 constituents) and `DIR/fig08_colloid_templates.png` (the three discs
 //! side by side, each with its circle of radius `0.25 d_bar`). Default `DIR`: `target/figures`.
 
-mod common;
+use dpd_figures as common;
 
 use clap::Parser;
 use common::OutputArgs;

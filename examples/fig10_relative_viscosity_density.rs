@@ -16,13 +16,9 @@
 //! falls as 1 / cores up to a core per run.
 //!
 //! The options, statistics, files and summary lines are those of
-//! `examples/common/viscosity_figure.rs`.
+//! `figures/src/viscosity_figure.rs`.
 
-mod common;
-#[path = "common/viscosity.rs"]
-mod viscosity;
-#[path = "common/viscosity_figure.rs"]
-mod viscosity_figure;
+use dpd_figures::viscosity_figure;
 
 use std::process::ExitCode;
 use viscosity_figure::{Axis, Curve, Theory, ViscosityFigure, paper_point};

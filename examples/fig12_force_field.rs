@@ -19,7 +19,7 @@
 //! and prints one line per disc, `force constituents=P r=0.25 value=F` (along a rim site, four
 //! decimals). Default `DIR`: `target/figures`. It runs in milliseconds.
 
-mod common;
+use dpd_figures as common;
 
 use clap::Parser;
 use common::OutputArgs;

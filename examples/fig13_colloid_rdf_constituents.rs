@@ -12,13 +12,10 @@
 //! suspension is the paper's 20 x 20 box at phi = 0.05 (eq 23): 45, 36, 30 discs. The default
 //! run takes about a minute and a half on two cores (`dt = dq = 0.01`, the paper's); `--full`
 //! has the paper's statistics. The physics and the schedule are those of
-//! `examples/common/colloid_rdf.rs`.
+//! `figures/src/colloid_rdf.rs`.
 
-#[path = "common/colloid_rdf.rs"]
-mod colloid_rdf;
-mod common;
-#[path = "common/rdf_sweep.rs"]
-mod rdf_sweep;
+use dpd_figures::colloid_rdf;
+use dpd_figures::rdf_sweep;
 
 use colloid_rdf::ColloidPoint;
 use rdf_sweep::Sweep;

@@ -17,13 +17,9 @@
 //! core per run.
 //!
 //! The options, statistics, files and summary lines are those of
-//! `examples/common/viscosity_figure.rs`.
+//! `figures/src/viscosity_figure.rs`.
 
-mod common;
-#[path = "common/viscosity.rs"]
-mod viscosity;
-#[path = "common/viscosity_figure.rs"]
-mod viscosity_figure;
+use dpd_figures::viscosity_figure;
 
 use std::process::ExitCode;
 use viscosity_figure::{Axis, Curve, ViscosityFigure, paper_point};

@@ -44,7 +44,7 @@
 //! under `mpirun` with the feature `mpi`), written to `target/figures/STEM[-full].jsonl` as
 //! they finish, and a rerun resumes from that file. Only rank 0 prints and writes.
 
-mod common;
+use dpd_figures as common;
 
 use clap::Parser;
 use common::plot::{Figure, Panel, Series};

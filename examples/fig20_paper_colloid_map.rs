@@ -35,13 +35,11 @@
 //! (`[eta]` against `alpha` by eq 23, and against `R_eff` by `phi_eff`; a curve per p and n,
 //! Einstein's 2 as a line) and `fig20_paper_colloid_map_shares.csv`; prints a line per colloid
 //! and per share point. Runs, resumption, MPI and the results file are those of
-//! `examples/common/viscosity_figure.rs`; only rank 0 writes.
+//! `figures/src/viscosity_figure.rs`; only rank 0 writes.
 
-mod common;
-#[path = "common/viscosity.rs"]
-mod viscosity;
-#[path = "common/viscosity_figure.rs"]
-mod viscosity_figure;
+use dpd_figures as common;
+use dpd_figures::viscosity;
+use dpd_figures::viscosity_figure;
 
 use common::plot::{Figure, Panel, Series};
 use common::{OutputArgs, cell, exit, write_rows};

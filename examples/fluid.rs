@@ -57,8 +57,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
-#[path = "common/runs.rs"]
-mod runs;
+use dpd_figures::runs;
 
 /// The RDF bin width (DPD length units), that of the paper's figures.
 const RDF_BIN_WIDTH: f64 = 0.01;

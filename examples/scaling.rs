@@ -41,8 +41,7 @@
 //!
 //! Run it on an otherwise idle machine: the default sweep takes several minutes.
 
-#[path = "common/plot.rs"]
-mod plot;
+use dpd_figures::plot;
 
 use clap::Parser;
 use dpd::prelude::*;

@@ -15,10 +15,8 @@
 //! colloid centres, and prints their means, the exclusion radius (where `g` first reaches 1/2)
 //! and the RDF's first peak. It takes a few seconds.
 
-mod common;
-#[path = "common/rdf_sweep.rs"]
-#[allow(dead_code)] // only its RDF landmarks are used here
-mod rdf_sweep;
+use dpd_figures as common;
+use dpd_figures::rdf_sweep;
 
 use clap::{Parser, ValueEnum};
 use dpd::body::{BodyShape, PAPER_SITE_RADIUS_RATIO, Suspension};

@@ -70,8 +70,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-#[path = "common/runs.rs"]
-mod runs;
+use dpd_figures::runs;
 
 /// The observables are sampled every this many steps.
 const SAMPLE_INTERVAL: u64 = 10;

@@ -25,8 +25,7 @@
 //! its ratio to the solvent's (`cpu_ms_per_step`, `cpu_against_solvent`): the other tenants of
 //! a shared machine stretch the wall-clock time, much less this one.
 
-#[path = "common/filled_discs.rs"]
-mod filled_discs;
+use dpd_figures::filled_discs;
 
 use clap::Parser;
 use dpd::simulation::View;

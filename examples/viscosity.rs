@@ -40,8 +40,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use viscosity::{ColloidArgs, Ensemble, StatePoint};
 
-#[path = "common/viscosity.rs"]
-mod viscosity;
+use dpd_figures::viscosity;
 
 #[derive(Parser, Debug)]
 #[command(

@@ -13,17 +13,11 @@ use dpd::observe::{RadialDistribution, TimeSeries, radial_force_profile};
 use dpd::params::{self, WATER_COMPRESSIBILITY};
 use dpd::prelude::*;
 
-// The driver of the relative-viscosity figures (examples/common/viscosity_figure.rs), included
-// as the examples include it.
-#[allow(dead_code)]
-#[path = "../examples/common/mod.rs"]
-mod common;
-#[allow(dead_code)]
-#[path = "../examples/common/viscosity.rs"]
-mod viscosity;
-#[allow(dead_code)]
-#[path = "../examples/common/viscosity_figure.rs"]
-mod viscosity_figure;
+// The driver of the relative-viscosity figures (figures/src/viscosity_figure.rs), as the
+// examples use it.
+use dpd_figures as common;
+use dpd_figures::viscosity;
+use dpd_figures::viscosity_figure;
 
 use viscosity_figure::{Axis, Curve, FigureArgs, Theory, ViscosityFigure, paper_point};
 

@@ -38,9 +38,9 @@
 //! `-seeds4`, ...): the file of one set of statistics holds no run of another, which the
 //! sweep would refuse.
 
-use crate::common::plot::{Figure, Panel, Series};
-use crate::common::{OutputArgs, cell, exit, write_rows};
+use crate::plot::{Figure, Panel, Series};
 use crate::viscosity::{self, ColloidArgs, Ensemble, PointResult, StatePoint};
+use crate::{OutputArgs, cell, exit, write_rows};
 use dpd::observe::Measured;
 use dpd::rheology::{self, ViscosityPoint};
 use dpd::space::D2;
@@ -141,7 +141,6 @@ pub fn paper_point(density: f64, constituents: usize) -> StatePoint {
 impl FigureArgs {
     /// `base` at each volume fraction of the run ([`DEFAULT_PHIS`], [`FULL_PHIS`]), sheared
     /// at the run's rate for that fraction, with the run's statistics.
-    #[allow(dead_code)] // all figures but 18
     pub fn phi_sweep(&self, base: &StatePoint) -> Vec<StatePoint> {
         let phis: &[f64] = match &self.phis {
             Some(phis) => phis,
@@ -166,7 +165,6 @@ impl FigureArgs {
 
     /// `base` (at its volume fraction) at each shear rate of the run ([`DEFAULT_RATES`],
     /// [`FULL_RATES`]), with the run's statistics.
-    #[allow(dead_code)] // figure 18's
     pub fn rate_sweep(&self, base: &StatePoint) -> Vec<StatePoint> {
         let rates: &[f64] = if self.full {
             &FULL_RATES
@@ -256,7 +254,6 @@ impl FigureArgs {
 
 /// What a figure plots against.
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[allow(dead_code)] // each figure uses one
 pub enum Axis {
     /// The volume fraction asked for (eq 23).
     VolumeFraction,
@@ -266,7 +263,6 @@ pub enum Axis {
 
 /// A theory line of a volume-fraction figure.
 #[derive(Debug, Clone, Copy)]
-#[allow(dead_code)] // each figure uses some
 pub enum Theory {
     /// The dilute limit of discs, `1 + 2 phi` (Brady 1984).
     Dilute,
@@ -645,7 +641,6 @@ pub fn parse(about: &'static str) -> FigureArgs {
 
 /// The `main` of a viscosity figure: parses its options ([`parse`]), builds the figure of
 /// those options and runs it ([`run`]).
-#[allow(dead_code)] // the paper's figures'
 pub fn main(about: &'static str, figure: impl Fn(&FigureArgs) -> ViscosityFigure) -> ExitCode {
     let args = parse(about);
     exit(run(&figure(&args), &args))

@@ -88,7 +88,6 @@ pub struct StatePoint {
 impl StatePoint {
     /// The solvent at the same parameters: the reference of a relative viscosity. It has no
     /// colloids, so their constituents are 0: points that differ only in them share one.
-    #[allow(dead_code)] // the figures' (viscosity_figure.rs)
     pub fn solvent(&self) -> Self {
         Self {
             phi: 0.0,
@@ -163,7 +162,6 @@ impl Colloid {
     }
 
     /// A name for file names and summaries: `paper`, `filled3`, `shell2.5`.
-    #[allow(dead_code)] // the figures' (viscosity_figure.rs)
     pub fn name(&self) -> String {
         match self {
             Colloid::Paper => "paper".to_string(),
@@ -205,7 +203,6 @@ impl Estimate {
 /// The parts of `PressureTensor` in the order of [`STRESS_PARTS`].
 pub const STRESS_PART_COUNT: usize = 6;
 /// Their names.
-#[allow(dead_code)] // figure 20's
 pub const STRESS_PARTS: [&str; STRESS_PART_COUNT] = [
     "kinetic",
     "conservative",
@@ -292,16 +289,12 @@ pub struct PointResult {
     pub viscosity: Measured,
     pub kt: f64,
     pub phi: f64,
-    #[allow(dead_code)] // the figures' (viscosity_figure.rs)
     pub colloids: usize,
     /// Each part of the viscosity ([`STRESS_PARTS`]), where every seed recorded them.
-    #[allow(dead_code)] // figure 20's
     pub stress_parts: Option<[Measured; STRESS_PART_COUNT]>,
     /// The viscosity without the random virial, where every seed recorded it.
-    #[allow(dead_code)] // figure 20's
     pub viscosity_without_random: Option<Measured>,
     /// The seeds' mean centre-solvent RDF, where every seed recorded it.
-    #[allow(dead_code)] // figure 20's
     pub centre_solvent_rdf: Option<Vec<f64>>,
 }
 

@@ -17,8 +17,8 @@
 //! 0.001` and `dq`, 20 000 equilibration steps and 300 000 sampled steps per curve (the
 //! length of the paper's runs, section 5).
 
-use crate::common::plot::{Figure, Panel, Series};
-use crate::common::{OutputArgs, write_csv};
+use crate::plot::{Figure, Panel, Series};
+use crate::{OutputArgs, write_csv};
 use dpd::observe::{RadialDistribution, TimeSeries};
 use dpd::params;
 use dpd::prelude::*;
@@ -555,5 +555,5 @@ pub fn main<P: Point>(about: &'static str, sweep: &Sweep<P>) -> ExitCode {
     use clap::{Args, FromArgMatches};
     let command = RunArgs::augment_args(clap::Command::new(env!("CARGO_PKG_NAME"))).about(about);
     let args = RunArgs::from_arg_matches(&command.get_matches()).unwrap_or_else(|e| e.exit());
-    crate::common::exit(run(sweep, &args))
+    crate::exit(run(sweep, &args))
 }

@@ -1,9 +1,17 @@
-//! What the figure examples share: the output folder option, the CSV tables, the plot
-//! (`plot.rs`) and the exit convention. The simulated figures also share the RDF sweep
-//! (`rdf_sweep.rs`) or the relative-viscosity driver (`viscosity_figure.rs`, over
-//! `viscosity.rs`), each included by those examples only.
+//! What the examples of `dpd` share (a crate of its workspace, not published): the output
+//! folder option, the CSV tables, the plot (`plot`) and the exit convention; the RDF sweep
+//! (`rdf_sweep`, `colloid_rdf`) and the relative-viscosity driver (`viscosity_figure`, over
+//! `viscosity`) of the simulated figures; the suspension of resolved discs that
+//! `suspension_speed` and the benches time (`filled_discs`); and the timed observers of the
+//! end-to-end runs (`runs`). docs/architecture.md, "Figures", says which example uses what.
 
+pub mod colloid_rdf;
+pub mod filled_discs;
 pub mod plot;
+pub mod rdf_sweep;
+pub mod runs;
+pub mod viscosity;
+pub mod viscosity_figure;
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -28,7 +36,6 @@ impl OutputArgs {
 
     /// Writes the table `header`/`columns` as `STEM.csv` ([`write_csv`]) and `figure` as
     /// `STEM.png`, then prints `lines` and the two paths.
-    #[allow(dead_code)] // the figures of one table and one plot (8, 12)
     pub fn write_table_and_figure(
         &self,
         stem: &str,
