@@ -10,7 +10,7 @@
 //! Writes `DIR/fig05_rdf_density.csv` (header `q,g_n3,...,g_n9`), `..._summary.csv` (one row
 //! per curve) and `.png`; default `DIR` is `target/figures`. The default run takes about a
 //! minute on two cores (`dq = 0.02`); `--full` is the paper's `dt = dq = 0.001`. The physics
-//! and the schedule are those of `figures/src/rdf_sweep.rs`.
+//! and the schedule are those of `examples/figures/src/rdf_sweep.rs`.
 
 use dpd_figures::rdf_sweep;
 

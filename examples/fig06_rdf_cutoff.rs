@@ -11,7 +11,7 @@
 //! (one row per curve) and `.png`; default `DIR` is `target/figures`. The default run takes
 //! about a minute on two cores (`dq = 0.02`, a smaller `dt` at large rc, where the friction is
 //! stronger); `--full` is the paper's `dt = 0.001`, `dq = 0.01`. The physics and the schedule
-//! are those of `figures/src/rdf_sweep.rs`.
+//! are those of `examples/figures/src/rdf_sweep.rs`.
 
 use dpd_figures::rdf_sweep;
 

@@ -12,7 +12,7 @@
 //! `..._summary.csv` (one row per curve) and `.png`; default `DIR` is `target/figures`. The
 //! default run takes about a minute on two cores (`dq = 0.02`, a smaller `dt` at low kT, where
 //! the friction is stronger); `--full` is the paper's `dt = dq = 0.001`. The physics and the
-//! schedule are those of `figures/src/rdf_sweep.rs`.
+//! schedule are those of `examples/figures/src/rdf_sweep.rs`.
 
 use dpd_figures::rdf_sweep;
 

@@ -12,7 +12,7 @@
 //! (one row per curve) and `.png`; default `DIR` is `target/figures`. The suspension is the
 //! paper's 20 x 20 box at phi = 0.05 (eq 23): 15, 30, 45 discs. The default run takes about a
 //! minute and a half on two cores (`dt = 0.01`, `dq = 0.02`); `--full` is the paper's
-//! `dt = dq = 0.001`. The physics and the schedule are those of `figures/src/colloid_rdf.rs`.
+//! `dt = dq = 0.001`. The physics and the schedule are those of `examples/figures/src/colloid_rdf.rs`.
 
 use dpd_figures::colloid_rdf;
 use dpd_figures::rdf_sweep;

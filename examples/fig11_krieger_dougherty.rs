@@ -17,7 +17,7 @@
 //! 1 / cores up to a core per run.
 //!
 //! The options, statistics, files and summary lines are those of
-//! `figures/src/viscosity_figure.rs`.
+//! `examples/figures/src/viscosity_figure.rs`.
 
 use dpd_figures::viscosity_figure;
 

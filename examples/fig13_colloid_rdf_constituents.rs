@@ -12,7 +12,7 @@
 //! suspension is the paper's 20 x 20 box at phi = 0.05 (eq 23): 45, 36, 30 discs. The default
 //! run takes about a minute and a half on two cores (`dt = dq = 0.01`, the paper's); `--full`
 //! has the paper's statistics. The physics and the schedule are those of
-//! `figures/src/colloid_rdf.rs`.
+//! `examples/figures/src/colloid_rdf.rs`.
 
 use dpd_figures::colloid_rdf;
 use dpd_figures::rdf_sweep;

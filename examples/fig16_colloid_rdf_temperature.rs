@@ -13,7 +13,7 @@
 //! suspension is the paper's 20 x 20 box at phi = 0.05 (eq 23): 45 discs. The default run
 //! takes about a minute on two cores (`dq = 0.02`; `dt = 0.01` at kT = 1 and 0.005 at
 //! kT = 0.5, where the friction is stronger); `--full` is the paper's `dt = dq = 0.001`. The
-//! physics and the schedule are those of `figures/src/colloid_rdf.rs`.
+//! physics and the schedule are those of `examples/figures/src/colloid_rdf.rs`.
 
 use dpd_figures::colloid_rdf;
 use dpd_figures::rdf_sweep;

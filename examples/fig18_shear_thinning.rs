@@ -16,7 +16,7 @@
 //! 16; the time falls as 1 / cores up to a core per run.
 //!
 //! The options, statistics, files and summary lines are those of
-//! `figures/src/viscosity_figure.rs`.
+//! `examples/figures/src/viscosity_figure.rs`.
 
 use dpd_figures::viscosity;
 use dpd_figures::viscosity_figure;

@@ -35,7 +35,7 @@
 //! (`[eta]` against `alpha` by eq 23, and against `R_eff` by `phi_eff`; a curve per p and n,
 //! Einstein's 2 as a line) and `fig20_paper_colloid_map_shares.csv`; prints a line per colloid
 //! and per share point. Runs, resumption, MPI and the results file are those of
-//! `figures/src/viscosity_figure.rs`; only rank 0 writes.
+//! `examples/figures/src/viscosity_figure.rs`; only rank 0 writes.
 
 use dpd_figures as common;
 use dpd_figures::viscosity;

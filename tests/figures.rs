@@ -13,7 +13,7 @@ use dpd::observe::{RadialDistribution, TimeSeries, radial_force_profile};
 use dpd::params::{self, WATER_COMPRESSIBILITY};
 use dpd::prelude::*;
 
-// The driver of the relative-viscosity figures (figures/src/viscosity_figure.rs), as the
+// The driver of the relative-viscosity figures (examples/figures/src/viscosity_figure.rs), as the
 // examples use it.
 use dpd_figures as common;
 use dpd_figures::viscosity;
