@@ -223,7 +223,7 @@ impl ColloidFlow {
     }
 }
 
-fn unit<S: Space>(axis: usize) -> S::Vector {
+pub(super) fn unit<S: Space>(axis: usize) -> S::Vector {
     let mut e = S::zero();
     e[axis] = 1.0;
     e

@@ -14,6 +14,7 @@
 //! | zero-shear viscosity by Green-Kubo, without the random stress's lag-zero spike | [`GreenKubo`], [`DissipativeViscosity`] |
 //! | flow profile across the gap of a sheared box | [`VelocityProfile`] |
 //! | colloids in shear: stresslet (particle stress), spin, slip against the flow | [`ColloidFlow`] |
+//! | the rigid bodies' mean rotation rate about z | [`BodyRotationRate`] |
 //! | solvent density around colloid centres, a colloid's effective radius (half density, Gibbs dividing surface) | [`SolventDensityProfile`], [`EffectiveRadius`] |
 //!
 //! The samplers of the state (RDF, MSD, profiles, [`ColloidFlow`], [`GreenKubo`]) are
@@ -32,6 +33,7 @@ mod force_field;
 mod msd;
 mod profile;
 mod rdf;
+mod rotation;
 pub mod stats;
 mod stress;
 pub mod viscosity;
@@ -42,6 +44,7 @@ pub use force_field::{RadialForce, conservative_force_field, radial_force_profil
 pub use msd::MeanSquaredDisplacement;
 pub use profile::VelocityProfile;
 pub use rdf::{ColloidPair, RadialDistribution};
+pub use rotation::BodyRotationRate;
 pub use stats::{BlockAverage, BlockLevel, MIN_BLOCKS, Measured, TimeSeries};
 pub use stress::PressureTensor;
 
