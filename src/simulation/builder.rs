@@ -17,7 +17,9 @@ use crate::particles::{ParticleSet, Particles};
 use crate::rng::NoiseStream;
 use crate::space::Space;
 use crate::thermostat::{NoThermostat, PairThermostat};
+use serde::de::{Error as _, IgnoredAny};
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
 use super::Simulation;
 
@@ -92,39 +94,55 @@ pub struct SimulationBuilder<S: Space, F, T, I, B = HarmonicTether> {
 }
 
 /// Everything a builder holds besides its four generic parts: one value, moved as a whole
-/// when a part changes type. A new setting is a field here and its default in
-/// [`new`](Self::new); one that is data also gets its key in [`BuilderData`] and
-/// [`BuilderDataRef`].
-#[derive(Debug, Clone)]
+/// when a part changes type, and the builder's serde form beside the parts. A new setting is a
+/// field here (with its key and default as serde attributes, `#[serde(skip)]` if it is not
+/// data) and its default in [`new`](Self::new).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, bound = "")]
 pub(super) struct Settings<S: Space> {
+    #[serde(rename = "box")]
     pub(super) periodic_box: PeriodicBox<S>,
+    #[serde(default)]
     pub(super) particles: Option<ParticleSet<S>>,
     /// The time step (required).
+    #[serde(rename = "time_step", default)]
     pub(super) dt: Option<f64>,
     /// The seed of the pair noise.
+    #[serde(default)]
     pub(super) seed: u64,
     /// The Verlet-list skin; chosen from the temperature when absent.
+    #[serde(rename = "neighbor_skin", default)]
     pub(super) skin: Option<f64>,
     /// The mass of each species; empty for 1 each.
+    #[serde(rename = "species_masses", default)]
     pub(super) masses: Vec<f64>,
     /// The thread count; rayon's global pool's when absent.
+    #[serde(default)]
     pub(super) threads: Option<usize>,
     /// The step to start from (a checkpoint's; 0 otherwise).
+    #[serde(skip)]
     pub(super) step: u64,
     /// The forces the integrator carries into the first step, in particle-id order (a
     /// checkpoint's); computed at the start when absent.
+    #[serde(skip)]
     pub(super) forces: Option<Vec<S::Vector>>,
     /// The rigid bodies (colloids), if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub(super) bodies: Option<BodySet<S>>,
     /// What drives the bodies.
+    #[serde(default, skip_serializing_if = "is_default")]
     pub(super) coupling: Coupling,
     /// The body masses and inertia as multiples of their constituents'.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
     pub(super) body_mass_scale: f64,
     /// Whether the constituents of one body interact with each other.
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
     pub(super) interactions_within_bodies: bool,
     /// The bodies' forces and torques carried into the first step (a checkpoint's).
+    #[serde(skip)]
     pub(super) body_forces: Option<BodyForces<S>>,
     /// The shear rate to impose, starting in the flow (not data: a sheared box is).
+    #[serde(skip)]
     pub(super) shear_rate: Option<f64>,
 }
 
@@ -143,8 +161,8 @@ impl<S: Space> Settings<S> {
             forces: None,
             bodies: None,
             coupling: Coupling::default(),
-            body_mass_scale: 1.0,
-            interactions_within_bodies: true,
+            body_mass_scale: one(),
+            interactions_within_bodies: yes(),
             body_forces: None,
             shear_rate: None,
         }
@@ -171,98 +189,55 @@ fn is_true(value: &bool) -> bool {
     *value
 }
 
-/// The serde form of a builder, as loaded: the settings that are data (not the resumed step
-/// and forces) and the three parts, under their keys.
+/// The serde form of a builder, as loaded: the settings and the parts under their keys, and
+/// whatever else the input holds (refused: serde's `deny_unknown_fields` does not reach into a
+/// flattened struct).
 #[derive(Deserialize)]
 #[serde(
     rename = "SimulationBuilder",
-    deny_unknown_fields,
     bound(
         deserialize = "F: Deserialize<'de>, T: Deserialize<'de>, I: Deserialize<'de>, B: Deserialize<'de> + Default"
     )
 )]
 struct BuilderData<S: Space, F, T, I, B> {
-    #[serde(rename = "box")]
-    periodic_box: PeriodicBox<S>,
-    #[serde(default)]
-    particles: Option<ParticleSet<S>>,
+    #[serde(flatten)]
+    settings: Settings<S>,
     force: F,
     thermostat: T,
     integrator: I,
     #[serde(default)]
-    time_step: Option<f64>,
-    #[serde(default)]
-    seed: u64,
-    #[serde(default)]
-    neighbor_skin: Option<f64>,
-    #[serde(default)]
-    species_masses: Vec<f64>,
-    #[serde(default)]
-    threads: Option<usize>,
-    #[serde(default)]
-    bodies: Option<BodySet<S>>,
-    #[serde(default)]
     tether: B,
-    #[serde(default)]
-    coupling: Coupling,
-    #[serde(default = "one")]
-    body_mass_scale: f64,
-    #[serde(default = "yes")]
-    interactions_within_bodies: bool,
+    #[serde(flatten)]
+    unknown: BTreeMap<String, IgnoredAny>,
 }
 
-/// [`BuilderData`] borrowed from a builder, to save it without copying.
+/// [`BuilderData`] borrowed from a builder, to save it without copying; the tether only with
+/// bodies, which it is part of.
 #[derive(Serialize)]
 #[serde(
     rename = "SimulationBuilder",
     bound(serialize = "F: Serialize, T: Serialize, I: Serialize, B: Serialize")
 )]
 struct BuilderDataRef<'a, S: Space, F, T, I, B> {
-    #[serde(rename = "box")]
-    periodic_box: &'a PeriodicBox<S>,
-    particles: &'a Option<ParticleSet<S>>,
+    #[serde(flatten)]
+    settings: &'a Settings<S>,
     force: &'a F,
     thermostat: &'a T,
     integrator: &'a I,
-    time_step: Option<f64>,
-    seed: u64,
-    neighbor_skin: Option<f64>,
-    species_masses: &'a [f64],
-    threads: Option<usize>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    bodies: &'a Option<BodySet<S>>,
-    /// Only with bodies, which it is part of.
     #[serde(skip_serializing_if = "Option::is_none")]
     tether: Option<&'a B>,
-    #[serde(skip_serializing_if = "is_default")]
-    coupling: Coupling,
-    #[serde(skip_serializing_if = "is_one")]
-    body_mass_scale: f64,
-    #[serde(skip_serializing_if = "is_true")]
-    interactions_within_bodies: bool,
 }
 
 impl<S: Space, F: Serialize, T: Serialize, I: Serialize, B: Serialize> Serialize
     for SimulationBuilder<S, F, T, I, B>
 {
     fn serialize<Z: serde::Serializer>(&self, serializer: Z) -> Result<Z::Ok, Z::Error> {
-        let settings = &self.settings;
         BuilderDataRef {
-            periodic_box: &settings.periodic_box,
-            particles: &settings.particles,
+            settings: &self.settings,
             force: &self.force,
             thermostat: &self.thermostat,
             integrator: &self.integrator,
-            time_step: settings.dt,
-            seed: settings.seed,
-            neighbor_skin: settings.skin,
-            species_masses: &settings.masses,
-            threads: settings.threads,
-            bodies: &settings.bodies,
-            tether: settings.bodies.as_ref().map(|_| &self.tether),
-            coupling: settings.coupling,
-            body_mass_scale: settings.body_mass_scale,
-            interactions_within_bodies: settings.interactions_within_bodies,
+            tether: self.settings.bodies.as_ref().map(|_| &self.tether),
         }
         .serialize(serializer)
     }
@@ -277,19 +252,13 @@ where
 {
     fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
         let data = BuilderData::<S, F, T, I, B>::deserialize(deserializer)?;
-        let mut settings = Settings::new(data.periodic_box);
-        settings.particles = data.particles;
-        settings.dt = data.time_step;
-        settings.seed = data.seed;
-        settings.skin = data.neighbor_skin;
-        settings.masses = data.species_masses;
-        settings.threads = data.threads;
-        settings.bodies = data.bodies;
-        settings.coupling = data.coupling;
-        settings.body_mass_scale = data.body_mass_scale;
-        settings.interactions_within_bodies = data.interactions_within_bodies;
+        if let Some(key) = data.unknown.keys().next() {
+            return Err(D::Error::custom(format!(
+                "unknown field `{key}` of a simulation builder"
+            )));
+        }
         Ok(Self {
-            settings,
+            settings: data.settings,
             force: data.force,
             thermostat: data.thermostat,
             integrator: data.integrator,
