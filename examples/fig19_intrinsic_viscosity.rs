@@ -1,7 +1,8 @@
 //! Figure 19 (beyond the paper): the intrinsic viscosity `[eta] = (eta_r - 1) / phi_eff` of
 //! resolved colloids, discs in 2D and spheres in 3D filled with sites at the solvent's density,
 //! against their measured radius, brought to the dilute limit with the Huggins coefficient of a
-//! series of volume fractions at the smallest radius (`rheology::dilute_intrinsic_viscosity`),
+//! series of volume fractions at the smallest radius (`rheology::dilute_intrinsic_viscosity`;
+//! 2D: in 3D the least box keeps every sphere at phi_eff <= 0.05, where it is taken as it is),
 //! and extrapolated to `R -> infinity` along the line in `1 / R` that is the first order of
 //! Einstein's law with a slip length (`rheology::extrapolate_intrinsic_viscosity`; the full
 //! slip form, `fit_slip_intrinsic_viscosity`, is printed beside it), against Einstein's 2
@@ -358,7 +359,8 @@ struct Args {
     construction: Construction,
     /// Volume fractions of the smallest radius for a Huggins fit (`k_H`, which corrects the
     /// other radii's [eta] to the dilute limit), three or more; none: no correction
-    /// [default: none; --full 0.035, 0.07, 0.12].
+    /// [default: none; --full in 2D 0.035, 0.07, 0.12; in 3D none, the least box of a sphere of
+    /// R = 2 holding it at phi <= 0.034].
     #[arg(long, value_delimiter = ',')]
     huggins_phis: Option<Vec<f64>>,
     /// Seeds per point.
@@ -446,11 +448,14 @@ fn figure(args: &Args) -> Result<(), String> {
     let base_steps = args
         .steps
         .unwrap_or(if args.full { 150_000 } else { 40_000 });
-    let huggins_phis = args.huggins_phis.clone().unwrap_or(if args.full {
-        vec![0.035, 0.07, 0.12]
-    } else {
-        Vec::new()
-    });
+    // In 3D the least box, 2 (2R + 1), leaves a sphere of R = 2 at phi <= 0.034: no series.
+    let huggins_phis = |dim: u8| {
+        args.huggins_phis.clone().unwrap_or(if args.full && dim == 2 {
+            vec![0.035, 0.07, 0.12]
+        } else {
+            Vec::new()
+        })
+    };
     let mut points = Vec::new();
     for &dim in &dims {
         let (mut solvent_point, viscosity) = solvent(dim).map_err(text)?;
@@ -475,7 +480,7 @@ fn figure(args: &Args) -> Result<(), String> {
             points.push((Role::Colloid, colloid(r, PHI, steps(r))));
         }
         if let Some(&smallest) = radii.iter().min_by(|a, b| a.total_cmp(b)) {
-            for &phi in &huggins_phis {
+            for phi in huggins_phis(dim) {
                 let point = colloid(smallest, phi, HUGGINS_STEPS * steps(smallest));
                 points.push((Role::Huggins, point));
             }
