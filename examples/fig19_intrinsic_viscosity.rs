@@ -450,11 +450,13 @@ fn figure(args: &Args) -> Result<(), String> {
         .unwrap_or(if args.full { 150_000 } else { 40_000 });
     // In 3D the least box, 2 (2R + 1), leaves a sphere of R = 2 at phi <= 0.034: no series.
     let huggins_phis = |dim: u8| {
-        args.huggins_phis.clone().unwrap_or(if args.full && dim == 2 {
-            vec![0.035, 0.07, 0.12]
-        } else {
-            Vec::new()
-        })
+        args.huggins_phis
+            .clone()
+            .unwrap_or(if args.full && dim == 2 {
+                vec![0.035, 0.07, 0.12]
+            } else {
+                Vec::new()
+            })
     };
     let mut points = Vec::new();
     for &dim in &dims {

@@ -20,7 +20,7 @@
 //! ```
 //!
 //! `eta_r` is measured without the random force's virial: its mean is zero (the noise of a
-//! step is drawn independently of the positions it acts at; tests/viscosity.rs), and it is
+//! step is drawn independently of the positions it acts at; tests/it/viscosity.rs), and it is
 //! most of the noise of `P_xy`, so leaving it out divides the error of `eta` by about 8 at
 //! n = 9 (14.50 +- 0.08 against 14.76 +- 0.60 in one run) and the cost of a given error by 60.
 //! Each run equilibrates 1000 steps and samples 4000 x 9/n (10 000 for the share points, whose

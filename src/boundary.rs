@@ -385,7 +385,7 @@ fn fold(x: f64, l: f64) -> f64 {
     };
     if !(0.0..l).contains(&w) && x.is_finite() {
         // `%` is exact (|w| < L), unlike `x - L floor(x / L)`, which loses every digit of a
-        // coordinate many box edges away (found by tests/errors/fuzz.rs). A tiny negative remainder
+        // coordinate many box edges away (found by tests/it/errors/fuzz.rs). A tiny negative remainder
         // plus L rounds to L itself, whose image is 0.
         w = x % l;
         if w < 0.0 {

@@ -6,6 +6,7 @@
     reason = "a counting global allocator must implement the unsafe GlobalAlloc trait"
 )]
 
+#[path = "it/common/mod.rs"]
 mod common;
 
 use dpd::body::{BodyShape, Coupling};

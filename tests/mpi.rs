@@ -9,6 +9,7 @@
 //! other variables below. Ranks given different sweeps refuse with a typed error on every rank.
 #![cfg(feature = "mpi")]
 
+#[path = "it/common/mod.rs"]
 mod common;
 
 use std::fs;

@@ -171,7 +171,7 @@ impl<'a, S: Space> CentreGrid<'a, S> {
             }
         });
         // In a very elongated box the per-axis rounding can still make far more cells than
-        // centres (found by tests/errors/fuzz.rs: a damaged checkpoint's box asked for 10^15 cells);
+        // centres (found by tests/it/errors/fuzz.rs: a damaged checkpoint's box asked for 10^15 cells);
         // fewer, wider cells stay correct.
         while counts.iter().fold(1usize, |a, &c| a.saturating_mul(c)) > expected.max(1) {
             let widest = (0..3).max_by_key(|&a| counts[a]).unwrap_or(0);

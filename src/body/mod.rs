@@ -24,7 +24,7 @@
 //!   the constituents also feel them: the particles' momentum alone changes by the springs'
 //!   forces, which average to the constituents' mass times the body's acceleration minus the
 //!   DPD forces, about zero when the body's mass is its constituents' (the default). Its drift
-//!   is measured in tests/bodies/main.rs and docs/physics.md.
+//!   is measured in tests/it/bodies/mod.rs and docs/physics.md.
 //! - *Mass.* In the stiff limit the paper's coupling moves a colloid as an object of the body's
 //!   mass `M`, the constituents following; the reaction coupling as one of `M` plus the
 //!   constituents' mass. The default body mass and inertia for both are those of the
@@ -54,7 +54,7 @@
 //! the kicks add the torque turned into the body frame, and the free rotation solves Euler's
 //! equations with their gyroscopic term `w x I w` by exact rotations about the principal axes,
 //! so a torque-free body keeps its angular momentum exactly and its energy to `O(dt^2)`
-//! (tests/bodies/rigid_bodies.rs: the symmetric top's precession, the Euler top's period, the
+//! (tests/it/bodies/rigid_bodies.rs: the symmetric top's precession, the Euler top's period, the
 //! tennis-racket instability). The builder refuses a time step with `omega dt >= 2` for the
 //! springs, where velocity Verlet is unstable.
 //!

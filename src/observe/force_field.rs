@@ -24,7 +24,7 @@
 //! printed value lies between, 13.3 degrees from a rim site). The compressibility formula
 //! ([`repulsion_from_compressibility`](crate::params::repulsion_from_compressibility) with
 //! `kappa^-1 = 15.98`, `a = 57.2194 / 9`) gives 18.7009 and 27.7342, 0.02% lower, off in the
-//! fourth decimal; the paper rounded `a` to 57.23 before computing its field. `tests/forces/force_field.rs`
+//! fourth decimal; the paper rounded `a` to 57.23 before computing its field. `tests/it/forces/force_field.rs`
 //! asserts all of this.
 //!
 //! ```

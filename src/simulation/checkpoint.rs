@@ -54,7 +54,7 @@
 //! For periodic checkpoints, save from an observer: with
 //! `every(K, observe_fn(|sim, _| sim.save_checkpoint(path)))` in
 //! [`run_observed`](Simulation::run_observed), a run that dies loses at most `K` steps, and the
-//! file always holds a complete checkpoint (tests/checkpoint.rs,
+//! file always holds a complete checkpoint (tests/it/checkpoint.rs,
 //! `periodic_checkpoints_lose_nothing_when_a_run_fails`).
 //!
 //! Format version 2 adds the rigid bodies (their shapes and states in body order, the force and

@@ -4,7 +4,7 @@
 //! is accepted is usable (finite), and a simulation whose steps succeed has a finite state.
 //!
 //! The combined fuzz of the physical parameters through `build()` and a few steps is in
-//! tests/errors/main.rs (`fuzzed_builder_never_panics`). Fixed seeds, no persistence files, and
+//! tests/it/errors/mod.rs (`fuzzed_builder_never_panics`). Fixed seeds, no persistence files, and
 //! case counts that keep the whole file to a few seconds in release mode.
 
 use crate::common;
@@ -217,7 +217,7 @@ fn agrees<T: PartialEq + std::fmt::Debug>(
 // the builder with arbitrary particles and settings
 // ---------------------------------------------------------------------------------------------
 
-/// Everything but the physical parameters (fuzzed in tests/errors/main.rs): particle positions,
+/// Everything but the physical parameters (fuzzed in tests/it/errors/mod.rs): particle positions,
 /// velocities and species, masses, the skin, the seed and the thread count. Plausible values,
 /// with now and then one particle, mass or setting made arbitrary, so that some cases build
 /// and run and the others exercise one check at a time.

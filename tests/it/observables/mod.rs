@@ -3,8 +3,6 @@
 //! the estimator (see the comment at each check); the random inputs are seeded, so the tests
 //! are deterministic.
 
-#[path = "../common/mod.rs"]
-mod common;
 mod observers;
 use dpd::body::{BodyShape, Suspension};
 use dpd::observe::{

@@ -3,8 +3,7 @@
 //! sheared boundary, and the physics of the steady flow (linear profile, peculiar temperature,
 //! momentum).
 
-#[path = "../common/mod.rs"]
-mod common;
+use crate::common;
 mod lees_edwards;
 
 use dpd::body::{BodyShape, Coupling, Suspension};

@@ -18,8 +18,7 @@
 //!
 //! Run with `--nocapture` to see the measured numbers.
 
-#[path = "../common/mod.rs"]
-mod common;
+use crate::common;
 mod rigid_bodies;
 
 use dpd::body::{

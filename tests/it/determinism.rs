@@ -6,7 +6,7 @@
 //! 2D and 3D, with and without a Verlet skin, with the pressure sampled (the virial path) and
 //! with two species of different mass.
 
-mod common;
+use crate::common;
 
 use dpd::prelude::*;
 

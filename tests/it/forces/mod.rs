@@ -9,8 +9,7 @@
 //! for `D2` and `D3` by `dimension_tests!` at the bottom. Proptest runs use fixed seeds and no
 //! failure-persistence files.
 
-#[path = "../common/mod.rs"]
-mod common;
+use crate::common;
 mod force_field;
 use common::config;
 use dpd::prelude::*;

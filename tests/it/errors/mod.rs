@@ -5,8 +5,7 @@
 //! for `D2` and `D3` by `dimension_tests!` at the bottom. Proptest runs use a fixed seed and
 //! no failure-persistence files.
 
-#[path = "../common/mod.rs"]
-mod common;
+use crate::common;
 mod fuzz;
 use common::config;
 use dpd::neighbor::CellList;
@@ -162,7 +161,7 @@ fn error_messages_name_the_quantity() {
     );
 }
 
-/// Regression (found by tests/errors/fuzz.rs): a valid friction and temperature whose product
+/// Regression (found by tests/it/errors/fuzz.rs): a valid friction and temperature whose product
 /// overflows gave a thermostat with an infinite noise amplitude.
 #[test]
 fn derived_thermostat_parameters_must_be_finite() {
@@ -174,7 +173,7 @@ fn derived_thermostat_parameters_must_be_finite() {
     assert!(is_not_positive(t, "temperature kT", f64::INFINITY));
 }
 
-/// Regression (found by tests/errors/fuzz.rs): the design formulas answered valid but extreme inputs
+/// Regression (found by tests/it/errors/fuzz.rs): the design formulas answered valid but extreme inputs
 /// with an infinity or a zero; they now refuse them.
 #[test]
 fn design_formulas_refuse_results_they_cannot_represent() {
@@ -217,7 +216,7 @@ fn design_formulas_refuse_results_they_cannot_represent() {
 // boxes and neighbor lists
 // ---------------------------------------------------------------------------------------------
 
-/// Regression (found by tests/errors/fuzz.rs): `x - L floor(x / L)` lost every digit of a coordinate
+/// Regression (found by tests/it/errors/fuzz.rs): `x - L floor(x / L)` lost every digit of a coordinate
 /// far from the box and left it outside; the remainder is exact.
 #[test]
 fn a_far_coordinate_wraps_into_the_box() {

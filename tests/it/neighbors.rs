@@ -10,7 +10,7 @@
 //! by the `dimension_tests!` macro at the bottom. Proptest runs with a fixed seed and without
 //! failure-persistence files, so runs are reproducible.
 
-mod common;
+use crate::common;
 use common::config;
 use dpd::Error;
 use dpd::boundary::PeriodicBox;

@@ -4,7 +4,7 @@
 //! reported, left out of the file and retried on resume; and results files that are not the
 //! sweep's refused with typed errors, untouched.
 
-mod common;
+use crate::common;
 
 use std::cell::RefCell;
 use std::fs;

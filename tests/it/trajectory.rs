@@ -8,7 +8,7 @@
 //! for body `k`: XYZ `molecule:I:1`, LAMMPS `mol`) and read back bit for bit with it, in 2D
 //! and 3D; a solvent-only run writes no such column.
 
-mod common;
+use crate::common;
 
 use dpd::Error;
 use dpd::body::{BodyShape, Suspension};
