@@ -1,8 +1,7 @@
 //! The thermo log: one CSV row per observed step.
 
 use crate::error::Error;
-use crate::observe::PressureTensor;
-use crate::simulation::{Needs, Observer, View};
+use crate::simulation::{Needs, Observer, PressureTensor, View};
 use crate::space::Space;
 use std::fs::File;
 use std::io::{BufWriter, Write};

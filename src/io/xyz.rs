@@ -36,8 +36,7 @@ use super::{FrameOutput, FrameText, IdOrderedRows, Lines, Rows, cell_vectors, ve
 use crate::boundary::PeriodicBox;
 use crate::error::Error;
 use crate::io::Frame;
-use crate::observe::PressureTensor;
-use crate::simulation::{Observer, View};
+use crate::simulation::{Observer, PressureTensor, View};
 use crate::space::Space;
 use std::fs::File;
 use std::io::{BufRead, BufReader, Write};

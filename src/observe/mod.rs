@@ -35,9 +35,9 @@ mod profile;
 mod rdf;
 mod rotation;
 pub mod stats;
-mod stress;
 pub mod viscosity;
 
+pub use crate::simulation::PressureTensor;
 pub use colloid_flow::ColloidFlow;
 pub use density::{EffectiveRadius, SolventDensityProfile};
 pub use force_field::{RadialForce, conservative_force_field, radial_force_profile};
@@ -46,7 +46,6 @@ pub use profile::VelocityProfile;
 pub use rdf::{ColloidPair, RadialDistribution};
 pub use rotation::BodyRotationRate;
 pub use stats::{BlockAverage, BlockLevel, MIN_BLOCKS, Measured, TimeSeries};
-pub use stress::PressureTensor;
 
 use crate::error::Error;
 use crate::simulation::{Observer, View};

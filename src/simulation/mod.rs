@@ -25,7 +25,6 @@ use crate::error::Error;
 use crate::force::PairForce;
 use crate::integrate::{Integrator, StepState};
 use crate::neighbor::VerletList;
-use crate::observe::PressureTensor;
 use crate::pair_loop::{self, ForceWork, Interactions, PairInputs, PairVirial};
 use crate::parallel::{Balance, Threads};
 use crate::particles::Particles;
@@ -41,6 +40,9 @@ pub use checkpoint::{CHECKPOINT_FORMAT_VERSION, Checkpoint};
 
 mod observer;
 pub use observer::{Every, Needs, ObserveFn, Observer, every, observe_fn};
+
+mod pressure;
+pub use pressure::PressureTensor;
 
 mod view;
 pub use view::View;

@@ -39,12 +39,11 @@
 //! # Ok::<(), dpd::Error>(())
 //! ```
 
-use super::{Simulation, View};
+use super::{PressureTensor, Simulation, View};
 use crate::body::Tether;
 use crate::error::Error;
 use crate::force::PairForce;
 use crate::integrate::Integrator;
-use crate::observe::PressureTensor;
 use crate::space::Space;
 use crate::thermostat::PairThermostat;
 
