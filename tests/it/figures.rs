@@ -15,7 +15,6 @@ use dpd::prelude::*;
 
 // The driver of the relative-viscosity figures (examples/figures/src/viscosity_figure.rs), as the
 // examples use it.
-use dpd_figures as common;
 use dpd_figures::viscosity;
 use dpd_figures::viscosity_figure;
 
@@ -343,7 +342,7 @@ fn colloid_exclusion_zone_grows_with_constituents() {
 /// The options of a figure with every statistic at its default, output in `out`.
 fn figure_args(out: &std::path::Path) -> FigureArgs {
     FigureArgs {
-        output: common::OutputArgs { out: out.into() },
+        output: dpd_figures::OutputArgs { out: out.into() },
         full: false,
         seeds: None,
         seed: 1,
