@@ -322,8 +322,11 @@ impl BodyShape<D2> {
     ///
     /// A resolved colloid of surface sites only, about `2 pi radius / spacing` constituents
     /// against the `n pi radius^2` of a [`filled_disc`](Self::filled_disc): a spacing below
-    /// `d_bar` makes a surface the solvent crosses less readily than a filled disc's. Its
-    /// intrinsic viscosity is not measured (figure 19 measures the filled disc's).
+    /// `d_bar` makes a surface the solvent crosses less readily than a filled disc's, but not
+    /// one it cannot cross: at `d_bar / 2` in the paper's solvent (n = 9, a = 6.36) the solvent
+    /// fills much of the inside (Gibbs radius 1.57 at R = 2, 1.94 at R = 3), and `[eta]` on
+    /// the disc's area is 1.11 +- 0.09 and 0.64 +- 0.10 against Einstein's 2 (figure 19,
+    /// `--construction shell`; docs/validation.md). For a hydrodynamic disc take the filled one.
     ///
     /// ```
     /// use dpd::body::BodyShape;
