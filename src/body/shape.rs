@@ -404,8 +404,10 @@ impl BodyShape<D3> {
     /// packing, its cells have volume `1 / n`, and with its covering radius `rho = c / 2`
     /// (the octahedral holes), `n 4/3 pi (radius - rho)^3 <= sites <= n 4/3 pi (radius +
     /// rho)^3`. Cost: about `n 4/3 pi radius^3` constituents (339 at `radius = 3`, `n = 3`).
-    /// Its intrinsic viscosity is not yet measured to Einstein's precision (a run of some
-    /// `10^10` particle steps; docs/validation.md, figure 19).
+    /// Its intrinsic viscosity, measured at R = 2, 3, 4 in a 3D solvent at n = 3 (figure 19,
+    /// docs/validation.md), is 1.50 +- 0.21, 1.89 +- 0.16 and 2.00 +- 0.15 at its Gibbs
+    /// radius, and extrapolates to 2.48 +- 0.34 as `R -> infinity`: Einstein's 5/2, with a slip
+    /// length of 0.24 +- 0.10 rc.
     ///
     /// ```
     /// use dpd::body::BodyShape;
