@@ -447,11 +447,8 @@ fn run_in<S: Space>(
             })
             .with_pressure();
             let mut sampler = every(SAMPLE_INTERVAL, sampler)?;
-            let structure = observe_fn(|sim: &dyn View<S>, _| match &mut rdf {
-                Some(rdf) => rdf.sample(sim),
-                None => Ok(()),
-            });
-            let mut structure = every(RDF_INTERVAL, structure)?;
+            // The RDF (when there are colloids) is an observer of its own.
+            let mut structure = every(RDF_INTERVAL, rdf.as_mut())?;
             sim.run_observed(
                 point.steps,
                 &mut (&mut sampler, &mut structure, &mut progress),
