@@ -60,6 +60,7 @@ use dpd::params;
 use dpd::prelude::*;
 use dpd::rheology;
 use dpd::simulation::{every, observe_fn};
+use dpd_figures::viscosity::Construction;
 use plotters::prelude::SeriesLabelPosition;
 use serde::{Deserialize, Serialize};
 use std::process::ExitCode;
@@ -100,22 +101,6 @@ struct Point {
     /// How the colloid is built (filled: left out of the results file, as for the repulsion).
     #[serde(default, skip_serializing_if = "Construction::is_filled")]
     construction: Construction,
-}
-
-/// A resolved colloid's sites: filled at the solvent's density, or only a shell at the radius,
-/// `d_bar / 2` apart (denser than the solvent, so that no solvent particle slips between them).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "snake_case")]
-enum Construction {
-    #[default]
-    Filled,
-    Shell,
-}
-
-impl Construction {
-    fn is_filled(&self) -> bool {
-        *self == Construction::Filled
-    }
 }
 
 fn same_repulsion() -> f64 {
@@ -207,22 +192,10 @@ fn colloid_point(solvent: &Point, viscosity: f64, radius: f64, phi: f64, steps: 
 }
 
 fn run(point: &Point, seed: u64) -> Result<RunResult, Error> {
-    let shell = point.construction == Construction::Shell;
+    let construction = point.construction;
     match point.dim {
-        2 => run_in::<D2>(point, seed, |r, n| {
-            if shell {
-                BodyShape::shell_disc(r, 0.5 * params::mean_spacing::<D2>(n)?)
-            } else {
-                BodyShape::filled_disc(r, n)
-            }
-        }),
-        _ => run_in::<D3>(point, seed, |r, n| {
-            if shell {
-                BodyShape::shell_sphere(r, 0.5 * params::mean_spacing::<D3>(n)?)
-            } else {
-                BodyShape::filled_sphere(r, n)
-            }
-        }),
+        2 => run_in::<D2>(point, seed, |r, n| construction.disc(r, n)),
+        _ => run_in::<D3>(point, seed, |r, n| construction.sphere(r, n)),
     }
 }
 

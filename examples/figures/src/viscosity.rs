@@ -156,6 +156,50 @@ impl ColloidArgs {
     }
 }
 
+/// How a resolved colloid's sites are laid out: filled at the solvent's density, or only a
+/// shell at its radius, `d_bar / 2` apart (a surface the soft repulsion still lets the solvent
+/// through; docs/validation.md). As data: `"filled"`, `"shell"`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum Construction {
+    #[default]
+    Filled,
+    Shell,
+}
+
+impl Construction {
+    /// Whether the sites fill the colloid (serde's test to leave the default out).
+    pub fn is_filled(&self) -> bool {
+        *self == Construction::Filled
+    }
+
+    /// The disc of `radius` in a solvent of number density `density` (DPD units).
+    ///
+    /// # Errors
+    /// As `BodyShape::filled_disc` and `shell_disc`.
+    pub fn disc(self, radius: f64, density: f64) -> Result<BodyShape<D2>, Error> {
+        match self {
+            Construction::Filled => BodyShape::filled_disc(radius, density),
+            Construction::Shell => {
+                BodyShape::shell_disc(radius, 0.5 * params::mean_spacing::<D2>(density)?)
+            }
+        }
+    }
+
+    /// The sphere of `radius` in a solvent of number density `density` (DPD units).
+    ///
+    /// # Errors
+    /// As `BodyShape::filled_sphere` and `shell_sphere`.
+    pub fn sphere(self, radius: f64, density: f64) -> Result<BodyShape<D3>, Error> {
+        match self {
+            Construction::Filled => BodyShape::filled_sphere(radius, density),
+            Construction::Shell => {
+                BodyShape::shell_sphere(radius, 0.5 * params::mean_spacing::<D3>(density)?)
+            }
+        }
+    }
+}
+
 impl Colloid {
     fn is_paper(&self) -> bool {
         *self == Colloid::Paper
@@ -314,11 +358,8 @@ pub fn run(
                     p.density,
                     p.site_radius_ratio,
                 ),
-                Colloid::Filled { radius } => BodyShape::<D2>::filled_disc(radius, p.density),
-                Colloid::Shell { radius } => {
-                    let d_bar = params::mean_spacing::<D2>(p.density)?;
-                    BodyShape::<D2>::shell_disc(radius, 0.5 * d_bar)
-                }
+                Colloid::Filled { radius } => Construction::Filled.disc(radius, p.density),
+                Colloid::Shell { radius } => Construction::Shell.disc(radius, p.density),
             };
             run_in::<D2>(point, seed, threads, report, shape)
         }
@@ -329,8 +370,8 @@ pub fn run(
                     Colloid::Paper => {
                         BodyShape::<D3>::octahedron(p.site_radius_ratio * d_bar, false)
                     }
-                    Colloid::Filled { radius } => BodyShape::<D3>::filled_sphere(radius, p.density),
-                    Colloid::Shell { radius } => BodyShape::<D3>::shell_sphere(radius, 0.5 * d_bar),
+                    Colloid::Filled { radius } => Construction::Filled.sphere(radius, p.density),
+                    Colloid::Shell { radius } => Construction::Shell.sphere(radius, p.density),
                 }
             };
             run_in::<D3>(point, seed, threads, report, shape)
