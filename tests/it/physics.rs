@@ -152,12 +152,12 @@ proptest! {
     })]
 
     #[test]
-    fn fluctuation_dissipation_2d(point in state_points(3.0..6.0)) {
+    fn slow_fluctuation_dissipation_2d(point in state_points(3.0..6.0)) {
         check_temperature::<D2>(point, 8.0, 1.0)?;
     }
 
     #[test]
-    fn fluctuation_dissipation_3d(point in state_points(3.0..4.0)) {
+    fn slow_fluctuation_dissipation_3d(point in state_points(3.0..4.0)) {
         check_temperature::<D3>(point, 4.0, 1.0)?;
     }
 }
@@ -165,7 +165,7 @@ proptest! {
 /// The negative control: with the random force 3% too weak (sigma^2 6% below 2 gamma kT) the
 /// temperature comes out 6% low, and the same check must reject it in both dimensions.
 #[test]
-fn temperature_test_detects_a_broken_fluctuation_dissipation_relation() {
+fn slow_temperature_test_detects_a_broken_fluctuation_dissipation_relation() {
     let point = StatePoint {
         gamma: 4.5,
         kt: 1.0,

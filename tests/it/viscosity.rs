@@ -283,7 +283,7 @@ fn block_values(blocks: &[GreenKuboBlock], f: fn(&GreenKuboBlock) -> f64) -> Vec
 /// 5. Leaving out the dissipative stress's correlations (`eta_D + (V/kT) integral <JJ>`) is
 ///    biased high by more than 8 paired standard errors.
 #[test]
-fn green_kubo_of_the_paper_solvent_2d() {
+fn slow_green_kubo_of_the_paper_solvent_2d() {
     let a = repulsion_from_compressibility::<D2>(3.0, 1.0, 1.0, WATER_COMPRESSIBILITY).unwrap();
     let b = PeriodicBox::<D2>::cubic(10.0).unwrap();
     let sim = Simulation::builder(b)
@@ -379,7 +379,7 @@ fn green_kubo_of_the_paper_solvent_2d() {
     );
 }
 
-/// The check 2 of [`green_kubo_of_the_paper_solvent_2d`] with ten times the steps (8000
+/// The check 2 of [`slow_green_kubo_of_the_paper_solvent_2d`] with ten times the steps (8000
 /// time units), to tell the split estimator from the `<JJ>`-only shortcut by the
 /// Einstein-Helfand oracle alone: the full stress's random part makes that oracle noisy
 /// (about 0.09 per 800 time units), more than the shortcut's bias (0.18). Ignored: about 2
@@ -431,7 +431,7 @@ fn green_kubo_against_einstein_helfand_long() {
 /// check at this length: the error is 11%, dominated by the random stress in the oracle).
 /// About 5 s in release.
 #[test]
-fn green_kubo_weights_in_3d() {
+fn slow_green_kubo_weights_in_3d() {
     let b = PeriodicBox::<D3>::cubic(5.0).unwrap();
     let sim = Simulation::builder(b)
         .particles(ParticleSet::random_fluid(&b, 3.0, 1.0, 5).unwrap())
@@ -585,7 +585,7 @@ fn combining_seeds_gives_honest_errors() {
 /// solvent viscosity (1.8935, figure 15's caption, sheared 20 x 20 runs) and the Green-Kubo
 /// viscosity of the same unsheared system (same particles, noise seed and time step).
 ///
-/// The 10 x 10 box of [`green_kubo_of_the_paper_solvent_2d`], sheared at `gamma_dot = 0.2`
+/// The 10 x 10 box of [`slow_green_kubo_of_the_paper_solvent_2d`], sheared at `gamma_dot = 0.2`
 /// (well inside the Newtonian range of a DPD solvent: the velocity difference across a
 /// cutoff is 0.2 against thermal speeds of 1), 100 000 steps sampled every 5 after 2000; the
 /// Green-Kubo run 40 000 steps, 10 blocks. About 12 s in release on one core. Measured:
@@ -601,7 +601,7 @@ fn combining_seeds_gives_honest_errors() {
 /// allowance as the whole one, with a smaller error (the random virial is most of the noise of
 /// `P_xy`; measured: 1.861 +- 0.016 against 1.885 +- 0.065, the random part 0.024 +- 0.064).
 #[test]
-fn sheared_solvent_viscosity_against_the_paper_and_green_kubo() {
+fn slow_sheared_solvent_viscosity_against_the_paper_and_green_kubo() {
     let a = repulsion_from_compressibility::<D2>(3.0, 1.0, 1.0, WATER_COMPRESSIBILITY).unwrap();
     let b = PeriodicBox::<D2>::cubic(10.0).unwrap();
     let solvent = |rate: Option<f64>| {
@@ -699,7 +699,7 @@ const FIG19_DISC_RELATIVE_VISCOSITY: (f64, f64) = (1.2076, 0.0054);
 /// about 3 times the full run's, so 4 of them are a third of `eta_r - 1`: a colloid that
 /// does not thicken the solvent, or whose excess halves or doubles, fails).
 #[test]
-fn a_resolved_disc_thickens_the_solvent_as_figure_19_measured() {
+fn slow_a_resolved_disc_thickens_the_solvent_as_figure_19_measured() {
     use dpd::body::{BodyShape, Suspension};
     let a = repulsion_from_compressibility::<D2>(9.0, 1.0, 1.0, WATER_COMPRESSIBILITY).unwrap();
     let b = PeriodicBox::<D2>::cubic(10.0).unwrap();

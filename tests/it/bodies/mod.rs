@@ -650,13 +650,13 @@ fn reaction_coupling_is_canonical<S: Fixture>(edge: f64, phi: f64, samples: usiz
 }
 
 #[test]
-fn reaction_coupling_is_canonical_d2() {
+fn slow_reaction_coupling_is_canonical_d2() {
     // 900 particles, 23 discs; 10 500 steps (t = 21).
     reaction_coupling_is_canonical::<D2>(10.0, 0.1, 1000);
 }
 
 #[test]
-fn reaction_coupling_is_canonical_d3() {
+fn slow_reaction_coupling_is_canonical_d3() {
     // 648 particles, 16 cubes.
     reaction_coupling_is_canonical::<D3>(6.0, 0.2, 6000);
 }

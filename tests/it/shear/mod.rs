@@ -240,7 +240,7 @@ fn steady_shear_profile_temperature_and_momentum() {
 /// the sheared minimum image, the centres the velocity jump), the springs stay short, the
 /// bodies' peculiar temperature is kT, and the run is the same at 1 and 2 threads.
 #[test]
-fn bodies_cross_the_sheared_boundary() {
+fn slow_bodies_cross_the_sheared_boundary() {
     let run = |threads: usize| {
         let b = PeriodicBox::<D2>::cubic(10.0).expect("box");
         let disc = BodyShape::<D2>::paper_disc(4, 9.0).expect("disc");
