@@ -43,13 +43,13 @@ use dpd_figures::viscosity_figure;
 
 use common::plot::{Figure, Panel, Series};
 use common::{OutputArgs, cell, exit, write_rows};
-use dpd::observe::{EffectiveRadius, Measured};
+use dpd::observe::{EffectiveRadius, Measured, StressPart};
 use dpd::params::effective_volume_fraction;
 use dpd::rheology::{measured_intrinsic_viscosity, particle_reynolds_number};
 use dpd::space::D2;
 use plotters::prelude::SeriesLabelPosition;
 use std::process::ExitCode;
-use viscosity::{RDF_BIN, RDF_RANGE, STRESS_PARTS, StatePoint};
+use viscosity::{RDF_BIN, RDF_RANGE, StatePoint};
 use viscosity_figure::{Axis, Curve, FigureArgs, Row, ViscosityFigure, paper_point};
 
 const STEM: &str = "fig20_paper_colloid_map";
@@ -265,10 +265,10 @@ fn run(args: &FigureArgs) -> Result<(), String> {
         };
         let eta_r = row.relative.clone()?;
         let quiet = relative_viscosity(row)?;
-        let listed: Vec<String> = STRESS_PARTS
+        let listed: Vec<String> = StressPart::ALL
             .iter()
             .zip(&parts)
-            .map(|(name, &c)| format!("{name}={}", pm(c)))
+            .map(|(part, &c)| format!("{}={}", part.name(), pm(c)))
             .collect();
         let excess = |e: Measured| Measured {
             value: e.value - 1.0,
@@ -336,7 +336,7 @@ fn write(map: &[MapPoint], shares: &[Vec<String>], output: &OutputArgs) -> Resul
     let mut share_header: Vec<String> = ["phi", "eta_r_minus_1", "eta_r_err"]
         .map(String::from)
         .into();
-    for name in STRESS_PARTS {
+    for name in StressPart::ALL.map(StressPart::name) {
         share_header.extend([name.to_string(), format!("{name}_err")]);
     }
     let share_csv = output.path(&format!("{STEM}_shares.csv"))?;

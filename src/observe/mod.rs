@@ -11,13 +11,15 @@
 //! | mean and block-averaged standard error of a time series, a value with its error | [`TimeSeries`], [`BlockAverage`], [`Measured`] |
 //! | conservative force field of one colloid (figure 12) | [`conservative_force_field`], [`radial_force_profile`] |
 //! | shear viscosity of a sheared run, `-<P_xy> / gamma_dot`, and its combination over seeds | [`shear_viscosity`], [`combine_seeds`] |
+//! | the shear stress of a sheared run, whole, by part and without the random virial | [`ShearStress`], [`StressPart`] |
 //! | zero-shear viscosity by Green-Kubo, without the random stress's lag-zero spike | [`GreenKubo`], [`DissipativeViscosity`] |
 //! | flow profile across the gap of a sheared box | [`VelocityProfile`] |
 //! | colloids in shear: stresslet (particle stress), spin, slip against the flow | [`ColloidFlow`] |
 //! | the rigid bodies' mean rotation rate about z | [`BodyRotationRate`] |
 //! | solvent density around colloid centres, a colloid's effective radius (half density, Gibbs dividing surface) | [`SolventDensityProfile`], [`EffectiveRadius`] |
 //!
-//! The samplers of the state (RDF, MSD, profiles, [`ColloidFlow`], [`GreenKubo`]) are
+//! The samplers of the state (RDF, MSD, profiles, [`ColloidFlow`], [`GreenKubo`],
+//! [`ShearStress`]) are
 //! [`Observer`]s: put them in a tuple with others, restrict them with
 //! [`every`](crate::simulation::every), and give them to
 //! [`run_observed`](crate::Simulation::run_observed); or call their `sample` with any
@@ -34,6 +36,7 @@ mod msd;
 mod profile;
 mod rdf;
 mod rotation;
+mod shear_stress;
 pub mod stats;
 pub mod viscosity;
 
@@ -45,6 +48,7 @@ pub use msd::MeanSquaredDisplacement;
 pub use profile::VelocityProfile;
 pub use rdf::{ColloidPair, RadialDistribution};
 pub use rotation::BodyRotationRate;
+pub use shear_stress::{ShearStress, StressPart};
 pub use stats::{BlockAverage, BlockLevel, MIN_BLOCKS, Measured, TimeSeries};
 
 use crate::error::Error;

@@ -726,21 +726,9 @@ fn slow_a_resolved_disc_thickens_the_solvent_as_figure_19_measured() {
         .build()
         .unwrap();
     sim.run(2000).unwrap();
-    let mut without_random = TimeSeries::new();
-    {
-        let mut sampler = dpd::simulation::every(
-            5,
-            observe_fn(|_, p: Option<&PressureTensor<D2>>| {
-                let p = p.expect("asked for");
-                without_random.push(p.element(0, 1) - D2::tensor_element(p.random, 0, 1));
-                Ok(())
-            })
-            .with_pressure(),
-        )
-        .unwrap();
-        sim.run_observed(30_000, &mut sampler).unwrap();
-    }
-    let eta = shear_viscosity(&without_random, rate).unwrap();
+    let mut stress = dpd::simulation::every(5, dpd::observe::ShearStress::new()).unwrap();
+    sim.run_observed(30_000, &mut stress).unwrap();
+    let eta = stress.inner().viscosity_without_random(rate).unwrap();
     let (eta0, eta0_err) = FIG19_SOLVENT_VISCOSITY;
     let (eta_r, eta_r_err) = FIG19_DISC_RELATIVE_VISCOSITY;
     let expected = eta0 * eta_r;

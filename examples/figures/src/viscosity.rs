@@ -24,7 +24,7 @@
 use dpd::body::{BodyShape, PAPER_SITE_RADIUS_RATIO, Placement, Suspension};
 use dpd::ensemble::Sweep;
 use dpd::observe::{
-    ColloidPair, GreenKubo, Measured, PressureTensor, RadialDistribution, TimeSeries,
+    ColloidPair, GreenKubo, Measured, RadialDistribution, ShearStress, StressPart, TimeSeries,
     combine_seeds, shear_viscosity,
 };
 use dpd::params;
@@ -244,30 +244,8 @@ impl Estimate {
     }
 }
 
-/// The parts of `PressureTensor` in the order of [`STRESS_PARTS`].
-pub const STRESS_PART_COUNT: usize = 6;
-/// Their names.
-pub const STRESS_PARTS: [&str; STRESS_PART_COUNT] = [
-    "kinetic",
-    "conservative",
-    "dissipative",
-    "random",
-    "springs",
-    "links",
-];
-
-/// The parts of `P_xy`, in the order of [`STRESS_PARTS`].
-fn shear_parts<S: Space>(p: &PressureTensor<S>) -> [f64; STRESS_PART_COUNT] {
-    [
-        p.kinetic,
-        p.conservative,
-        p.dissipative,
-        p.random,
-        p.springs,
-        p.links,
-    ]
-    .map(|t| S::tensor_element(t, 0, 1))
-}
+/// The parts of `PressureTensor` in the order of [`StressPart::ALL`].
+pub const STRESS_PART_COUNT: usize = StressPart::ALL.len();
 
 /// One part's `-<P_xy> / gamma_dot` with its block-averaged error; where block averaging finds
 /// no uncorrelated block size (the conservative part of a concentrated suspension, whose
@@ -313,7 +291,7 @@ pub struct RunResult {
     /// The volume fraction reached (whole colloids).
     pub phi: f64,
     pub colloids: usize,
-    /// Each part's `-<P_xy> / gamma_dot` ([`STRESS_PARTS`]) with its block error, in sheared
+    /// Each part's `-<P_xy> / gamma_dot` ([`StressPart::ALL`]) with its block error, in sheared
     /// runs long enough to resolve every part (none in results files written before they were
     /// recorded).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -334,7 +312,7 @@ pub struct PointResult {
     pub kt: f64,
     pub phi: f64,
     pub colloids: usize,
-    /// Each part of the viscosity ([`STRESS_PARTS`]), where every seed recorded them.
+    /// Each part of the viscosity ([`StressPart::ALL`]), where every seed recorded them.
     pub stress_parts: Option<[Measured; STRESS_PART_COUNT]>,
     /// The viscosity without the random virial, where every seed recorded it.
     pub viscosity_without_random: Option<Measured>,
@@ -463,9 +441,8 @@ fn run_in<S: Space>(
         }
         (gk.viscosity()?.viscosity, kt.mean()?)
     } else {
-        let (mut pxy, mut kt) = (TimeSeries::new(), TimeSeries::new());
-        let mut without_random = TimeSeries::new();
-        let mut parts: [TimeSeries; STRESS_PART_COUNT] = Default::default();
+        let mut kt = TimeSeries::new();
+        let mut stress = ShearStress::new();
         let mut rdf = if sim.bodies().is_empty() {
             None
         } else {
@@ -475,19 +452,11 @@ fn run_in<S: Space>(
             )
         };
         {
-            let sampler = observe_fn(|sim: &dyn View<S>, pressure| {
-                if let Some(p) = pressure {
-                    pxy.push(p.element(0, 1));
-                    without_random.push(p.element(0, 1) - S::tensor_element(p.random, 0, 1));
-                    for (series, part) in parts.iter_mut().zip(shear_parts(p)) {
-                        series.push(part);
-                    }
-                }
+            let temperature = observe_fn(|sim: &dyn View<S>, _| {
                 kt.push(sim.kinetic_temperature());
                 Ok(())
-            })
-            .with_pressure();
-            let mut sampler = every(SAMPLE_INTERVAL, sampler)?;
+            });
+            let mut sampler = every(SAMPLE_INTERVAL, (&mut stress, temperature))?;
             // The RDF (when there are colloids) is an observer of its own.
             let mut structure = every(RDF_INTERVAL, rdf.as_mut())?;
             sim.run_observed(
@@ -495,17 +464,18 @@ fn run_in<S: Space>(
                 &mut (&mut sampler, &mut structure, &mut progress),
             )?;
         }
-        stress_parts = parts
+        stress_parts = StressPart::ALL
             .iter()
-            .map(|series| part_viscosity(series, point.shear_rate))
+            .map(|&part| part_viscosity(stress.part(part), point.shear_rate))
             .collect::<Result<Vec<_>, _>>()
             .ok()
             .map(|parts| parts.try_into().expect("one estimate per part"));
         centre_solvent_rdf = rdf.map(|rdf| rdf.g()).transpose()?;
-        viscosity_without_random = shear_viscosity(&without_random, point.shear_rate)
+        viscosity_without_random = stress
+            .viscosity_without_random(point.shear_rate)
             .ok()
             .map(Estimate::of);
-        (shear_viscosity(&pxy, point.shear_rate)?, kt.mean()?)
+        (stress.viscosity(point.shear_rate)?, kt.mean()?)
     };
     let n = sim.particles().len();
     let bodies = sim.bodies();
