@@ -13,21 +13,9 @@ use dpd::prelude::*;
 /// The hash after 300 steps of a small fluid run on `threads` threads (by default as many as
 /// rayon's global pool has).
 fn hash_after<S: Space>(threads: Option<usize>, skin: Option<f64>, edge: f64, density: f64) -> u64 {
-    let b = PeriodicBox::<S>::cubic(edge).expect("box");
-    let mut set = ParticleSet::random_fluid(&b, density, 1.0, 31).expect("particles");
-    for (k, species) in set.species.iter_mut().enumerate() {
-        *species = (k % 3 == 0) as u32;
-    }
-    let table =
-        SpeciesPairTable::from_rows(vec![vec![25.0, 35.0], vec![35.0, 20.0]]).expect("table");
-    let builder = Simulation::builder(b)
-        .particles(set)
-        .pair_force(SoftRepulsion::per_species(table, 1.0).expect("force"))
-        .thermostat(common::groot_warren_thermostat(0.5))
+    let builder = common::two_species_mixture::<S>(edge, density)
         .integrator(VelocityVerlet::groot_warren(0.65).expect("lambda"))
-        .species_masses(vec![1.0, 2.0])
-        .time_step(0.02)
-        .seed(77);
+        .time_step(0.02);
     let builder = match skin {
         Some(skin) => builder.neighbor_skin(skin),
         None => builder,

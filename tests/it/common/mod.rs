@@ -45,3 +45,26 @@ pub fn two_species_fluid<S: Space>(
         .build()
         .expect("simulation")
 }
+
+/// The two-species mixture of the determinism tests, without integrator and time step: every
+/// third particle is species 1 (mass 2), `a` = 25, 35 and 20 for the pairs 00, 01 and 11,
+/// Groot and Warren's thermostat (s = 1/2), positions from seed 31 and the noise from seed 77.
+#[allow(dead_code, reason = "each test crate uses the helpers it needs")]
+pub fn two_species_mixture<S: Space>(
+    edge: f64,
+    density: f64,
+) -> SimulationBuilder<S, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet> {
+    let b = PeriodicBox::<S>::cubic(edge).expect("box");
+    let mut set = ParticleSet::random_fluid(&b, density, 1.0, 31).expect("particles");
+    for (k, species) in set.species.iter_mut().enumerate() {
+        *species = (k % 3 == 0) as u32;
+    }
+    let table =
+        SpeciesPairTable::from_rows(vec![vec![25.0, 35.0], vec![35.0, 20.0]]).expect("table");
+    Simulation::builder(b)
+        .particles(set)
+        .pair_force(SoftRepulsion::per_species(table, 1.0).expect("force"))
+        .thermostat(groot_warren_thermostat(0.5))
+        .species_masses(vec![1.0, 2.0])
+        .seed(77)
+}
