@@ -33,7 +33,30 @@ pub struct ThermostatForce {
     pub random: f64,
 }
 
+/// The dissipative and random impulses on `i` along `e_ij` over one time step for one pair
+/// ([`PairThermostat::pair_impulse`]); `j` receives the opposite.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PairImpulse {
+    /// The friction's impulse (DPD momentum units).
+    pub dissipative: f64,
+    /// The noise's impulse (DPD momentum units).
+    pub random: f64,
+}
+
+impl PairImpulse {
+    /// Both together: the change of `i`'s momentum along `e_ij`.
+    pub fn total(&self) -> f64 {
+        self.dissipative + self.random
+    }
+}
+
 /// A pairwise, momentum-conserving thermostat.
+///
+/// It acts in one of two ways, as the integrator chooses
+/// ([`Integrator::splits_thermostat`](crate::integrate::Integrator::splits_thermostat)): as
+/// forces in the pair loop ([`pair_force`](Self::pair_force)), or as impulses that update the
+/// velocities of one pair after another ([`pair_impulse`](Self::pair_impulse), Shardlow's
+/// splitting).
 pub trait PairThermostat: Send + Sync {
     /// The distance beyond which it acts on no pair.
     fn cutoff(&self) -> f64;
@@ -42,6 +65,51 @@ pub trait PairThermostat: Send + Sync {
     /// The forces on `i` along `e_ij` at distance `r < cutoff()` with `e_dot_v = e_ij . v_ij`.
     /// `noise` gives the pair's random number for this step.
     fn pair_force(&self, r: f64, e_dot_v: f64, noise: PairNoise) -> ThermostatForce;
+
+    /// The impulses on `i` along `e_ij` over a step `dt` for a pair at distance `r < cutoff()`
+    /// with `e_dot_v = e_ij . v_ij`, when velocities are updated pair by pair; `mu = 1/m_i +
+    /// 1/m_j` is the pair's inverse reduced mass.
+    ///
+    /// The default is Shardlow's S1 scheme (Shardlow, SIAM J. Sci. Comput. 24, 1267 (2003)) for
+    /// a friction linear in `e_dot_v`, as DPD's is: with `g = gamma w_D` and the random impulse
+    /// `J = sigma w_R xi sqrt(dt)` (both read from [`pair_force`](Self::pair_force)), half a
+    /// step explicit and half implicit give the new relative velocity
+    ///
+    /// `u' = (u (1 - mu g dt / 2) + mu J) / (1 + mu g dt / 2)`,
+    ///
+    /// and the impulse `(u' - u) / mu`. It is stable at any `dt`, and an isolated pair keeps
+    /// `<u^2> = mu kT` exactly. A thermostat whose friction is not linear overrides it.
+    ///
+    /// ```
+    /// use dpd::rng::NoiseStream;
+    /// use dpd::thermostat::{DpdThermostat, PairThermostat};
+    /// use dpd::weight::PowerLaw;
+    /// let t = DpdThermostat::from_gamma_and_temperature(4.5, 1.0, 1.0, PowerLaw::new(1.0)?)?;
+    /// let noise = NoiseStream::new(1).at_step(1, 0.05).pair(0, 1);
+    /// let impulse = t.pair_impulse(0.5, 2.0, 2.0, 0.05, noise);
+    /// // The friction acts against the approach, and the noise is that of the pair force.
+    /// assert!(impulse.dissipative < 0.0);
+    /// assert_eq!(impulse.random, t.pair_force(0.5, 2.0, noise).random * 0.05);
+    /// # Ok::<(), dpd::Error>(())
+    /// ```
+    #[inline(always)]
+    fn pair_impulse(
+        &self,
+        r: f64,
+        e_dot_v: f64,
+        mu: f64,
+        dt: f64,
+        noise: PairNoise,
+    ) -> PairImpulse {
+        let unit = self.pair_force(r, 1.0, noise);
+        let g = -unit.dissipative;
+        let random = unit.random * dt;
+        let total = (random - g * dt * e_dot_v) / (1.0 + 0.5 * mu * g * dt);
+        PairImpulse {
+            dissipative: total - random,
+            random,
+        }
+    }
 }
 
 /// Which distribution the DPD random numbers `xi_ij` are drawn from; both have zero mean and
@@ -289,5 +357,68 @@ impl PairThermostat for NoThermostat {
     #[inline(always)]
     fn pair_force(&self, _: f64, _: f64, _: PairNoise) -> ThermostatForce {
         ThermostatForce::default()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::NoiseStream;
+    use crate::weight::PowerLaw;
+
+    /// Shardlow's S1 update of one isolated pair is the AR(1) map `u' = c u + b xi` with
+    /// `c = (1 - a) / (1 + a)`, `a = mu g dt / 2`, and `b^2 = mu kT (1 - c^2)`, so that
+    /// `<u^2> = mu kT` at any dt. Over N steps the regression of `u'` on `u` estimates `c` with
+    /// standard error `sqrt((1 - c^2) / N)`, and the sample variance estimates `mu kT` with
+    /// relative error `sqrt(2 (1 + c^2) / ((1 - c^2) N))`; both must fall within five of
+    /// them, from dt = 0.01 (c = 0.97) to dt = 10 (c = -0.89, far past any explicit scheme).
+    #[test]
+    fn an_isolated_pair_relaxes_as_s1_and_keeps_mu_kt_at_any_time_step() {
+        let (gamma, kt, r, mu) = (4.5, 1.0, 0.5, 1.5);
+        let weight = PowerLaw::new(1.0).expect("weight");
+        let t = DpdThermostat::from_gamma_and_temperature(gamma, kt, 1.0, weight).expect("t");
+        let steps = 200_000;
+        for dt in [0.01, 0.1, 1.0, 10.0] {
+            let a = 0.5 * mu * gamma * (1.0 - r) * dt;
+            let c = (1.0 - a) / (1.0 + a);
+            let stream = NoiseStream::new(17);
+            let mut u = 0.0;
+            let (mut uu, mut u_next_u, mut sum2) = (0.0, 0.0, 0.0);
+            for step in 0..steps {
+                let noise = stream.at_step(step, dt).pair(0, 1);
+                let next = u + mu * t.pair_impulse(r, u, mu, dt, noise).total();
+                if step >= 1000 {
+                    uu += u * u;
+                    u_next_u += next * u;
+                    sum2 += next * next;
+                }
+                u = next;
+            }
+            let n = (steps - 1000) as f64;
+            let slope = u_next_u / uu;
+            let slope_error = ((1.0 - c * c) / n).sqrt();
+            assert!(
+                (slope - c).abs() < 5.0 * slope_error,
+                "dt {dt}: slope {slope}, expected {c} +- {slope_error}"
+            );
+            let variance = sum2 / n;
+            let relative = (2.0 * (1.0 + c * c) / ((1.0 - c * c) * n)).sqrt();
+            assert!(
+                (variance / (mu * kt) - 1.0).abs() < 5.0 * relative,
+                "dt {dt}: <u^2> = {variance}, expected {} +- {}",
+                mu * kt,
+                relative * mu * kt
+            );
+        }
+    }
+
+    /// No thermostat, no impulse.
+    #[test]
+    fn no_thermostat_gives_no_impulse() {
+        let noise = NoiseStream::new(1).at_step(3, 0.1).pair(2, 5);
+        assert_eq!(
+            NoThermostat.pair_impulse(0.3, 2.0, 2.0, 0.1, noise),
+            PairImpulse::default()
+        );
     }
 }
