@@ -93,18 +93,8 @@ impl<S: Space> TryFrom<BoxData<S>> for PeriodicBox<S> {
         let Some(shear) = data.shear else {
             return Ok(b);
         };
-        let mut b = b.with_shear_rate(shear.rate)?;
-        let offset = finite("shear offset", shear.offset)?;
-        let half = b.half_edges[0];
-        if !(-half..half).contains(&offset) {
-            return Err(Error::OutOfRange {
-                name: "shear offset",
-                value: offset,
-                range: "[-L_x / 2, L_x / 2)",
-            });
-        }
-        b.shear_offset = offset;
-        Ok(b)
+        b.with_shear_rate(shear.rate)?
+            .with_shear_offset(shear.offset)
     }
 }
 
@@ -209,6 +199,27 @@ impl<S: Space> PeriodicBox<S> {
             u[0] = self.shear_rate * (position[1] - self.half_edges[1]);
         }
         u
+    }
+
+    /// The box with the Lees-Edwards offset `offset` (of a sheared box; a box that is not
+    /// sheared keeps none).
+    ///
+    /// # Errors
+    /// [`Error::NotFinite`] or [`Error::OutOfRange`] for an offset outside `[-L_x / 2, L_x / 2)`.
+    pub(crate) fn with_shear_offset(mut self, offset: f64) -> Result<Self, Error> {
+        let offset = finite("shear offset", offset)?;
+        let half = self.half_edges[0];
+        if !(-half..half).contains(&offset) {
+            return Err(Error::OutOfRange {
+                name: "shear offset",
+                value: offset,
+                range: "[-L_x / 2, L_x / 2)",
+            });
+        }
+        if self.is_sheared() {
+            self.shear_offset = offset;
+        }
+        Ok(self)
     }
 
     /// Moves the images on by `dt` of shear: the offset grows by `gamma_dot L_y dt`, folded

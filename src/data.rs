@@ -28,5 +28,6 @@ without_parameters!(
     crate::weight::Linear,
     crate::force::NoForce,
     crate::thermostat::NoThermostat,
+    crate::integrate::Shardlow,
     crate::integrate::ExplicitEuler
 );

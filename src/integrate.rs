@@ -8,8 +8,20 @@
 //! 2. the simulation evaluates the forces at the new positions;
 //! 3. [`Integrator::after_forces`] completes the velocity update with the new forces.
 //!
-//! Shipped: [`ExplicitEuler`] (eq 11 of the paper) and [`VelocityVerlet`] with the Groot-Warren
-//! parameter `lambda` (`lambda = 1/2` is plain velocity Verlet).
+//! An integrator may also take the thermostat out of the force evaluation
+//! ([`Integrator::splits_thermostat`]): the step then updates the velocities pair by pair with
+//! the thermostat's impulses ([`PairThermostat::pair_impulse`]) at the start of the step, at the
+//! positions of the last force evaluation, and the pair loop evaluates the conservative force
+//! alone. That is
+//! the step's seam for a stage that changes velocities one pair at a time. The pairs are
+//! visited in a fixed order, cell after cell, and the cells in colours whose cells share no
+//! particle, so threads work on different cells of a colour at once and the result is the
+//! same at any thread count.
+//!
+//! Shipped: [`ExplicitEuler`] (eq 11 of the paper), [`VelocityVerlet`] with the Groot-Warren
+//! parameter `lambda` (`lambda = 1/2` is plain velocity Verlet), and [`Shardlow`]'s splitting.
+//!
+//! [`PairThermostat::pair_impulse`]: crate::thermostat::PairThermostat::pair_impulse
 //!
 //! ```
 //! use dpd::integrate::{Integrator, VelocityVerlet};
@@ -54,6 +66,11 @@ pub struct StepState<'a, S: Space> {
 pub trait Integrator: Send + Sync {
     /// Whether the forces are evaluated with `predicted_velocities` instead of `velocities`.
     fn uses_predicted_velocities(&self) -> bool {
+        false
+    }
+    /// Whether the thermostat acts through pair-by-pair velocity updates before
+    /// `before_forces` instead of as forces (see the module docs).
+    fn splits_thermostat(&self) -> bool {
         false
     }
     /// Advances positions (and velocities, as far as the method goes) before the force
@@ -191,5 +208,55 @@ impl Integrator for VelocityVerlet {
         {
             *v += f * (half_dt * state.inverse_masses[s as usize]);
         }
+    }
+}
+
+/// Shardlow's splitting (SSA) of the DPD equations (Shardlow, SIAM J. Sci. Comput. 24, 1267
+/// (2003); as DL_MESO and LAMMPS's `fix shardlow`): velocity Verlet for the conservative force,
+/// and the thermostat's dissipative and random forces integrated pair by pair
+/// ([`PairThermostat::pair_impulse`], the S1 scheme) at the start of each step, before velocity
+/// Verlet's first half.
+///
+/// Each pair update is stable at any time step and keeps an isolated pair at exactly `kT`, so the
+/// temperature stays at the thermostat's where velocity Verlet's drifts with `gamma dt`
+/// (docs/validation.md). The pairs are updated one after another, in an order fixed by the cells
+/// (see the module docs), so the trajectory does not depend on the thread count. The pressure
+/// tensor's dissipative and random parts are those of the step's impulses (over `dt`), at the
+/// positions the step started from.
+///
+/// As data it is `{}`.
+///
+/// ```
+/// use dpd::prelude::*;
+/// let b = PeriodicBox::<D2>::cubic(6.0)?;
+/// let mut sim = Simulation::builder(b)
+///     .particles(ParticleSet::random_fluid(&b, 9.0, 1.0, 42)?)
+///     .pair_force(SoftRepulsion::new(57.23 / 9.0, 1.0)?)
+///     .thermostat(DpdThermostat::from_sigma_and_temperature(3.0, 1.0, 1.0, PowerLaw::new(0.5)?)?)
+///     .integrator(Shardlow)
+///     .time_step(0.05)
+///     .seed(1)
+///     .build()?;
+/// sim.run(200)?;
+/// assert!((sim.kinetic_temperature() - 1.0).abs() < 0.1);
+/// # Ok::<(), dpd::Error>(())
+/// ```
+///
+/// [`PairThermostat::pair_impulse`]: crate::thermostat::PairThermostat::pair_impulse
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(from = "crate::data::NoParameters", into = "crate::data::NoParameters")]
+pub struct Shardlow;
+
+impl Integrator for Shardlow {
+    fn splits_thermostat(&self) -> bool {
+        true
+    }
+
+    fn before_forces<S: Space>(&self, state: StepState<'_, S>) {
+        VelocityVerlet::new().before_forces(state);
+    }
+
+    fn after_forces<S: Space>(&self, state: StepState<'_, S>) {
+        VelocityVerlet::new().after_forces(state);
     }
 }

@@ -13,7 +13,7 @@
 //! | weight functions (eqs 9-10) | [`weight::WeightFunction`] | [`weight::Linear`], [`weight::PowerLaw`] |
 //! | conservative force (eq 2) | [`force::PairForce`] | [`force::SoftRepulsion`], [`force::NoForce`] |
 //! | thermostat (eqs 3-8) | [`thermostat::PairThermostat`] | [`thermostat::DpdThermostat`], [`thermostat::NoThermostat`] |
-//! | integrator (eq 11) | [`integrate::Integrator`] | [`integrate::ExplicitEuler`], [`integrate::VelocityVerlet`] |
+//! | integrator (eq 11) | [`integrate::Integrator`] | [`integrate::ExplicitEuler`], [`integrate::VelocityVerlet`], [`integrate::Shardlow`] |
 //! | dimension | [`space::Space`] | [`space::D2`], [`space::D3`] |
 //!
 //! Random numbers are counter-based ([`rng`]): the noise of a pair at a step is a function of
@@ -111,7 +111,7 @@ pub mod prelude {
     pub use crate::boundary::PeriodicBox;
     pub use crate::error::Error;
     pub use crate::force::{NoForce, PairForce, SoftRepulsion, SpeciesPairTable};
-    pub use crate::integrate::{ExplicitEuler, Integrator, VelocityVerlet};
+    pub use crate::integrate::{ExplicitEuler, Integrator, Shardlow, VelocityVerlet};
     pub use crate::observe::{
         BlockAverage, MeanSquaredDisplacement, PressureTensor, RadialDistribution, TimeSeries,
     };

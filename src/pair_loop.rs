@@ -64,9 +64,39 @@ pub(crate) struct Interactions<'a, F, T> {
     pub noise: StepNoise,
 }
 
-/// A virial in fixed point: conservative, dissipative, random; elements `(row, column)` at
-/// `3 * row + column`.
-type FixedVirial = [[i64; 9]; 3];
+/// A tensor summed in fixed point (multiples of `1 / VIRIAL_SCALE`), elements `(row, column)`
+/// at `3 * row + column`: integer sums are exact and associative, so a total over cells has
+/// the same bits however the cells were shared among threads.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(crate) struct FixedTensor([i64; 9]);
+
+impl FixedTensor {
+    /// Adds `tensor`, rounded to the fixed-point grid.
+    #[inline]
+    pub(crate) fn add<S: Space>(&mut self, tensor: S::Tensor) {
+        for r in 0..S::DIM {
+            for c in 0..S::DIM {
+                let v = (S::tensor_element(tensor, r, c) * VIRIAL_SCALE) as i64;
+                self.0[3 * r + c] = self.0[3 * r + c].wrapping_add(v);
+            }
+        }
+    }
+
+    /// Adds another fixed-point sum, exactly.
+    pub(crate) fn merge(&mut self, other: &Self) {
+        for (t, o) in self.0.iter_mut().zip(&other.0) {
+            *t = t.wrapping_add(*o);
+        }
+    }
+
+    /// The sum as a tensor.
+    pub(crate) fn tensor<S: Space>(&self) -> S::Tensor {
+        S::tensor_from_fn(|r, c| self.0[3 * r + c] as f64 / VIRIAL_SCALE)
+    }
+}
+
+/// A virial in fixed point: conservative, dissipative, random.
+type FixedVirial = [FixedTensor; 3];
 
 /// The buffers of one segment's evaluation, kept between steps.
 #[derive(Debug, Clone, Default)]
@@ -177,19 +207,16 @@ where
             *force = S::from_fixed(sum, 1.0 / FORCE_SCALE);
         }
     });
-    let mut virial: FixedVirial = [[0; 9]; 3];
+    let mut virial = FixedVirial::default();
     for w in segments {
         for (total, part) in virial.iter_mut().zip(&w.virial) {
-            for (t, p) in total.iter_mut().zip(part) {
-                *t = t.wrapping_add(*p);
-            }
+            total.merge(part);
         }
     }
-    let tensor = |v: &[i64; 9]| S::tensor_from_fn(|r, c| v[3 * r + c] as f64 / VIRIAL_SCALE);
     Ok(PairVirial {
-        conservative: tensor(&virial[0]),
-        dissipative: tensor(&virial[1]),
-        random: tensor(&virial[2]),
+        conservative: virial[0].tensor::<S>(),
+        dissipative: virial[1].tensor::<S>(),
+        random: virial[2].tensor::<S>(),
         springs: S::zero_tensor(),
         links: S::zero_tensor(),
     })
@@ -225,7 +252,7 @@ fn evaluate_segment<S, F, T, const VIRIAL: bool, const SHEARED: bool>(
         .resize(segment.particles.len(), S::Fixed::default());
     work.spill.clear();
     work.close.resize(segment.max_neighbors(), 0);
-    work.virial = [[0; 9]; 3];
+    work.virial = FixedVirial::default();
     work.bad = None;
     let (own_sums, spill, close) = (&mut work.own, &mut work.spill, &mut work.close);
     let lists_pairs = list.lists_pairs();
@@ -321,12 +348,7 @@ fn evaluate_segment<S, F, T, const VIRIAL: bool, const SHEARED: bool>(
         }
         if VIRIAL {
             for (total, part) in work.virial.iter_mut().zip(cell_virial) {
-                for r in 0..S::DIM {
-                    for c in 0..S::DIM {
-                        let v = (S::tensor_element(part, r, c) * VIRIAL_SCALE) as i64;
-                        total[3 * r + c] = total[3 * r + c].wrapping_add(v);
-                    }
-                }
+                total.add::<S>(part);
             }
         }
     }

@@ -225,7 +225,20 @@ impl Threads {
         reduce: impl Fn(R, R) -> R + Sync,
         identity: impl Fn() -> R + Sync,
     ) -> R {
-        let chunk = self.share(len);
+        self.map_reduce_of(len, MIN_SHARE, map, reduce, identity)
+    }
+
+    /// [`map_reduce`](Self::map_reduce) for items heavier than a particle of the light
+    /// passes: one range per thread, but at least `least` items each.
+    pub(crate) fn map_reduce_of<R: Send>(
+        &self,
+        len: usize,
+        least: usize,
+        map: impl Fn(std::ops::Range<usize>) -> R + Sync,
+        reduce: impl Fn(R, R) -> R + Sync,
+        identity: impl Fn() -> R + Sync,
+    ) -> R {
+        let chunk = self.share_of(len, least);
         let range = |c: usize| c * chunk..((c + 1) * chunk).min(len);
         let chunks = len.div_ceil(chunk);
         #[cfg(feature = "parallel")]

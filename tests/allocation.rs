@@ -47,12 +47,29 @@ fn warmed_up<S: Space>(
     skin: f64,
     threads: usize,
 ) -> Simulation<S, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet> {
+    warmed_up_with(
+        VelocityVerlet::groot_warren(0.65).expect("lambda"),
+        edge,
+        density,
+        skin,
+        threads,
+    )
+}
+
+/// [`warmed_up`] with `integrator`.
+fn warmed_up_with<S: Space, I: Integrator>(
+    integrator: I,
+    edge: f64,
+    density: f64,
+    skin: f64,
+    threads: usize,
+) -> Simulation<S, SoftRepulsion, DpdThermostat<PowerLaw>, I> {
     let b = PeriodicBox::<S>::cubic(edge).expect("box");
     let mut sim = Simulation::builder(b)
         .particles(ParticleSet::random_fluid(&b, density, 1.0, 5).expect("particles"))
         .pair_force(SoftRepulsion::new(25.0, 1.0).expect("force"))
         .thermostat(common::groot_warren_thermostat(0.5))
-        .integrator(VelocityVerlet::groot_warren(0.65).expect("lambda"))
+        .integrator(integrator)
         .time_step(0.02)
         .neighbor_skin(skin)
         .threads(threads)
@@ -156,6 +173,49 @@ fn stepping_does_not_allocate() {
             "3D, skin {skin}"
         );
     }
+    // Shardlow's splitting updates the velocities pair by pair in place, its colours found
+    // once in a periodic box (and again only when the grid changes); on two threads as the
+    // pair loop above
+    // (the pool's jobs once per call of `run`, nothing per colour or per pair).
+    for skin in [0.0, 0.3] {
+        let mut sim = warmed_up_with::<D2, _>(Shardlow, 12.0, 4.0, skin, 1);
+        assert_eq!(
+            allocations_of_200_steps(&mut sim),
+            0,
+            "Shardlow, skin {skin}"
+        );
+        let mut sim = warmed_up_with::<D2, _>(Shardlow, 40.0, 4.0, skin, 2);
+        let short = allocations(|| sim.run(10).expect("run"));
+        let long = allocations(|| sim.run(1000).expect("run"));
+        assert!(
+            short > 0 && long <= short + 10,
+            "Shardlow, skin {skin}: {short} allocations in 10 steps, {long} in 1000"
+        );
+    }
+    // Sheared, the cells are coloured again at every list build, in place.
+    let b = PeriodicBox::<D2>::cubic(12.0).expect("box");
+    let mut sheared = Simulation::builder(b)
+        .particles(ParticleSet::random_fluid(&b, 4.0, 1.0, 5).expect("particles"))
+        .pair_force(SoftRepulsion::new(25.0, 1.0).expect("force"))
+        .thermostat(common::groot_warren_thermostat(0.5))
+        .integrator(Shardlow)
+        .time_step(0.02)
+        .neighbor_skin(0.3)
+        .threads(1)
+        .shear_rate(0.5)
+        .build()
+        .expect("simulation");
+    sheared.run(300).expect("warm-up");
+    let builds = sheared.neighbor_builds();
+    assert_eq!(
+        allocations_of_200_steps(&mut sheared),
+        0,
+        "Shardlow, sheared"
+    );
+    assert!(
+        sheared.neighbor_builds() > builds + 10,
+        "the list is rebuilt"
+    );
     // The body stages (kicks, drift, free rotation, coupling, the pairs within a body taken
     // out) work in place too.
     for coupling in [Coupling::Paper, Coupling::Reaction] {

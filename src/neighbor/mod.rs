@@ -43,7 +43,9 @@ use crate::error::{Error, positive};
 use crate::parallel::Threads;
 use crate::space::Space;
 
+mod colouring;
 mod verlet;
+pub(crate) use colouring::CellColouring;
 pub(crate) use verlet::{Segment, VerletList, gather_within};
 
 #[cfg(test)]
@@ -231,6 +233,19 @@ impl<S: Space> CellList<S> {
         }
     }
 
+    /// Orders each cell's particles by their ids (`ids` in the order of the binned positions),
+    /// so that the order within a cell follows from the positions and ids alone, not from the
+    /// order the particles came in.
+    pub(crate) fn order_cells_by_id(&mut self, ids: &[u32]) {
+        for cell in 0..self.cell_count() {
+            let range = self.cell_range(cell as u32);
+            self.order[range].sort_unstable_by_key(|&i| ids[i as usize]);
+        }
+        for (slot, &i) in self.order.iter().enumerate() {
+            self.destination[i as usize] = slot as u32;
+        }
+    }
+
     /// Records that the caller has reordered its particles by [`order`](Self::order): slots
     /// are then sorted by cell, and the order becomes the identity. Each thread marks the slots
     /// it owns in the other passes, so that it finds them in its own cache.
@@ -306,13 +321,23 @@ impl<S: Space> CellList<S> {
     /// The slot ranges of the cells after `cell`, whose pairs with it are visited from it.
     #[inline(always)]
     pub(crate) fn forward(&self, cell: usize) -> Forward {
-        let n = self.cells_per_axis;
-        let [cx, cy, cz] = unflatten(cell, n).map(|c| c as isize);
-        let nx = n[0] as isize;
         let mut forward = Forward {
             ranges: [(0, 0); 32],
             count: 0,
         };
+        self.for_each_forward_run(cell, |first, last| {
+            forward.push((self.cell_start[first], self.cell_start[last + 1]));
+        });
+        forward
+    }
+
+    /// Calls `run(first, last)` for each run of consecutive cells `first..=last` after `cell`
+    /// (a row of the stencil, or two where a row wraps around the box).
+    #[inline(always)]
+    pub(crate) fn for_each_forward_run(&self, cell: usize, mut run: impl FnMut(usize, usize)) {
+        let n = self.cells_per_axis;
+        let [cx, cy, cz] = unflatten(cell, n).map(|c| c as isize);
+        let nx = n[0] as isize;
         for &[dy, dz, from, to] in &self.forward_rows {
             let (y, z) = (cy + dy, cz + dz);
             let row = flatten(
@@ -323,14 +348,7 @@ impl<S: Space> CellList<S> {
                 ],
                 n,
             );
-            // The row's slots run from the start of its first cell to the end of its last; a
-            // row that wraps around the box is two runs.
-            let mut run = |a: isize, b: isize| {
-                forward.push((
-                    self.cell_start[row + a as usize],
-                    self.cell_start[row + b as usize + 1],
-                ));
-            };
+            let mut run = |a: isize, b: isize| run(row + a as usize, row + b as usize);
             let (mut x0, mut x1) = (cx + from, cx + to);
             let image = (y >= n[1] as isize) as isize - (y < 0) as isize;
             if self.sheared && image != 0 {
@@ -357,7 +375,6 @@ impl<S: Space> CellList<S> {
                 run(x0, x1);
             }
         }
-        forward
     }
 
     /// The slots in [`order`](Self::order) of the particles in `cell`.

@@ -2,7 +2,7 @@
 //! within the list cutoff, stored in segments of whole cells, one per thread, and the
 //! branch-free candidate filter the list build and the pair loop share.
 
-use super::{CellList, Forward};
+use super::{CellColouring, CellList, Forward};
 use crate::boundary::PeriodicBox;
 use crate::error::{Error, positive};
 use crate::parallel::{Balance, Threads};
@@ -24,6 +24,9 @@ pub(crate) struct VerletList<S: Space> {
     reference: Vec<S::Vector>,
     /// The box at the last build (its shear offset then).
     reference_box: PeriodicBox<S>,
+    /// The cells' colours, found at every build once asked for
+    /// ([`colour_cells`](Self::colour_cells)).
+    colouring: Option<CellColouring>,
 }
 
 /// The lists of the particles of a run of consecutive cells.
@@ -203,6 +206,7 @@ impl<S: Space> VerletList<S> {
             segments: Vec::new(),
             reference: Vec::new(),
             reference_box: *periodic_box,
+            colouring: None,
         })
     }
 
@@ -229,6 +233,11 @@ impl<S: Space> VerletList<S> {
     ) {
         self.cells
             .bin_on(periodic_box, &particles.positions, threads);
+        if self.colouring.is_some() {
+            // Updates pair by pair depend on the order of the pairs: it must follow from the
+            // positions at this build alone, so that a restart finds it again.
+            self.cells.order_cells_by_id(&particles.ids);
+        }
         particles.permute(self.cells.order(), self.cells.destination(), threads);
         self.cells.mark_sorted(threads);
         let positions = &particles.positions;
@@ -261,6 +270,9 @@ impl<S: Space> VerletList<S> {
         builders.for_each(&mut self.segments, |segment| {
             segment.build(cells, periodic_box, positions, list_pairs)
         });
+        if let Some(colouring) = &mut self.colouring {
+            colouring.colour(&self.cells);
+        }
         self.reference_box = *periodic_box;
         self.reference.resize(positions.len(), S::zero());
         threads.chunks_for_each(&mut self.reference, |first, reference| {
@@ -279,6 +291,17 @@ impl<S: Space> VerletList<S> {
     #[inline(always)]
     pub(crate) fn candidate_cells(&self, cell: usize) -> (std::ops::Range<usize>, Forward) {
         (self.cells.cell_range(cell as u32), self.cells.forward(cell))
+    }
+
+    /// Colours the cells at every build from now on (for updates that go pair by pair).
+    pub(crate) fn colour_cells(&mut self) {
+        self.colouring.get_or_insert_with(CellColouring::default);
+    }
+
+    /// The cells' colours at the last build, if [`colour_cells`](Self::colour_cells) asked
+    /// for them.
+    pub(crate) fn colouring(&self) -> Option<&CellColouring> {
+        self.colouring.as_ref()
     }
 
     /// The particle slots of `cell` at the last build.
@@ -372,6 +395,11 @@ impl<S: Space> VerletList<S> {
         self.reference_box.separation(s, q)
     }
 
+    /// The box at the last build.
+    pub(crate) fn reference_box(&self) -> &PeriodicBox<S> {
+        &self.reference_box
+    }
+
     /// The position of slot `k` at the last build.
     pub fn reference(&self, k: usize) -> S::Vector {
         self.reference[k]
@@ -416,6 +444,41 @@ impl<S: Space> VerletList<S> {
             let (own, forward) = self.candidate_cells(self.cells.cell_of[i] as usize);
             (i + 1..own.end).for_each(&mut visit);
             forward.iter().flatten().for_each(&mut visit);
+        }
+    }
+
+    /// Writes to `out` the candidate partners `j` of slot `i` (as [`for_each_candidate`]) whose
+    /// squared distance `r2(j)` lies in `bounds`, in the same order, branch-free
+    /// ([`gather_within`]); returns their number. `out` grows to room for all candidates.
+    ///
+    /// [`for_each_candidate`]: Self::for_each_candidate
+    #[inline(always)]
+    pub(crate) fn gather_candidates(
+        &self,
+        i: usize,
+        r2: impl Fn(usize) -> f64 + Copy,
+        bounds: std::ops::Range<f64>,
+        out: &mut Vec<u32>,
+    ) -> usize {
+        if self.lists_pairs() {
+            let s = self.segments.partition_point(|s| s.particles.end <= i);
+            let segment = &self.segments[s];
+            let listed = segment.neighbors_of(i - segment.particles.start);
+            if out.len() < listed.len() {
+                out.resize(listed.len(), 0);
+            }
+            gather_within(r2, listed.iter().map(|&j| j as usize), bounds, out, 0)
+        } else {
+            let (own, forward) = self.candidate_cells(self.cells.cell_of[i] as usize);
+            let room = own.end - i + forward.particles();
+            if out.len() < room {
+                out.resize(room, 0);
+            }
+            let mut count = gather_within(r2, i + 1..own.end, bounds.clone(), out, 0);
+            for range in forward.iter() {
+                count = gather_within(r2, range, bounds.clone(), out, count);
+            }
+            count
         }
     }
 

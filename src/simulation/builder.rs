@@ -144,6 +144,9 @@ pub(super) struct Settings<S: Space> {
     /// The shear rate to impose, starting in the flow (not data: a sheared box is).
     #[serde(skip)]
     pub(super) shear_rate: Option<f64>,
+    /// The positions (in id order) and shear offset of a checkpoint's last neighbor build.
+    #[serde(skip)]
+    pub(super) neighbor_reference: Option<(Vec<S::Vector>, f64)>,
 }
 
 impl<S: Space> Settings<S> {
@@ -165,6 +168,7 @@ impl<S: Space> Settings<S> {
             interactions_within_bodies: yes(),
             body_forces: None,
             shear_rate: None,
+            neighbor_reference: None,
         }
     }
 }
@@ -467,6 +471,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
             interactions_within_bodies,
             body_forces,
             shear_rate,
+            neighbor_reference,
         } = self.settings;
         let dt = positive("time step dt", dt.ok_or(Error::Missing("time step"))?)?;
         let mut set = particles.ok_or(Error::Missing("particles"))?;
@@ -519,7 +524,10 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
             });
             automatic_skin(kt, lightest, set.len(), S::DIM, dt, cutoff)
         });
-        let neighbors = VerletList::new(&periodic_box, cutoff, skin)?;
+        let mut neighbors = VerletList::new(&periodic_box, cutoff, skin)?;
+        if self.integrator.splits_thermostat() {
+            neighbors.colour_cells();
+        }
         let species_of_id = set.species.clone();
         let bodies = bodies.unwrap_or_default();
         check_overlaps(&periodic_box, &bodies)?;
@@ -559,8 +567,14 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
             threads: Threads::new(threads)?,
             balance: Balance::default(),
             force_work: ForceWork::default(),
+            pairwise: Default::default(),
         };
-        sim.rebuild_neighbors();
+        match neighbor_reference {
+            Some((reference, offset)) if sim.integrator.splits_thermostat() => {
+                sim.rebuild_neighbors_at(&reference, offset)?;
+            }
+            _ => sim.rebuild_neighbors(),
+        }
         // A checkpoint's forces resume it; new particles or new bodies need new forces.
         match (forces, body_forces) {
             (Some(forces), Some((body_forces, torques))) => {

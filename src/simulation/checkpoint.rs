@@ -63,8 +63,10 @@
 //! Version 1 files, from before bodies existed, still load, as runs without bodies. Version 3
 //! adds the box's shear (its rate and the current Lees-Edwards offset, so that a sheared run
 //! resumes bit for bit); the state of an unsheared run is written as in version 2, and version
-//! 2 files load as unsheared runs. A loader reads exactly the versions it knows and names the
-//! one it found otherwise.
+//! 2 files load as unsheared runs. Version 4 adds the positions at the last neighbor build (and
+//! the shear offset then) for integrators whose pair order depends on them
+//! ([`Integrator::splits_thermostat`]); version 3 files load without them. A loader reads
+//! exactly the versions it knows and names the one it found otherwise.
 
 use std::any::type_name;
 use std::io::Write;
@@ -85,7 +87,7 @@ use crate::space::Space;
 use crate::thermostat::PairThermostat;
 
 /// The version of the checkpoint format this build writes and reads.
-pub const CHECKPOINT_FORMAT_VERSION: u32 = 3;
+pub const CHECKPOINT_FORMAT_VERSION: u32 = 4;
 
 /// The oldest format version this build reads (version 1, from before bodies existed).
 const OLDEST_FORMAT_VERSION: u32 = 1;
@@ -145,6 +147,16 @@ pub struct Checkpoint<S: Space, F, T, I, B = HarmonicTether> {
     pub body_mass_scale: f64,
     /// Whether the constituents of one body interact with each other.
     pub interactions_within_bodies: bool,
+    /// The positions at the last neighbor build, in particle-id order, for an integrator that
+    /// splits the thermostat off ([`Integrator::splits_thermostat`]): the order in which it
+    /// updates the pairs follows from them. Empty for the other integrators, whose
+    /// trajectories do not depend on it.
+    #[serde(default)]
+    pub neighbor_reference: Vec<S::Vector>,
+    /// The box's shear offset at the last neighbor build (DPD length units; with
+    /// `neighbor_reference`).
+    #[serde(default)]
+    pub neighbor_reference_offset: f64,
 }
 
 /// A version 1 checkpoint: the state before bodies existed.
@@ -392,6 +404,8 @@ impl<S: Space, F, T, I, B: Default> Checkpoint<S, F, T, I, B> {
             coupling: Coupling::default(),
             body_mass_scale: 1.0,
             interactions_within_bodies: true,
+            neighbor_reference: Vec::new(),
+            neighbor_reference_offset: 0.0,
         }
     }
 }
@@ -401,7 +415,7 @@ fn field<const N: usize>(header: &[u8; HEADER_LEN], at: usize) -> [u8; N] {
     std::array::from_fn(|k| header[at + k])
 }
 
-impl<S: Space, F: Clone, T: Clone, I: Clone, B: Clone> Simulation<S, F, T, I, B> {
+impl<S: Space, F: Clone, T: Clone, I: Clone + Integrator, B: Clone> Simulation<S, F, T, I, B> {
     /// The complete current state (see [`Checkpoint`]).
     pub fn checkpoint(&self) -> Checkpoint<S, F, T, I, B> {
         let p = &self.particles;
@@ -430,6 +444,14 @@ impl<S: Space, F: Clone, T: Clone, I: Clone, B: Clone> Simulation<S, F, T, I, B>
             coupling: self.bodies.coupling(),
             body_mass_scale: self.bodies.mass_scale(),
             interactions_within_bodies: self.bodies.interact_within(),
+            neighbor_reference: if self.integrator.splits_thermostat() {
+                (0..p.len())
+                    .map(|id| self.neighbors.reference(p.slot_of(id)))
+                    .collect()
+            } else {
+                Vec::new()
+            },
+            neighbor_reference_offset: self.neighbors.reference_box().shear_offset(),
         }
     }
 
@@ -555,6 +577,10 @@ impl<S: Space, F, T, I, B> SimulationBuilder<S, F, T, I, B> {
             body_mass_scale: checkpoint.body_mass_scale,
             interactions_within_bodies: checkpoint.interactions_within_bodies,
             body_forces: Some((checkpoint.body_forces, checkpoint.body_torques)),
+            neighbor_reference: (!checkpoint.neighbor_reference.is_empty()).then_some((
+                checkpoint.neighbor_reference,
+                checkpoint.neighbor_reference_offset,
+            )),
             ..Settings::new(checkpoint.periodic_box)
         };
         Self {

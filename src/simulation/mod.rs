@@ -30,13 +30,16 @@ use crate::parallel::{Balance, Threads};
 use crate::particles::Particles;
 use crate::rng::NoiseStream;
 use crate::space::Space;
-use crate::thermostat::PairThermostat;
+use crate::thermostat::{NoThermostat, PairThermostat};
 
 mod builder;
 pub use builder::{FALLBACK_SKIN, SimulationBuilder};
 
 mod checkpoint;
 pub use checkpoint::{CHECKPOINT_FORMAT_VERSION, Checkpoint};
+
+mod pairwise;
+use pairwise::PairwiseWork;
 
 mod observer;
 pub use observer::{Every, Needs, ObserveFn, Observer, every, observe_fn};
@@ -73,6 +76,8 @@ pub struct Simulation<S: Space, F, T, I, B = HarmonicTether> {
     balance: Balance,
     /// Buffers of the pair loop.
     force_work: ForceWork<S>,
+    /// Buffers of the pairwise stage.
+    pairwise: PairwiseWork,
 }
 
 impl<S: Space, F, T, I, B> Simulation<S, F, T, I, B> {
@@ -154,6 +159,15 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
     /// One time step, stage by stage.
     fn advance<const VIRIAL: bool>(&mut self) -> Result<PairVirial<S>, Error> {
         let step = self.step + 1;
+        // The seam for velocities changed pair by pair: first, at the positions where the last
+        // forces were evaluated (the neighbor structure holds them), as LAMMPS's fix shardlow
+        // runs before fix nve. After the drift instead, the paper's solvent at dt = 0.08 ends
+        // at kT = 1.027 where this order gives 1.004 (docs/validation.md).
+        let split = if self.integrator.splits_thermostat() {
+            Some(self.thermostat_pairwise::<VIRIAL>(step))
+        } else {
+            None
+        };
         self.integrate_first_half();
         self.periodic_box.advance_shear(self.dt);
         self.bodies.first_half(self.dt, &self.periodic_box);
@@ -162,6 +176,9 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
         self.rebuild_if_needed(moved2);
         self.step = step;
         let mut virial = self.pair_forces::<VIRIAL>(self.integrator.uses_predicted_velocities())?;
+        if let Some((dissipative, random)) = split {
+            (virial.dissipative, virial.random) = (dissipative, random);
+        }
         (virial.springs, virial.links) = self.couple_bodies::<VIRIAL>();
         self.integrate_second_half();
         self.bodies.second_half(self.dt);
@@ -336,6 +353,45 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
         }
     }
 
+    /// Builds the neighbor structure from a checkpoint's last build: at the positions
+    /// `reference` (in id order) and the shear offset then, so that the cells and their order
+    /// are those of the run that wrote it. The particles must be in id order, as a new
+    /// simulation's are.
+    ///
+    /// # Errors
+    /// [`Error::LengthMismatch`] or [`Error::PositionOutsideBox`] for reference positions that
+    /// do not fit the particles or the box (as the particles' own are checked);
+    /// [`Error::NotFinite`] or [`Error::OutOfRange`] for an offset outside it.
+    fn rebuild_neighbors_at(&mut self, reference: &[S::Vector], offset: f64) -> Result<(), Error> {
+        let n = self.particles.len();
+        if reference.len() != n {
+            return Err(Error::LengthMismatch {
+                name: "neighbor reference positions",
+                got: reference.len(),
+                expected: n,
+            });
+        }
+        if let Some(id) = reference
+            .iter()
+            .position(|&r| !self.periodic_box.contains(r))
+        {
+            return Err(Error::PositionOutsideBox {
+                index: id,
+                position: format!("{:?}", reference[id]),
+            });
+        }
+        let current = self.periodic_box;
+        self.periodic_box = current.with_shear_offset(offset)?;
+        let positions = std::mem::replace(&mut self.particles.positions, reference.to_vec());
+        self.rebuild_neighbors();
+        self.periodic_box = current;
+        let p = &mut self.particles;
+        for (id, &r) in positions.iter().enumerate() {
+            p.positions[p.slot_of_id[id] as usize] = r;
+        }
+        Ok(())
+    }
+
     fn rebuild_neighbors(&mut self) {
         let shares = self.neighbors.segments().iter().map(|s| s.particles.len());
         self.balance
@@ -349,6 +405,8 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
         self.neighbor_builds += 1;
     }
 
+    /// The pair forces at the current positions, with the thermostat's unless the integrator
+    /// splits it off, and their virial when `VIRIAL`.
     fn pair_forces<const VIRIAL: bool>(&mut self, predicted: bool) -> Result<PairVirial<S>, Error> {
         let p = &mut self.particles;
         let velocities = if predicted {
@@ -362,36 +420,39 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
             ids: &p.ids,
             species: &p.species,
         };
-        let interactions = Interactions {
-            force: &self.force,
-            thermostat: &self.thermostat,
-            noise: self.noise.at_step(self.step, self.dt),
+        let noise = self.noise.at_step(self.step, self.dt);
+        let pairs = Pairs {
+            periodic_box: &self.periodic_box,
+            neighbors: &self.neighbors,
+            threads: &self.threads,
+            inputs: &inputs,
+            within_bodies: (!self.bodies.interact_within())
+                .then(|| self.bodies.pairs_within(&p.slot_of_id)),
         };
-        let mut virial = pair_loop::evaluate::<S, F, T, VIRIAL>(
-            &self.periodic_box,
-            &self.neighbors,
-            &inputs,
-            &interactions,
-            &mut self.force_work,
-            &self.threads,
-            &mut p.forces,
-        )
-        .map_err(|slot| Error::Unstable {
+        let force = &self.force;
+        let work = &mut self.force_work;
+        let forces = &mut p.forces;
+        let result = if self.integrator.splits_thermostat() {
+            let interactions = Interactions {
+                force,
+                thermostat: &NoThermostat,
+                noise,
+            };
+            pairs.forces::<F, NoThermostat, VIRIAL>(&interactions, work, forces)
+        } else {
+            let thermostat = &self.thermostat;
+            let interactions = Interactions {
+                force,
+                thermostat,
+                noise,
+            };
+            pairs.forces::<F, T, VIRIAL>(&interactions, work, forces)
+        };
+        result.map_err(|slot| Error::Unstable {
             step: self.step,
             id: p.ids[slot],
             what: "felt a pair force that is not finite or beyond 2^16 force units",
-        })?;
-        if !self.bodies.interact_within() {
-            pair_loop::subtract_pairs::<S, F, T, VIRIAL>(
-                &self.periodic_box,
-                &inputs,
-                &interactions,
-                self.bodies.pairs_within(&p.slot_of_id),
-                &mut p.forces,
-                &mut virial,
-            );
-        }
-        Ok(virial)
+        })
     }
 
     fn pressure_tensor_from(&self, virial: PairVirial<S>) -> PressureTensor<S> {
@@ -419,6 +480,48 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
             S::scale_tensor(virial.springs, inverse_volume),
             S::scale_tensor(virial.links, inverse_volume),
         )
+    }
+}
+
+/// What a force evaluation reads besides the interactions.
+struct Pairs<'a, S: Space, W> {
+    periodic_box: &'a PeriodicBox<S>,
+    neighbors: &'a VerletList<S>,
+    threads: &'a Threads,
+    inputs: &'a PairInputs<'a, S>,
+    /// The pairs within bodies, taken back out when the bodies' constituents do not interact.
+    within_bodies: Option<W>,
+}
+
+impl<S: Space, W: Iterator<Item = (usize, usize)>> Pairs<'_, S, W> {
+    /// The pair forces into `forces` and their virial when `VIRIAL`; the slot of a particle
+    /// whose force is not finite or too large otherwise.
+    fn forces<F: PairForce, U: PairThermostat, const VIRIAL: bool>(
+        self,
+        interactions: &Interactions<'_, F, U>,
+        work: &mut ForceWork<S>,
+        forces: &mut [S::Vector],
+    ) -> Result<PairVirial<S>, usize> {
+        let mut virial = pair_loop::evaluate::<S, F, U, VIRIAL>(
+            self.periodic_box,
+            self.neighbors,
+            self.inputs,
+            interactions,
+            work,
+            self.threads,
+            forces,
+        )?;
+        if let Some(pairs) = self.within_bodies {
+            pair_loop::subtract_pairs::<S, F, U, VIRIAL>(
+                self.periodic_box,
+                self.inputs,
+                interactions,
+                pairs,
+                forces,
+                &mut virial,
+            );
+        }
+        Ok(virial)
     }
 }
 

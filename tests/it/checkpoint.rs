@@ -140,6 +140,11 @@ macro_rules! restart_tests {
             }
 
             #[test]
+            fn restart_bit_identical_shardlow() {
+                restart_is_bit_identical::<$space, _>(Shardlow);
+            }
+
+            #[test]
             fn restart_bit_identical_groot_warren() {
                 restart_is_bit_identical::<$space, _>(
                     VelocityVerlet::groot_warren(0.65).expect("lambda"),
@@ -693,19 +698,43 @@ fn version_1_file_loads_with_any_tether_type() {
     assert_other_integrator_refused(&dir, &bytes);
 }
 
+/// A version 3 file (the format before the neighbor reference), written by the `fluid` example
+/// of that crate (`--box 6 --steps 20 --equil 0 --seed 3 --threads 1 --save`), continued there
+/// by `--resume` for 20 steps to `state_hash=22a37712359ed3e1`: it loads, as a run without a
+/// reference, and continues the same way.
 #[test]
-fn version_4_header_is_refused_with_a_clear_message() {
+fn version_3_file_loads_and_continues_bit_for_bit() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/checkpoint-v3-2d.chk");
+    let bytes = std::fs::read(&path).expect("fixture");
+    assert_eq!(bytes[8..12], 3u32.to_le_bytes());
+    let checkpoint = Plain2::load(&path).expect("load");
+    assert!(checkpoint.neighbor_reference.is_empty());
+    assert_eq!(checkpoint.step, 20);
+    let mut sim = SimulationBuilder::from_checkpoint(checkpoint)
+        .build()
+        .expect("resume");
+    sim.run(20).expect("continue");
+    assert_eq!(sim.state_hash(), 0x22a3_7712_359e_d3e1);
+}
+
+#[test]
+fn newer_version_header_is_refused_with_a_clear_message() {
     let dir = tempfile::tempdir().expect("dir");
     let mut bytes = std::fs::read(version_1_fixture()).expect("fixture");
-    bytes[8..12].copy_from_slice(&4u32.to_le_bytes());
+    let newer = CHECKPOINT_FORMAT_VERSION + 1;
+    bytes[8..12].copy_from_slice(&newer.to_le_bytes());
     let reason = rejection_2d(&dir, &bytes);
     assert!(
-        reason.starts_with("checkpoint format version 4, written by a newer version of dpd"),
+        reason.starts_with(&format!(
+            "checkpoint format version {newer}, written by a newer version of dpd"
+        )),
         "{reason}"
     );
     // It names every version this build reads, the old one too.
     assert!(
-        reason.ends_with("this one reads versions 1 to 3"),
+        reason.ends_with(&format!(
+            "this one reads versions 1 to {CHECKPOINT_FORMAT_VERSION}"
+        )),
         "{reason}"
     );
 }

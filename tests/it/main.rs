@@ -18,5 +18,6 @@ mod physics;
 mod rheology;
 mod serialization;
 mod shear;
+mod splitting;
 mod trajectory;
 mod viscosity;
