@@ -12,7 +12,7 @@
 //! |---|---|---|
 //! | weight functions (eqs 9-10) | [`weight::WeightFunction`] | [`weight::Linear`], [`weight::PowerLaw`] |
 //! | conservative force (eq 2) | [`force::PairForce`] | [`force::SoftRepulsion`], [`force::NoForce`] |
-//! | thermostat (eqs 3-8) | [`thermostat::PairThermostat`] | [`thermostat::DpdThermostat`], [`thermostat::NoThermostat`] |
+//! | thermostat (eqs 3-8) | [`thermostat::PairThermostat`] | [`thermostat::DpdThermostat`], [`thermostat::MixtureThermostat`], [`thermostat::NoThermostat`] |
 //! | integrator (eq 11) | [`integrate::Integrator`] | [`integrate::ExplicitEuler`], [`integrate::VelocityVerlet`], [`integrate::Shardlow`] |
 //! | dimension | [`space::Space`] | [`space::D2`], [`space::D3`] |
 //!
@@ -118,6 +118,8 @@ pub mod prelude {
     pub use crate::particles::ParticleSet;
     pub use crate::simulation::{Simulation, SimulationBuilder, View};
     pub use crate::space::{D2, D3, Space};
-    pub use crate::thermostat::{DpdThermostat, NoThermostat, NoiseDistribution, PairThermostat};
+    pub use crate::thermostat::{
+        DpdThermostat, MixtureThermostat, NoThermostat, NoiseDistribution, PairThermostat,
+    };
     pub use crate::weight::{Linear, PowerLaw, WeightFunction};
 }

@@ -406,7 +406,9 @@ fn pair_terms<S: Space, F: PairForce, T: PairThermostat>(
     let thermal = if r < interactions.thermostat.cutoff() {
         let e_dot_v = S::dot(e, v_ij);
         let noise = interactions.noise.pair(ids.0, ids.1);
-        interactions.thermostat.pair_force(r, e_dot_v, noise)
+        interactions
+            .thermostat
+            .pair_force(species, r, e_dot_v, noise)
     } else {
         Default::default()
     };

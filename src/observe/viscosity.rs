@@ -257,7 +257,7 @@ pub fn combine_seeds(estimates: &[Measured]) -> Result<SeedCombination, Error> {
 /// // One pair 0.75 apart: zeta = 4.5 (1 - 0.75)^(1/2) = 2.25; / (d (d + 2) V) = / (8 * 16).
 /// let positions = [DVec2::new(1.0, 1.0), DVec2::new(1.75, 1.0)];
 /// let mut eta_d = DissipativeViscosity::new();
-/// let sample = eta_d.sample_positions(&b, &positions, &t)?;
+/// let sample = eta_d.sample_positions(&b, &positions, &[0, 0], &t)?;
 /// assert!((sample - 2.25 * 0.75 * 0.75 / (8.0 * 16.0)).abs() < 1e-15);
 /// # Ok::<(), dpd::Error>(())
 /// ```
@@ -292,6 +292,7 @@ impl<S: Space> DissipativeViscosity<S> {
         self.sum(
             sim.periodic_box(),
             sim.particles().positions(),
+            sim.particles().species(),
             sim.thermostat(),
             |i, j| {
                 exclude_within && {
@@ -302,33 +303,45 @@ impl<S: Space> DissipativeViscosity<S> {
         )
     }
 
-    /// The instantaneous `eta_D` of `positions` (inside the box, in DPD length units) with
-    /// the friction of `thermostat`, over all pairs closer than its cutoff.
+    /// The instantaneous `eta_D` of `positions` (inside the box, in DPD length units) of
+    /// particles of `species` with the friction of `thermostat`, over all pairs closer than
+    /// its cutoff.
     ///
     /// # Errors
     /// [`Error::Observable`] for a thermostat without a cutoff (no friction, e.g.
-    /// [`NoThermostat`](crate::thermostat::NoThermostat)) or with fewer than two positions;
+    /// [`NoThermostat`](crate::thermostat::NoThermostat)), with fewer than two positions or
+    /// without one species per position; [`Error::UnknownSpecies`] for a species the
+    /// thermostat does not know;
     /// [`Error::BoxTooSmall`] if the box is shorter than twice the cutoff;
     /// [`Error::PositionOutsideBox`] for a position outside `[0, L)` or not finite.
     pub fn sample_positions<T: PairThermostat>(
         &mut self,
         periodic_box: &PeriodicBox<S>,
         positions: &[S::Vector],
+        species: &[u32],
         thermostat: &T,
     ) -> Result<f64, Error> {
+        if species.len() != positions.len() {
+            return Err(Error::Observable(
+                "the dissipative viscosity needs one species per position",
+            ));
+        }
+        let count = species.iter().max().map_or(1, |&s| s as usize + 1);
+        thermostat.check_species(count)?;
         if let Some(index) = positions.iter().position(|&p| !periodic_box.contains(p)) {
             return Err(Error::PositionOutsideBox {
                 index,
                 position: format!("{:?}", positions[index]),
             });
         }
-        self.sum(periodic_box, positions, thermostat, |_, _| false)
+        self.sum(periodic_box, positions, species, thermostat, |_, _| false)
     }
 
     fn sum<T: PairThermostat + ?Sized>(
         &mut self,
         periodic_box: &PeriodicBox<S>,
         positions: &[S::Vector],
+        species: &[u32],
         thermostat: &T,
         excluded: impl Fn(usize, usize) -> bool,
     ) -> Result<f64, Error> {
@@ -360,7 +373,10 @@ impl<S: Space> DissipativeViscosity<S> {
         let mut sum = 0.0;
         cells.for_each_pair(b, positions, |i, j, _, r2| {
             if r2 > 0.0 && !excluded(i, j) {
-                let zeta = -thermostat.pair_force(r2.sqrt(), 1.0, noise).dissipative;
+                let pair = (species[i], species[j]);
+                let zeta = -thermostat
+                    .pair_force(pair, r2.sqrt(), 1.0, noise)
+                    .dissipative;
                 sum += zeta * r2;
             }
         });

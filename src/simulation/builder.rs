@@ -498,6 +498,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
         };
         let species_count = set.species.iter().max().map_or(1, |&s| s as usize + 1);
         self.force.check_species(species_count)?;
+        self.thermostat.check_species(species_count)?;
         let masses = if masses.is_empty() {
             vec![1.0; species_count]
         } else {

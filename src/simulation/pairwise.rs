@@ -148,6 +148,7 @@ impl<S: Space, F, T: PairThermostat, I, B> Simulation<S, F, T, I, B> {
                         v_ij[0] -= image * jump;
                         let mj = inverse_masses[p.species[j] as usize];
                         let impulse = thermostat.pair_impulse(
+                            (p.species[i], p.species[j]),
                             r,
                             S::dot(e, v_ij),
                             mi + mj,

@@ -29,8 +29,14 @@ impl<T: PairThermostat> PairThermostat for Scaled<T> {
     fn temperature(&self) -> Option<f64> {
         self.inner.temperature()
     }
-    fn pair_force(&self, r: f64, e_dot_v: f64, noise: dpd::rng::PairNoise) -> ThermostatForce {
-        let f = self.inner.pair_force(r, e_dot_v, noise);
+    fn pair_force(
+        &self,
+        species: (u32, u32),
+        r: f64,
+        e_dot_v: f64,
+        noise: dpd::rng::PairNoise,
+    ) -> ThermostatForce {
+        let f = self.inner.pair_force(species, r, e_dot_v, noise);
         ThermostatForce {
             dissipative: f.dissipative,
             random: f.random * self.noise_scale,

@@ -108,7 +108,7 @@ fn one_pairs_impulses_give_its_virial_and_conserve_momentum() {
         "momentum"
     );
     let noise = NoiseStream::new(4).at_step(1, dt).pair(0, 1);
-    let random = thermostat.pair_force(distance, 0.0, noise).random * dt;
+    let random = thermostat.pair_force((0, 0), distance, 0.0, noise).random * dt;
     let total = impulse.dot(e);
     let volume = b.volume();
     let expected = |p: f64| glam::DMat2::from_cols(separation * e.x, separation * e.y) * (p / dt);

@@ -63,7 +63,7 @@ fn check_ideal_gas<S: Space>(edge: f64) {
         .map(|seed| {
             let set = ParticleSet::random_fluid(&b, density, kt, seed).unwrap();
             sampler
-                .sample_positions(&b, &set.positions, &thermostat)
+                .sample_positions(&b, &set.positions, &set.species, &thermostat)
                 .unwrap()
         })
         .collect();

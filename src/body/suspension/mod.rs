@@ -339,8 +339,11 @@ impl<S: Space> SuspensionBuilder<S> {
 
     /// The species of the colloids' constituents (default 0, the solvent's), so that the
     /// colloid-solvent pairs can have their own parameters through a
-    /// [`SpeciesPairTable`](crate::force::SpeciesPairTable) (a stronger repulsion keeps the
-    /// solvent out of a resolved colloid). The solvent is species 0.
+    /// [`SpeciesPairTable`](crate::force::SpeciesPairTable): a repulsion
+    /// ([`SoftRepulsion::per_species`](crate::force::SoftRepulsion::per_species); a stronger
+    /// one keeps the solvent out of a resolved colloid) or a friction
+    /// ([`MixtureThermostat`](crate::thermostat::MixtureThermostat)). The
+    /// solvent is species 0.
     ///
     /// ```
     /// use dpd::body::{BodyShape, Suspension};

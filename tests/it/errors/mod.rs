@@ -517,12 +517,23 @@ fn unknown_species_names_the_offending_species<S: Space>() {
     set.species = vec![0, 5, 0, 0];
     let result = Simulation::builder(b)
         .particles(set.clone())
-        .pair_force(SoftRepulsion::per_species(table, 1.0).unwrap())
+        .pair_force(SoftRepulsion::per_species(table.clone(), 1.0).unwrap())
         .time_step(0.01)
         .build();
     assert!(
         matches!(result, Err(Error::UnknownSpecies { species: 5, .. })),
         "table: {:?}",
+        result.map(|_| ())
+    );
+    let weight = PowerLaw::new(0.5).unwrap();
+    let result = Simulation::builder(b)
+        .particles(set.clone())
+        .thermostat(MixtureThermostat::new(table, 1.0, 1.0, weight).unwrap())
+        .time_step(0.01)
+        .build();
+    assert!(
+        matches!(result, Err(Error::UnknownSpecies { species: 5, .. })),
+        "friction table: {:?}",
         result.map(|_| ())
     );
     let result = builder(set).species_masses(vec![1.0, 2.0]).build();

@@ -160,7 +160,7 @@ fn effective_weights<W: WeightFunction>(weight: W, x: f64) -> (f64, f64) {
     let ThermostatForce {
         dissipative,
         random,
-    } = thermostat.pair_force(x * rc, e_dot_v, noise);
+    } = thermostat.pair_force((0, 0), x * rc, e_dot_v, noise);
     let w_d = dissipative / (-gamma * e_dot_v);
     let w_r = random / (thermostat.sigma() * noise.gaussian() * noise.inv_sqrt_dt());
     (w_d, w_r)
@@ -638,9 +638,9 @@ proptest! {
             .with_noise(noise_kind);
         prop_assert_eq!(t.noise(), noise_kind);
         let noise = NoiseStream::new(8).at_step(step, 0.02).pair(1, 2);
-        let at_rest = t.pair_force(x * rc, 0.0, noise);
+        let at_rest = t.pair_force((0, 0), x * rc, 0.0, noise);
         prop_assert_eq!(at_rest.dissipative, 0.0);
-        let moving = t.pair_force(x * rc, e_dot_v, noise);
+        let moving = t.pair_force((0, 0), x * rc, e_dot_v, noise);
         prop_assert_eq!(moving.random, at_rest.random);
         let expected = gamma * w.value((x * rc) / rc) * e_dot_v.abs();
         if e_dot_v != 0.0 {
@@ -700,6 +700,80 @@ fn dissipative_force_in_a_simulation<S: Space>() {
     assert!((norm::<S>(friction) - expected).abs() <= 8.0 * EPS * scale + quantum::<S>());
     // Fixed-point summation makes the two forces exact opposites.
     assert_eq!(f[0] + f[1], S::zero());
+}
+
+/// A friction per pair of species acts between the species it names: two ideal gases (no
+/// conservative force) streaming through each other at relative velocity `U` along x slow
+/// down only by the friction between them. In an ideal gas the positions are uncorrelated
+/// (`g = 1`), so the mean friction on a particle of species 0 is `-gamma_01 rho_1 c U` with
+/// `c = (1/d) integral of w_D d^d r`, and `U` decays as `exp(-gamma_01 (rho_0 + rho_1) c t)`;
+/// the friction within a species (here 20 times stronger) conserves that species' momentum
+/// and leaves `U` alone. 2D, w_D = 1 - r: `c = pi / 6`. The run is short (`k t` = 0.1): the
+/// friction correlates the velocities of neighbours, which slows the decay below the mean
+/// field's as time goes on (measured: 2.4% in the rate by `k t` = 0.5).
+///
+/// The tolerance: the random forces between the species move each species' momentum by a
+/// standard deviation `sqrt(2 gamma_01 kT N_0 rho_1 c t)`, which gives `U` one of
+/// `2 / N_0` times that (equal species), and velocity Verlet's friction is first order in dt
+/// (the rate off by `k dt / 2`, relative; Shardlow's splitting, second order, less); four
+/// standard deviations plus that bias. Run with both integrators: the friction reaches the
+/// pair loop and the pairwise stage.
+#[test]
+fn a_friction_per_species_pair_drags_one_species_through_the_other() {
+    drag_between_species(VelocityVerlet::new());
+    drag_between_species(Shardlow);
+}
+
+fn drag_between_species<I: Integrator>(integrator: I) {
+    let (edge, density, kt, drift) = (40.0, 8.0, 1.0, 20.0);
+    let (gamma_within, gamma_between) = (20.0, 1.0);
+    let (dt, steps) = (0.0025, 10);
+    let b = PeriodicBox::<D2>::cubic(edge).unwrap();
+    let mut set = ParticleSet::random_fluid(&b, density, kt, 21).unwrap();
+    for (k, species) in set.species.iter_mut().enumerate() {
+        *species = (k % 2) as u32;
+    }
+    // The mean x velocity of species `s`.
+    let mean_vx = |velocities: &[glam::DVec2], species: &[u32], s: u32| {
+        let v: Vec<f64> = (velocities.iter().zip(species))
+            .filter(|&(_, &k)| k == s)
+            .map(|(v, _)| v.x)
+            .collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    let means = [0, 1].map(|s| mean_vx(&set.velocities, &set.species, s));
+    for (v, &s) in set.velocities.iter_mut().zip(&set.species) {
+        let target = if s == 0 { drift / 2.0 } else { -drift / 2.0 };
+        v.x += target - means[s as usize];
+    }
+    let table = SpeciesPairTable::from_rows(vec![
+        vec![gamma_within, gamma_between],
+        vec![gamma_between, gamma_within],
+    ])
+    .unwrap();
+    let weight = PowerLaw::new(1.0).unwrap();
+    let mut sim = Simulation::builder(b)
+        .particles(set)
+        .pair_force(NoForce)
+        .thermostat(MixtureThermostat::new(table, kt, 1.0, weight).unwrap())
+        .integrator(integrator)
+        .time_step(dt)
+        .seed(4)
+        .build()
+        .unwrap();
+    sim.run(steps).unwrap();
+    let p = sim.particles();
+    let u = mean_vx(p.velocities(), p.species(), 0) - mean_vx(p.velocities(), p.species(), 1);
+    let n0 = p.len() as f64 / 2.0;
+    let (rho, c, t) = (density / 2.0, std::f64::consts::PI / 6.0, dt * steps as f64);
+    let rate = gamma_between * 2.0 * rho * c;
+    let expected = drift * (-rate * t).exp();
+    let noise = 2.0 / n0 * (2.0 * gamma_between * kt * n0 * rho * c * t).sqrt();
+    let bias = expected * rate * t * rate * dt / 2.0;
+    assert!(
+        (u - expected).abs() < 4.0 * noise + bias,
+        "U = {u} after t = {t}, expected {expected} +- {noise} (bias {bias})"
+    );
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -7,7 +7,9 @@
 //!
 //! with `sigma^2 = 2 gamma kT` (eq 8) enforced at construction: the user gives two of `gamma`,
 //! `sigma` and `kT`, the third follows. The weight `w_R = sqrt(w_D)` is evaluated once and
-//! `w_D = w_R^2`, so eq 7 holds by construction. [`NoThermostat`] gives NVE dynamics.
+//! `w_D = w_R^2`, so eq 7 holds by construction. [`MixtureThermostat`] is the same with a
+//! friction `gamma_ij` per pair of species (and `sigma_ij` by eq 8 for each);
+//! [`NoThermostat`] gives NVE dynamics.
 //!
 //! ```
 //! use dpd::thermostat::{DpdThermostat, PairThermostat};
@@ -18,6 +20,10 @@
 //! assert_eq!(t.temperature(), Some(1.0));
 //! # Ok::<(), dpd::Error>(())
 //! ```
+
+mod mixture;
+
+pub use mixture::MixtureThermostat;
 
 use crate::error::{Error, positive};
 use crate::rng::PairNoise;
@@ -62,13 +68,30 @@ pub trait PairThermostat: Send + Sync {
     fn cutoff(&self) -> f64;
     /// The temperature `kT` it drives the system to, if any (DPD energy units).
     fn temperature(&self) -> Option<f64>;
-    /// The forces on `i` along `e_ij` at distance `r < cutoff()` with `e_dot_v = e_ij . v_ij`.
-    /// `noise` gives the pair's random number for this step.
-    fn pair_force(&self, r: f64, e_dot_v: f64, noise: PairNoise) -> ThermostatForce;
+    /// The forces on `i` along `e_ij` for the pair of species `species = (s_i, s_j)` at
+    /// distance `r < cutoff()` with `e_dot_v = e_ij . v_ij`. `noise` gives the pair's random
+    /// number for this step. Swapping the species gives the same forces.
+    fn pair_force(
+        &self,
+        species: (u32, u32),
+        r: f64,
+        e_dot_v: f64,
+        noise: PairNoise,
+    ) -> ThermostatForce;
 
-    /// The impulses on `i` along `e_ij` over a step `dt` for a pair at distance `r < cutoff()`
-    /// with `e_dot_v = e_ij . v_ij`, when velocities are updated pair by pair; `mu = 1/m_i +
-    /// 1/m_j` is the pair's inverse reduced mass.
+    /// Checks that the thermostat is defined for species `0..count` (`count - 1` is the largest
+    /// species any particle has).
+    ///
+    /// # Errors
+    /// [`Error::UnknownSpecies`] when it is not.
+    fn check_species(&self, count: usize) -> Result<(), Error> {
+        let _ = count;
+        Ok(())
+    }
+
+    /// The impulses on `i` along `e_ij` over a step `dt` for a pair of `species` at distance
+    /// `r < cutoff()` with `e_dot_v = e_ij . v_ij`, when velocities are updated pair by pair;
+    /// `mu = 1/m_i + 1/m_j` is the pair's inverse reduced mass.
     ///
     /// The default is Shardlow's S1 scheme (Shardlow, SIAM J. Sci. Comput. 24, 1267 (2003)) for
     /// a friction linear in `e_dot_v`, as DPD's is: with `g = gamma w_D` and the random impulse
@@ -86,22 +109,23 @@ pub trait PairThermostat: Send + Sync {
     /// use dpd::weight::PowerLaw;
     /// let t = DpdThermostat::from_gamma_and_temperature(4.5, 1.0, 1.0, PowerLaw::new(1.0)?)?;
     /// let noise = NoiseStream::new(1).at_step(1, 0.05).pair(0, 1);
-    /// let impulse = t.pair_impulse(0.5, 2.0, 2.0, 0.05, noise);
+    /// let impulse = t.pair_impulse((0, 0), 0.5, 2.0, 2.0, 0.05, noise);
     /// // The friction acts against the approach, and the noise is that of the pair force.
     /// assert!(impulse.dissipative < 0.0);
-    /// assert_eq!(impulse.random, t.pair_force(0.5, 2.0, noise).random * 0.05);
+    /// assert_eq!(impulse.random, t.pair_force((0, 0), 0.5, 2.0, noise).random * 0.05);
     /// # Ok::<(), dpd::Error>(())
     /// ```
     #[inline(always)]
     fn pair_impulse(
         &self,
+        species: (u32, u32),
         r: f64,
         e_dot_v: f64,
         mu: f64,
         dt: f64,
         noise: PairNoise,
     ) -> PairImpulse {
-        let unit = self.pair_force(r, 1.0, noise);
+        let unit = self.pair_force(species, r, 1.0, noise);
         let g = -unit.dissipative;
         let random = unit.random * dt;
         let total = (random - g * dt * e_dot_v) / (1.0 + 0.5 * mu * g * dt);
@@ -329,15 +353,39 @@ impl<W: WeightFunction> PairThermostat for DpdThermostat<W> {
     }
 
     #[inline(always)]
-    fn pair_force(&self, r: f64, e_dot_v: f64, noise: PairNoise) -> ThermostatForce {
+    fn pair_force(&self, _: (u32, u32), r: f64, e_dot_v: f64, noise: PairNoise) -> ThermostatForce {
         let w_r = self.weight.sqrt_value(r / self.cutoff);
-        let xi = match self.noise {
-            NoiseDistribution::Gaussian => noise.gaussian(),
-            NoiseDistribution::Uniform => noise.uniform(),
-        };
-        ThermostatForce {
-            dissipative: -self.gamma * w_r * w_r * e_dot_v,
-            random: self.sigma * w_r * xi * noise.inv_sqrt_dt(),
+        let xi = self.noise.draw(noise);
+        ThermostatForce::dpd(
+            (self.gamma, self.sigma),
+            w_r,
+            e_dot_v,
+            xi,
+            noise.inv_sqrt_dt(),
+        )
+    }
+}
+
+impl ThermostatForce {
+    /// The DPD forces of eqs 3-6 with friction and noise amplitude `(gamma, sigma)`, the random
+    /// weight `w_r` (`w_D = w_r^2`, so that eq 7 holds by construction), `e_dot_v = e_ij .
+    /// v_ij`, the pair's random number `xi` and `1 / sqrt(dt)`.
+    #[inline(always)]
+    fn dpd((gamma, sigma): (f64, f64), w_r: f64, e_dot_v: f64, xi: f64, inv_sqrt_dt: f64) -> Self {
+        Self {
+            dissipative: -gamma * w_r * w_r * e_dot_v,
+            random: sigma * w_r * xi * inv_sqrt_dt,
+        }
+    }
+}
+
+impl NoiseDistribution {
+    /// The pair's random number `xi` from this distribution.
+    #[inline(always)]
+    fn draw(self, noise: PairNoise) -> f64 {
+        match self {
+            Self::Gaussian => noise.gaussian(),
+            Self::Uniform => noise.uniform(),
         }
     }
 }
@@ -355,7 +403,7 @@ impl PairThermostat for NoThermostat {
         None
     }
     #[inline(always)]
-    fn pair_force(&self, _: f64, _: f64, _: PairNoise) -> ThermostatForce {
+    fn pair_force(&self, _: (u32, u32), _: f64, _: f64, _: PairNoise) -> ThermostatForce {
         ThermostatForce::default()
     }
 }
@@ -386,7 +434,7 @@ mod tests {
             let (mut uu, mut u_next_u, mut sum2) = (0.0, 0.0, 0.0);
             for step in 0..steps {
                 let noise = stream.at_step(step, dt).pair(0, 1);
-                let next = u + mu * t.pair_impulse(r, u, mu, dt, noise).total();
+                let next = u + mu * t.pair_impulse((0, 0), r, u, mu, dt, noise).total();
                 if step >= 1000 {
                     uu += u * u;
                     u_next_u += next * u;
@@ -417,7 +465,7 @@ mod tests {
     fn no_thermostat_gives_no_impulse() {
         let noise = NoiseStream::new(1).at_step(3, 0.1).pair(2, 5);
         assert_eq!(
-            NoThermostat.pair_impulse(0.3, 2.0, 2.0, 0.1, noise),
+            NoThermostat.pair_impulse((0, 1), 0.3, 2.0, 2.0, 0.1, noise),
             PairImpulse::default()
         );
     }
