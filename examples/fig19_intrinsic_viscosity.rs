@@ -11,6 +11,7 @@
 //! ```text
 //! cargo run --release --example fig19_intrinsic_viscosity -- [--full] [--dim 2|3]
 //!     [--radii R,R,..] [--steps N] [--huggins-phis P,P,..] [--surface-repulsion K]
+//!     [--surface-friction K]
 //!     [--construction filled|shell]
 //!     [--seeds K] [--threads T] [--results FILE] [--out DIR]
 //! ```
@@ -96,18 +97,22 @@ struct Point {
     steps: u64,
     /// The colloid-solvent repulsion over the solvent's `a` (1: the same; left out of the
     /// results file then, so that its records stay those of the runs without the option).
-    #[serde(default = "same_repulsion", skip_serializing_if = "is_same_repulsion")]
+    #[serde(default = "same_factor", skip_serializing_if = "is_same_factor")]
     surface_repulsion: f64,
+    /// The colloid-solvent friction over the solvent's `gamma` (1: the same; left out of the
+    /// results file then, as for the repulsion).
+    #[serde(default = "same_factor", skip_serializing_if = "is_same_factor")]
+    surface_friction: f64,
     /// How the colloid is built (filled: left out of the results file, as for the repulsion).
     #[serde(default, skip_serializing_if = "Construction::is_filled")]
     construction: Construction,
 }
 
-fn same_repulsion() -> f64 {
+fn same_factor() -> f64 {
     1.0
 }
 
-fn is_same_repulsion(factor: &f64) -> bool {
+fn is_same_factor(factor: &f64) -> bool {
     *factor == 1.0
 }
 
@@ -163,6 +168,7 @@ fn solvent(dim: u8) -> Result<(Point, f64), Error> {
         equil: EQUIL,
         steps: 0,
         surface_repulsion: 1.0,
+        surface_friction: 1.0,
         construction: Construction::Filled,
     };
     Ok((point, viscosity))
@@ -193,28 +199,45 @@ fn colloid_point(solvent: &Point, viscosity: f64, radius: f64, phi: f64, steps: 
 
 fn run(point: &Point, seed: u64) -> Result<RunResult, Error> {
     let construction = point.construction;
+    let weight = PowerLaw::new(point.s)?;
+    let thermostat = DpdThermostat::from_sigma_and_temperature(point.sigma, 1.0, 1.0, weight)?;
+    let disc = |r, n| construction.disc(r, n);
+    let sphere = |r, n| construction.sphere(r, n);
+    if point.surface_friction == 1.0 {
+        return match point.dim {
+            2 => run_in::<D2, _>(point, seed, thermostat, disc),
+            _ => run_in::<D3, _>(point, seed, thermostat, sphere),
+        };
+    }
+    let table = surface_table(thermostat.gamma(), point.surface_friction)?;
+    let mixture = MixtureThermostat::new(table, 1.0, 1.0, weight)?;
     match point.dim {
-        2 => run_in::<D2>(point, seed, |r, n| construction.disc(r, n)),
-        _ => run_in::<D3>(point, seed, |r, n| construction.sphere(r, n)),
+        2 => run_in::<D2, _>(point, seed, mixture, disc),
+        _ => run_in::<D3, _>(point, seed, mixture, sphere),
     }
 }
 
-/// One run of `point` with colloids of `shape(radius, density)`.
-fn run_in<S: Space>(
+/// The table of a solvent (species 0) and constituents (species 1) with `value` within each
+/// and `factor * value` between them.
+fn surface_table(value: f64, factor: f64) -> Result<SpeciesPairTable, Error> {
+    let between = factor * value;
+    SpeciesPairTable::from_rows(vec![vec![value, between], vec![between, value]])
+}
+
+/// One run of `point` with `thermostat` and colloids of `shape(radius, density)`; the
+/// constituents are species 1 where the colloid-solvent repulsion or friction differs.
+fn run_in<S: Space, T: PairThermostat>(
     point: &Point,
     seed: u64,
+    thermostat: T,
     shape: impl Fn(f64, f64) -> Result<BodyShape<S>, Error>,
 ) -> Result<RunResult, Error> {
     let b = PeriodicBox::<S>::cubic(point.edge)?;
-    let thermostat =
-        DpdThermostat::from_sigma_and_temperature(point.sigma, 1.0, 1.0, PowerLaw::new(point.s)?)?;
-    // Constituents are species 1 where the colloid-solvent repulsion differs.
     let (a, k) = (point.a, point.surface_repulsion);
     let force = if k == 1.0 {
         SoftRepulsion::new(a, 1.0)?
     } else {
-        let table = SpeciesPairTable::from_rows(vec![vec![a, k * a], vec![k * a, a]])?;
-        SoftRepulsion::per_species(table, 1.0)?
+        SoftRepulsion::per_species(surface_table(a, k)?, 1.0)?
     };
     let builder = Simulation::builder(b)
         .pair_force(force)
@@ -232,7 +255,9 @@ fn run_in<S: Space>(
         // The suspension builder keeps the solvent out of the filled colloid.
         let s = Suspension::builder(b, shape, point.density)
             .colloids(1)
-            .constituent_species(u32::from(point.surface_repulsion != 1.0))
+            .constituent_species(u32::from(
+                point.surface_repulsion != 1.0 || point.surface_friction != 1.0,
+            ))
             .cutoff(1.0)
             .seed(seed)
             .build()?;
@@ -326,6 +351,10 @@ struct Args {
     /// less penetrable surface above 1).
     #[arg(long, default_value_t = 1.0)]
     surface_repulsion: f64,
+    /// The colloid-solvent friction `gamma` as a multiple of the solvent's (the noise follows
+    /// by eq 8 for that pair; more friction at the surface above 1).
+    #[arg(long, default_value_t = 1.0)]
+    surface_friction: f64,
     /// The colloids' sites: filled at the solvent's density, or a shell at the radius d_bar / 2
     /// apart with no solvent inside.
     #[arg(long, value_enum, default_value_t = Construction::Filled)]
@@ -448,6 +477,7 @@ fn figure(args: &Args) -> Result<(), String> {
         let steps = |r: f64| base_steps as f64 * (r / 3.0).powf(1.5).min(1.0);
         let colloid = |r: f64, phi: f64, steps: f64| Point {
             surface_repulsion: args.surface_repulsion,
+            surface_friction: args.surface_friction,
             construction: args.construction,
             ..colloid_point(&solvent_point, viscosity, r, phi, steps.round() as u64)
         };
@@ -548,7 +578,7 @@ fn figure(args: &Args) -> Result<(), String> {
                 m.map_or("unresolved".into(), |(v, e)| format!("{v:.4}+-{e:.4}"))
             };
             println!(
-                "intrinsic dim={dim} radius={} r_eff={r_eff:.3} phi_eff={phi:.4} eta_r={:.4} intrinsic_viscosity={:.3} stderr={:.3} reynolds={reynolds:.2} r_half={half} stresslet_intrinsic={:.3}+-{:.3} spin={} half_rate={:.4} slip={} seeds={} surface_repulsion={} construction={:?}{}",
+                "intrinsic dim={dim} radius={} r_eff={r_eff:.3} phi_eff={phi:.4} eta_r={:.4} intrinsic_viscosity={:.3} stderr={:.3} reynolds={reynolds:.2} r_half={half} stresslet_intrinsic={:.3}+-{:.3} spin={} half_rate={:.4} slip={} seeds={} surface_repulsion={} surface_friction={} construction={:?}{}",
                 p.radius,
                 eta_r.value,
                 intrinsic.value,
@@ -560,6 +590,7 @@ fn figure(args: &Args) -> Result<(), String> {
                 show(first.slip),
                 colloid.len(),
                 p.surface_repulsion,
+                p.surface_friction,
                 p.construction,
                 if *role == Role::Huggins {
                     " (huggins)"
