@@ -157,6 +157,37 @@ macro_rules! restart_tests {
 restart_tests!(d2, D2);
 restart_tests!(d3, D3);
 
+/// A mixture with a friction per species pair saves its table and continues bit for bit.
+#[test]
+fn restart_bit_identical_with_a_friction_per_species_pair() {
+    let gamma = SpeciesPairTable::from_rows(vec![vec![4.5, 13.5], vec![13.5, 1.5]]).expect("table");
+    let weight = PowerLaw::new(0.5).expect("weight");
+    let thermostat = MixtureThermostat::new(gamma, 1.0, 1.0, weight).expect("thermostat");
+    let build = || {
+        crate::common::two_species_mixture::<D2>(8.0, 3.0)
+            .thermostat(thermostat.clone())
+            .time_step(0.01)
+            .build()
+            .expect("simulation")
+    };
+    let (mut first, mut whole) = (build(), build());
+    first.run(HALF).expect("first half");
+    whole.run(2 * HALF).expect("whole run");
+    let dir = tempfile::tempdir().expect("temporary directory");
+    let path = path_in(&dir, "mixture.chk");
+    first.save_checkpoint(&path).expect("save");
+    let checkpoint =
+        Checkpoint::<D2, SoftRepulsion, MixtureThermostat<PowerLaw>, VelocityVerlet>::load(&path)
+            .expect("load");
+    assert_eq!(checkpoint.thermostat, thermostat);
+    let mut second = SimulationBuilder::from_checkpoint(checkpoint)
+        .build()
+        .expect("resume");
+    second.run(HALF).expect("second half");
+    assert_eq!(second.state_hash(), whole.state_hash());
+    assert_ne!(second.state_hash(), first.state_hash());
+}
+
 /// Periodic checkpoints (`run_checkpointed`): a run that fails at step 170 (an observer
 /// error standing in for a crash) has left the checkpoint of step 150, and a run resumed from
 /// it reaches step 200 in exactly the state of a run that never failed.
