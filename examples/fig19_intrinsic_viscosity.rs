@@ -340,7 +340,7 @@ struct Args {
     /// Only this dimension (2 or 3) [default: 2, --full both].
     #[arg(long)]
     dim: Option<u8>,
-    /// Colloid radii [default: 2, 3; --full 2D 2, 3, 4, 6, 3D 2, 3, 4].
+    /// Colloid radii [default: 2, 3, 4; --full 2D 2, 3, 4, 6, 3D 2, 3, 4].
     #[arg(long, value_delimiter = ',')]
     radii: Option<Vec<f64>>,
     /// Sampled steps of a colloid of radius 3 and more (smaller ones as R^1.5) and of the
@@ -468,7 +468,8 @@ fn figure(args: &Args) -> Result<(), String> {
         let radii = args.radii.clone().unwrap_or(match (dim, args.full) {
             (2, true) => vec![2.0, 3.0, 4.0, 6.0],
             (_, true) => vec![2.0, 3.0, 4.0],
-            _ => vec![2.0, 3.0],
+            // Three radii: the least that the line to R -> infinity can be fitted to.
+            _ => vec![2.0, 3.0, 4.0],
         });
         // At fixed Reynolds number and phi the error of [eta] from the box's stress grows as
         // R / sqrt(steps) (the stress's noise falls as 1 / sqrt(V), V ~ R^d, the signal as
