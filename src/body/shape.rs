@@ -437,6 +437,13 @@ impl BodyShape<D3> {
     /// / (sqrt(3) spacing^2)`. It keeps the solvent out of its ball when a suspension is
     /// built.
     ///
+    /// A resolved colloid of about `8 pi radius^2 / (sqrt(3) spacing^2)` constituents (383 at
+    /// R = 2, spacing 0.4) against the `n 4/3 pi radius^3` of a
+    /// [`filled_sphere`](Self::filled_sphere) (about 100 at R = 2, n = 3). Its `[eta]` has not been
+    /// measured; the shell disc lets the solvent in and thickens it less than a filled disc
+    /// ([`shell_disc`](Self::shell_disc)), so for a hydrodynamic sphere take the filled one,
+    /// whose `[eta]` reaches Einstein's 5/2 (docs/validation.md).
+    ///
     /// ```
     /// use dpd::body::BodyShape;
     /// use dpd::space::D3;

@@ -1517,6 +1517,27 @@ proptest::proptest! {
         let sphere = BodyShape::<D3>::shell_sphere(radius, 0.5).expect("shell");
         check_resolved_suspension(8.0, sphere, 3.0, colloids, seed)?;
     }
+
+    #[test]
+    fn a_suspension_of_filled_spheres_has_no_solvent_inside_them(
+        radius in 1.0..1.5f64,
+        colloids in 1usize..4,
+        seed in 0u64..1000,
+    ) {
+        let sphere = BodyShape::<D3>::filled_sphere(radius, 3.0).expect("sphere");
+        check_resolved_suspension(8.0, sphere, 3.0, colloids, seed)?;
+    }
+
+    #[test]
+    fn a_suspension_of_shell_discs_has_no_solvent_inside_them(
+        radius in 1.0..3.0f64,
+        density in 3.0..9.0f64,
+        colloids in 1usize..6,
+        seed in 0u64..1000,
+    ) {
+        let ring = BodyShape::<D2>::shell_disc(radius, 0.5).expect("ring");
+        check_resolved_suspension(20.0, ring, density, colloids, seed)?;
+    }
 }
 
 #[test]
