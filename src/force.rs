@@ -93,8 +93,32 @@ impl SpeciesPairTable {
     }
 
     /// The number of species.
+    #[inline]
     pub fn species_count(&self) -> usize {
         self.count
+    }
+
+    /// Checks that the table covers species `0..count`.
+    ///
+    /// ```
+    /// use dpd::Error;
+    /// use dpd::force::SpeciesPairTable;
+    /// let t = SpeciesPairTable::from_rows(vec![vec![25.0, 40.0], vec![40.0, 25.0]])?;
+    /// assert_eq!(t.check_species(2), Ok(()));
+    /// assert_eq!(t.check_species(3), Err(Error::UnknownSpecies { species: 2, count: 2 }));
+    /// # Ok::<(), dpd::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// [`Error::UnknownSpecies`] naming the largest species, `count - 1`, when it does not.
+    pub fn check_species(&self, count: usize) -> Result<(), Error> {
+        if self.count < count {
+            return Err(Error::UnknownSpecies {
+                species: (count - 1) as u32,
+                count: self.count,
+            });
+        }
+        Ok(())
     }
 
     /// The rows of the table.
@@ -226,13 +250,8 @@ impl PairForce for SoftRepulsion {
 
     fn check_species(&self, count: usize) -> Result<(), Error> {
         match &self.repulsion {
-            Repulsion::PerSpecies(table) if table.species_count() < count => {
-                Err(Error::UnknownSpecies {
-                    species: (count - 1) as u32,
-                    count: table.species_count(),
-                })
-            }
-            _ => Ok(()),
+            Repulsion::PerSpecies(table) => table.check_species(count),
+            Repulsion::Uniform(_) => Ok(()),
         }
     }
 }

@@ -44,7 +44,6 @@ pub struct MixtureThermostat<W> {
     gamma: SpeciesPairTable,
     /// `(gamma_ij, sigma_ij)` at `a * species + b`, next to each other for the pair loop.
     coefficients: Vec<(f64, f64)>,
-    species: usize,
     temperature: f64,
     cutoff: f64,
     weight: W,
@@ -76,7 +75,6 @@ impl<W: WeightFunction> MixtureThermostat<W> {
         Ok(Self {
             gamma,
             coefficients,
-            species,
             temperature,
             cutoff: positive("cutoff rc", cutoff)?,
             weight,
@@ -118,7 +116,7 @@ impl<W: WeightFunction> MixtureThermostat<W> {
 
     #[inline(always)]
     fn coefficients(&self, a: u32, b: u32) -> (f64, f64) {
-        self.coefficients[a as usize * self.species + b as usize]
+        self.coefficients[a as usize * self.gamma.species_count() + b as usize]
     }
 }
 
@@ -152,13 +150,7 @@ impl<W: WeightFunction> PairThermostat for MixtureThermostat<W> {
     }
 
     fn check_species(&self, count: usize) -> Result<(), Error> {
-        if self.species < count {
-            return Err(Error::UnknownSpecies {
-                species: (count - 1) as u32,
-                count: self.species,
-            });
-        }
-        Ok(())
+        self.gamma.check_species(count)
     }
 }
 
