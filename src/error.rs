@@ -186,11 +186,13 @@ pub enum Error {
     /// even on the lattice that keeps them farthest apart two are closer, or (for shapes that
     /// exclude the solvent) their solvent-free balls alone would fill the box.
     #[error(
-        "{colloids} colloids with centres at least {min_distance} apart do not fit in this box (balls of that diameter around them would fill a fraction {packing_fraction} of it): {placed} placed by {placement:?}; use Placement::Lattice, fewer or smaller colloids, or a larger box"
+        "{colloids} colloids (asked for as {asked}) with centres at least {min_distance} apart do not fit in this box (balls of that diameter around them would fill a fraction {packing_fraction} of it): {placed} placed by {placement:?}; use Placement::Lattice, fewer or smaller colloids, or a larger box"
     )]
     ColloidsDoNotFit {
         /// The number of colloids asked for.
         colloids: usize,
+        /// How they were asked for: a count, eq 23's volume fraction or an effective one.
+        asked: crate::body::ColloidAmount,
         /// How many were placed before the first that found no room.
         placed: usize,
         /// The smallest centre distance that keeps them apart (DPD length units).
@@ -490,6 +492,18 @@ pub enum SuspensionError {
         /// The particles the box holds at the density asked for.
         capacity: usize,
         /// One colloid's volume fraction, `sites / capacity`.
+        smallest: f64,
+    },
+    /// A positive effective volume fraction rounds to no colloid.
+    #[error(
+        "an effective volume fraction of {phi_eff} at the radius {radius} rounds to zero colloids: the smallest positive one in this box is one colloid's, {smallest}; ask for more, or for a smaller box"
+    )]
+    NoColloidAtEffectiveFraction {
+        /// The effective volume fraction asked for.
+        phi_eff: f64,
+        /// The effective radius.
+        radius: f64,
+        /// One colloid's effective volume fraction, `V_ball(radius) / V`.
         smallest: f64,
     },
     /// The colloids' constituents would take every particle the box holds.

@@ -78,5 +78,5 @@ pub use bodies::{Bodies, BodySet, BodyState, Coupling};
 pub use checks::check_overlaps;
 pub(crate) use checks::{check_colloid_size, check_spring_time_step};
 pub use shape::{BodyShape, PAPER_SITE_RADIUS_RATIO};
-pub use suspension::{Placement, Suspension, SuspensionBuilder};
+pub use suspension::{ColloidAmount, Placement, Suspension, SuspensionBuilder};
 pub use tether::{HarmonicTether, PAPER_SPRING_STIFFNESS, Tether};

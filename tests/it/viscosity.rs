@@ -682,24 +682,19 @@ fn slow_sheared_solvent_viscosity_against_the_paper_and_green_kubo() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// (f) The pipeline of figure 19, short: a resolved disc against the full run
+// (f) The pipeline of figure 19, short: a resolved disc against a long run
 
-/// Figure 19's full run (`cargo run --release --example fig19_intrinsic_viscosity -- --full
-/// --dim 2`, docs/validation.md): the paper's 2D solvent's viscosity without the random virial
-/// at the shear rate 0.1 (20 x 20, 150 000 steps), and `eta_r` of one filled disc of radius 2
-/// in a 10 x 10 box (its Huggins series at phi_eff = 0.121, 245 000 steps), each with its
-/// block-averaged standard error.
+/// The viscosity without the random virial of the paper's 2D solvent at the shear rate 0.1
+/// (20 x 20, 150 000 steps) with its block-averaged standard error, from figure 19's full run
+/// (`cargo run --release --example fig19_intrinsic_viscosity -- --full --dim 2`,
+/// docs/validation.md); the disc of radius 2 in the 10 x 10 box of [`disc_box_viscosity`]
+/// has `eta_r` = 1.2076 +- 0.0054 there.
 const FIG19_SOLVENT_VISCOSITY: (f64, f64) = (14.3653, 0.0203);
-const FIG19_DISC_RELATIVE_VISCOSITY: (f64, f64) = (1.2076, 0.0054);
 
-/// The same disc in the same box and solvent at the same shear rate for 30 000 steps (about
-/// 20 seconds; another seed, so independent of the full run): its box viscosity without the
-/// random virial must be the full run's `eta_0 eta_r` within 4 standard errors of the
-/// difference, its own block error combined with the full run's (the short run's error is
-/// about 3 times the full run's, so 4 of them are a third of `eta_r - 1`: a colloid that
-/// does not thicken the solvent, or whose excess halves or doubles, fails).
-#[test]
-fn slow_a_resolved_disc_thickens_the_solvent_as_figure_19_measured() {
+/// The box viscosity without the random virial (`observe::ShearStress`, sampled every 5
+/// steps) of one filled disc of radius 2 in the 10 x 10 box of figure 19's Huggins series, in
+/// the paper's 2D solvent sheared at `rate`, after 2000 steps of start-up.
+fn disc_box_viscosity(rate: f64, steps: u64, seed: u64) -> Measured {
     use dpd::body::{BodyShape, Suspension};
     let a = repulsion_from_compressibility::<D2>(9.0, 1.0, 1.0, WATER_COMPRESSIBILITY).unwrap();
     let b = PeriodicBox::<D2>::cubic(10.0).unwrap();
@@ -707,10 +702,9 @@ fn slow_a_resolved_disc_thickens_the_solvent_as_figure_19_measured() {
     let s = Suspension::builder(b, disc, 9.0)
         .colloids(1)
         .cutoff(1.0)
-        .seed(7)
+        .seed(seed)
         .build()
         .unwrap();
-    let rate = 0.116;
     let mut sim = Simulation::builder(b)
         .particles(s.particles)
         .bodies(s.bodies)
@@ -720,35 +714,68 @@ fn slow_a_resolved_disc_thickens_the_solvent_as_figure_19_measured() {
                 .unwrap(),
         )
         .time_step(0.01)
-        .seed(7)
+        .seed(seed)
         .threads(1)
         .shear_rate(rate)
         .build()
         .unwrap();
     sim.run(2000).unwrap();
     let mut stress = dpd::simulation::every(5, dpd::observe::ShearStress::new()).unwrap();
-    sim.run_observed(30_000, &mut stress).unwrap();
-    let eta = stress.inner().viscosity_without_random(rate).unwrap();
-    let (eta0, eta0_err) = FIG19_SOLVENT_VISCOSITY;
-    let (eta_r, eta_r_err) = FIG19_DISC_RELATIVE_VISCOSITY;
-    let expected = eta0 * eta_r;
-    let band = eta
-        .standard_error
-        .hypot(eta0 * eta_r_err)
-        .hypot(eta_r * eta0_err);
+    sim.run_observed(steps, &mut stress).unwrap();
+    stress.inner().viscosity_without_random(rate).unwrap()
+}
+
+/// The shear rate of the fast regression: three times figure 19's, since the stress's signal
+/// grows as the rate and its noise does not, so the same precision takes a ninth of the steps
+/// (particle Reynolds number `rho gamma_dot R^2 / eta` = 0.88: this is a regression of the
+/// pipeline, not a dilute-limit measurement).
+const FAST_RATE: f64 = 0.35;
+/// [`disc_box_viscosity`] at [`FAST_RATE`] for 400 000 steps with the seed 1, with its block
+/// error: `cargo test --release --test it -- --ignored reference_of_the_fast_disc_regression
+/// --nocapture` (about 4 CPU-minutes). Over figure 19's solvent it is `eta_r` = 1.229, where
+/// figure 19's rate gives 1.208 +- 0.005: inertia at this Reynolds number adds 10% to the
+/// excess.
+const FAST_DISC_VISCOSITY: (f64, f64) = (17.6495, 0.0205);
+
+/// The same disc as [`FAST_DISC_VISCOSITY`] for 6000 steps (about 5 seconds; another seed,
+/// so independent of the reference): its box viscosity must be the reference within 4
+/// standard errors of the difference, its own block error combined with the reference's.
+/// The short run's error is about an eleventh of the disc's excess over the solvent
+/// (`eta_r - 1` = 0.2 at phi_eff = 0.12), so 4 of them are a third of it: a colloid that does
+/// not thicken the solvent, or whose excess halves or doubles, fails.
+#[test]
+fn a_resolved_disc_thickens_the_solvent_as_its_long_run_measured() {
+    let eta = disc_box_viscosity(FAST_RATE, 6000, 7);
+    let (reference, reference_err) = FAST_DISC_VISCOSITY;
+    let band = eta.standard_error.hypot(reference_err);
     eprintln!(
-        "disc R = 2: eta {:.3} +- {:.3}, eta_r {:.4}; full run {expected:.3} +- {band:.3}",
-        eta.value,
-        eta.standard_error,
-        eta.value / eta0
+        "disc R = 2 at rate {FAST_RATE}: eta {:.3} +- {:.3}; long run {reference:.3} +- {reference_err:.3}",
+        eta.value, eta.standard_error
     );
     assert!(
-        (eta.value - expected).abs() < 4.0 * band,
-        "{eta:?} against the full run's {expected} +- {band}"
+        (eta.value - reference).abs() < 4.0 * band,
+        "{eta:?} against the long run's {reference} +- {reference_err}"
     );
     // And the disc does thicken it, far beyond the band.
+    let (eta0, _) = FIG19_SOLVENT_VISCOSITY;
     assert!(
         eta.value - eta0 > 8.0 * band,
         "{eta:?} against the solvent's {eta0}"
     );
+}
+
+/// The reference of the fast regression: the run its constant states makes it (rounded as
+/// written there).
+#[test]
+#[ignore = "the reference run of a_resolved_disc_thickens_the_solvent_as_its_long_run_measured: about 4 CPU-minutes"]
+fn reference_of_the_fast_disc_regression() {
+    let eta = disc_box_viscosity(FAST_RATE, 400_000, 1);
+    println!(
+        "FAST_DISC_VISCOSITY = ({:.4}, {:.4}), eta_r = {:.4}",
+        eta.value,
+        eta.standard_error,
+        eta.value / FIG19_SOLVENT_VISCOSITY.0
+    );
+    let (value, error) = FAST_DISC_VISCOSITY;
+    assert!((eta.value - value).abs() <= 5e-5 && (eta.standard_error - error).abs() <= 5e-5);
 }

@@ -181,11 +181,42 @@ impl<S: Space> Suspension<S> {
     }
 }
 
-/// How many colloids were asked for.
+/// How many colloids a [`SuspensionBuilder`] was asked for; named by the errors of
+/// [`build`](SuspensionBuilder::build).
+///
+/// ```
+/// use dpd::body::ColloidAmount;
+/// let asked = ColloidAmount::EffectiveVolumeFraction { phi_eff: 0.1, radius: 2.0 };
+/// assert_eq!(asked.to_string(), "phi_eff = 0.1 at the effective radius 2");
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum Amount {
+#[non_exhaustive]
+pub enum ColloidAmount {
+    /// A number of colloids ([`SuspensionBuilder::colloids`]).
     Colloids(usize),
+    /// Eq 23's volume fraction, a number fraction of particles
+    /// ([`SuspensionBuilder::volume_fraction`]).
     VolumeFraction(f64),
+    /// The volume fraction of balls of the colloids' effective radius
+    /// ([`SuspensionBuilder::effective_volume_fraction`]).
+    EffectiveVolumeFraction {
+        /// The volume fraction `K V_ball(radius) / V`.
+        phi_eff: f64,
+        /// The effective radius (DPD length units).
+        radius: f64,
+    },
+}
+
+impl std::fmt::Display for ColloidAmount {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Colloids(k) => write!(f, "{k} colloids"),
+            Self::VolumeFraction(phi) => write!(f, "phi = {phi} (eq 23)"),
+            Self::EffectiveVolumeFraction { phi_eff, radius } => {
+                write!(f, "phi_eff = {phi_eff} at the effective radius {radius}")
+            }
+        }
+    }
 }
 
 /// The settings of a [`Suspension`], checked by [`build`](Self::build).
@@ -209,7 +240,7 @@ pub struct SuspensionBuilder<S: Space> {
     periodic_box: PeriodicBox<S>,
     shape: BodyShape<S>,
     density: f64,
-    amount: Option<Amount>,
+    amount: Option<ColloidAmount>,
     placement: Placement,
     kt: f64,
     seed: u64,
@@ -233,7 +264,7 @@ impl<S: Space> SuspensionBuilder<S> {
     /// # Ok::<(), dpd::Error>(())
     /// ```
     pub fn colloids(mut self, colloids: usize) -> Self {
-        self.amount = Some(Amount::Colloids(colloids));
+        self.amount = Some(ColloidAmount::Colloids(colloids));
         self
     }
 
@@ -254,7 +285,37 @@ impl<S: Space> SuspensionBuilder<S> {
     /// # Ok::<(), dpd::Error>(())
     /// ```
     pub fn volume_fraction(mut self, phi: f64) -> Self {
-        self.amount = Some(Amount::VolumeFraction(phi));
+        self.amount = Some(ColloidAmount::VolumeFraction(phi));
+        self
+    }
+
+    /// Asks for the volume fraction `phi_eff = K V_ball(radius) / V` (in `[0, 1)`) of balls of
+    /// the colloids' effective radius, met to the nearest whole colloid:
+    /// `K = round(phi_eff V / V_ball(radius))`, with `V_ball` the area `pi R^2` in 2D and
+    /// `4/3 pi R^3` in 3D. This is the volume fraction of hydrodynamics (Einstein's
+    /// `eta_r = 1 + [eta] phi_eff`), unlike eq 23's number fraction; take the radius a
+    /// colloid's solvent measures ([`EffectiveRadius`](crate::observe::EffectiveRadius), e.g.
+    /// 1.97 for [`BodyShape::filled_disc`] of radius 2 at n = 9, docs/validation.md).
+    /// [`params::effective_volume_fraction`](crate::params::effective_volume_fraction) gives the
+    /// fraction reached. Replaces an earlier [`colloids`](Self::colloids).
+    ///
+    /// ```
+    /// use dpd::body::{BodyShape, Suspension};
+    /// use dpd::boundary::PeriodicBox;
+    /// use dpd::params::effective_volume_fraction;
+    /// use dpd::space::D2;
+    /// let b = PeriodicBox::<D2>::cubic(20.0)?;
+    /// let disc = BodyShape::<D2>::filled_disc(2.0, 9.0)?;
+    /// let s = Suspension::builder(b, disc, 9.0)
+    ///     .effective_volume_fraction(0.1, 1.97)
+    ///     .build()?;
+    /// assert_eq!(s.colloids, 3); // round(0.1 * 400 / (pi 1.97^2)) = round(3.28)
+    /// let phi_eff = effective_volume_fraction::<D2>(s.colloids, 1.97, 400.0)?;
+    /// assert!((phi_eff - 0.0915).abs() < 1e-4);
+    /// # Ok::<(), dpd::Error>(())
+    /// ```
+    pub fn effective_volume_fraction(mut self, phi_eff: f64, radius: f64) -> Self {
+        self.amount = Some(ColloidAmount::EffectiveVolumeFraction { phi_eff, radius });
         self
     }
 
@@ -415,8 +476,8 @@ impl<S: Space> SuspensionBuilder<S> {
         let capacity = count as usize;
         let p = self.shape.len();
         let colloids = match amount {
-            Amount::Colloids(k) => k,
-            Amount::VolumeFraction(phi) => {
+            ColloidAmount::Colloids(k) => k,
+            ColloidAmount::VolumeFraction(phi) => {
                 if !(0.0..1.0).contains(&phi) {
                     return Err(Error::Suspension(
                         SuspensionError::VolumeFractionOutOfRange { phi },
@@ -432,6 +493,26 @@ impl<S: Space> SuspensionBuilder<S> {
                     }));
                 }
                 k
+            }
+            ColloidAmount::EffectiveVolumeFraction { phi_eff, radius } => {
+                let radius = positive("effective radius", radius)?;
+                if !(0.0..1.0).contains(&phi_eff) {
+                    return Err(Error::Suspension(
+                        SuspensionError::VolumeFractionOutOfRange { phi: phi_eff },
+                    ));
+                }
+                let smallest = S::shell_volume(0.0, radius) / self.periodic_box.volume();
+                let k = (phi_eff / smallest).round();
+                if k == 0.0 && phi_eff > 0.0 {
+                    return Err(Error::Suspension(
+                        SuspensionError::NoColloidAtEffectiveFraction {
+                            phi_eff,
+                            radius,
+                            smallest,
+                        },
+                    ));
+                }
+                k as usize
             }
         };
         let constituents = colloids.saturating_mul(p);
@@ -459,6 +540,7 @@ impl<S: Space> SuspensionBuilder<S> {
                 if solvent < 1.0 {
                     return Err(Error::ColloidsDoNotFit {
                         colloids,
+                        asked: amount,
                         placed: 0,
                         min_distance: 2.0 * excluded,
                         packing_fraction: filled,
@@ -492,7 +574,7 @@ impl<S: Space> SuspensionBuilder<S> {
                     Some(d) => d,
                     None => diameter + mean_spacing::<S>(density)?,
                 };
-                random_centres(b, colloids, min_distance, &mut rng)?
+                random_centres(b, colloids, amount, min_distance, &mut rng)?
             }
             Placement::Lattice => lattice_centres(b, colloids, &mut rng),
         };
@@ -521,6 +603,7 @@ impl<S: Space> SuspensionBuilder<S> {
             if let Some((_, second, _, _)) = first_overlap(b, &set, &radii) {
                 return Err(Error::ColloidsDoNotFit {
                     colloids,
+                    asked: amount,
                     placed: second,
                     min_distance: diameter,
                     packing_fraction: packing_fraction(b, colloids, diameter),
@@ -595,10 +678,11 @@ fn packing_fraction<S: Space>(periodic_box: &PeriodicBox<S>, count: usize, diame
 }
 
 /// `count` centres uniformly at random in the box, each at least `min_distance` from the
-/// others (random sequential insertion).
+/// others (random sequential insertion); `asked` is how they were asked for, for the error.
 fn random_centres<S: Space>(
     periodic_box: &PeriodicBox<S>,
     count: usize,
+    asked: ColloidAmount,
     min_distance: f64,
     rng: &mut Xoshiro256PlusPlus,
 ) -> Result<Vec<S::Vector>, Error> {
@@ -621,6 +705,7 @@ fn random_centres<S: Space>(
             if attempts == INSERTION_ATTEMPTS {
                 return Err(Error::ColloidsDoNotFit {
                     colloids: count,
+                    asked,
                     placed: grid.centres.len(),
                     min_distance,
                     packing_fraction: packing_fraction(periodic_box, count, min_distance),

@@ -498,6 +498,7 @@ fn errors() {
     // 40 discs of diameter 5 would fill 40 pi 2.5^2 / 400 = 1.96 of the box.
     let Error::ColloidsDoNotFit {
         colloids: 40,
+        asked: ColloidAmount::Colloids(40),
         placed,
         min_distance: 5.0,
         packing_fraction,

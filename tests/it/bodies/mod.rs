@@ -1608,3 +1608,77 @@ fn resolved_colloids_that_do_not_fit_are_refused() {
     };
     assert!((packing_fraction - 15.0 * std::f64::consts::PI * 9.0 / 400.0).abs() < 1e-12);
 }
+
+/// The effective volume fraction `phi_eff = K pi R_eff^2 / A` is met to the nearest colloid,
+/// and one that cannot be had is refused with the value asked for: outside `[0, 1)`, below one
+/// colloid's, or more discs than random insertion can place.
+#[test]
+fn an_effective_volume_fraction_is_met_or_refused_by_name() {
+    use dpd::body::ColloidAmount;
+    use dpd::error::SuspensionError;
+    use std::f64::consts::PI;
+    let b = PeriodicBox::<D2>::cubic(20.0).expect("box");
+    let disc = BodyShape::<D2>::filled_disc(2.0, 9.0).expect("disc");
+    let r_eff = 1.97;
+    let builder = |phi_eff| {
+        Suspension::builder(b, disc.clone(), 9.0)
+            .effective_volume_fraction(phi_eff, r_eff)
+            .seed(3)
+    };
+    // 5 discs: round(0.15 x 400 / (pi 1.97^2)) = round(4.92).
+    let s = builder(0.15).build().expect("five discs");
+    assert_eq!(s.colloids, 5);
+    let reached = dpd::params::effective_volume_fraction::<D2>(5, r_eff, 400.0).expect("phi");
+    assert!((reached - 5.0 * PI * r_eff * r_eff / 400.0).abs() < 1e-15);
+    assert!((reached - 0.15).abs() < 0.5 * PI * r_eff * r_eff / 400.0);
+    for phi_eff in [-0.1, 1.0, f64::NAN] {
+        let e = builder(phi_eff).build().expect_err("out of range");
+        assert!(
+            matches!(e, Error::Suspension(SuspensionError::VolumeFractionOutOfRange { phi }) if phi.to_bits() == phi_eff.to_bits()),
+            "{e:?}"
+        );
+    }
+    let Err(Error::Suspension(SuspensionError::NoColloidAtEffectiveFraction {
+        phi_eff,
+        radius,
+        smallest,
+    })) = builder(0.01).build()
+    else {
+        panic!("a fraction below one disc's was met")
+    };
+    assert_eq!((phi_eff, radius), (0.01, r_eff));
+    assert!((smallest - PI * r_eff * r_eff / 400.0).abs() < 1e-15);
+    // 0.6 asks for 20 discs, whose balls of diameter 4 + d_bar would cover 0.96 of the box.
+    let Err(Error::ColloidsDoNotFit {
+        colloids: 20,
+        asked,
+        ..
+    }) = builder(0.6).build()
+    else {
+        panic!("twenty discs were placed in 20 x 20")
+    };
+    assert_eq!(
+        asked,
+        ColloidAmount::EffectiveVolumeFraction {
+            phi_eff: 0.6,
+            radius: r_eff
+        }
+    );
+    assert!(
+        Error::ColloidsDoNotFit {
+            colloids: 20,
+            asked,
+            placed: 0,
+            min_distance: 4.0,
+            packing_fraction: 1.0,
+            placement: Placement::Lattice,
+        }
+        .to_string()
+        .contains("phi_eff = 0.6")
+    );
+    let e = builder(0.1)
+        .effective_volume_fraction(0.1, -1.0)
+        .build()
+        .expect_err("negative radius");
+    assert!(matches!(e, Error::NotPositive { .. }), "{e:?}");
+}
