@@ -304,6 +304,10 @@ pub enum Error {
         /// The line's seed.
         seed: u64,
     },
+    /// A simulation cannot be shared by the ranks as asked
+    /// ([`Simulation::decompose`](crate::Simulation::decompose)).
+    #[error("domain decomposition: {0}")]
+    Decomposition(DecompositionError),
     /// Shear cannot be imposed as asked (a builder resuming a checkpoint keeps the
     /// checkpoint's shear and offset).
     #[error("shear: {0}")]
@@ -534,6 +538,36 @@ pub enum SuspensionError {
         /// The colloid's diameter.
         diameter: f64,
     },
+}
+
+/// Why a simulation cannot be decomposed over ranks ([`Error::Decomposition`]).
+#[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum DecompositionError {
+    /// The simulation uses a part that is not decomposed yet: run it in one process.
+    #[error("{0} cannot be decomposed yet; run it in one process")]
+    Unsupported(&'static str),
+    /// The slabs would be thinner than the halo, so that a particle could interact with, or
+    /// move to, a rank that is not next to its own.
+    #[error(
+        "{ranks} slabs of the box's last edge {edge} are {thickness} thick, thinner than the halo rc + skin = {halo}; use at most {most} ranks"
+    )]
+    SlabTooThin {
+        /// The number of ranks, one slab each.
+        ranks: usize,
+        /// The box's edge along its last axis, which the slabs divide.
+        edge: f64,
+        /// `edge / ranks`.
+        thickness: f64,
+        /// The interaction cutoff plus the neighbor skin.
+        halo: f64,
+        /// The most ranks whose slabs are at least `halo` thick.
+        most: usize,
+    },
+    /// The ranks were given different simulations: their states, steps, time steps or seeds
+    /// differ (each rank must build the same one).
+    #[error("the ranks were given different simulations (state, step, time step or seed)")]
+    RanksDisagree,
 }
 
 /// Why a least-squares fit of [`rheology`](crate::rheology) failed ([`Error::Fit`]).

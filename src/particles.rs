@@ -194,6 +194,55 @@ impl<S: Space> Particles<S> {
         }
     }
 
+    /// No particles, for [`push`](Self::push).
+    pub(crate) fn empty() -> Self {
+        Self {
+            positions: Vec::new(),
+            velocities: Vec::new(),
+            forces: Vec::new(),
+            predicted_velocities: Vec::new(),
+            ids: Vec::new(),
+            slot_of_id: Vec::new(),
+            species: Vec::new(),
+            scratch_vectors: Vec::new(),
+            scratch_labels: Vec::new(),
+        }
+    }
+
+    /// Empties every array, keeping their capacity, for [`push`](Self::push).
+    pub(crate) fn clear(&mut self) {
+        self.positions.clear();
+        self.velocities.clear();
+        self.forces.clear();
+        self.predicted_velocities.clear();
+        self.ids.clear();
+        self.slot_of_id.clear();
+        self.species.clear();
+    }
+
+    /// Appends a particle with the id `id` (any id: a decomposed run's ranks hold some of
+    /// them) and a zero force; `predicted` is stored only while predicted velocities are
+    /// kept. Its slot is its label: `slot_of_id` is then indexed by the order of the pushes,
+    /// and the reorders keep it so (they never read the ids).
+    pub(crate) fn push(
+        &mut self,
+        id: u32,
+        species: u32,
+        position: S::Vector,
+        velocity: S::Vector,
+        predicted: Option<S::Vector>,
+    ) {
+        self.slot_of_id.push(self.positions.len() as u32);
+        self.positions.push(position);
+        self.velocities.push(velocity);
+        self.forces.push(S::zero());
+        if let Some(v) = predicted {
+            self.predicted_velocities.push(v);
+        }
+        self.ids.push(id);
+        self.species.push(species);
+    }
+
     /// The number of particles.
     pub fn len(&self) -> usize {
         self.positions.len()

@@ -369,3 +369,87 @@ fn a_killed_worker_rank_then_a_restart_loses_and_redoes_nothing() {
 fn a_killed_rank_0_then_a_restart_loses_and_redoes_nothing() {
     killed_then_restarted("0");
 }
+
+// ---------------------------------------------------------------------------------------------
+// Domain decomposition: one run shared by the ranks (src/simulation/domain)
+
+/// Set in the MPI programs of the decomposed runs: the folder of their hash files.
+const DOMAIN: &str = "DPD_MPI_DOMAIN";
+
+/// A hot 2D or 3D fluid (particles cross the slabs between rebuilds) with Groot and Warren's
+/// predicted velocities, on `threads` threads.
+fn domain_fluid<S: Space>(threads: usize) -> Result<DpdSimulation<S>, Error> {
+    let b = PeriodicBox::<S>::cubic(if S::DIM == 2 { 12.0 } else { 7.0 })?;
+    Simulation::builder(b)
+        .particles(ParticleSet::random_fluid(&b, 3.0, 1.5, 3)?)
+        .pair_force(SoftRepulsion::new(25.0, 1.0)?)
+        .thermostat(common::groot_warren_thermostat(0.5))
+        .integrator(VelocityVerlet::groot_warren(0.65)?)
+        .time_step(0.03)
+        .seed(8)
+        .threads(threads)
+        .build()
+}
+
+const DOMAIN_STEPS: u64 = 100;
+
+/// One rank of a decomposed run started by the test below (a no-op in a plain test run): the
+/// 2D and the 3D fluid on the ranks of the MPI world, two threads each, and their hashes.
+#[test]
+fn mpi_domain_rank() {
+    let Some(folder) = std::env::var_os(DOMAIN).map(PathBuf::from) else {
+        return;
+    };
+    let session = dpd::ensemble::MpiSession::start().expect("MPI");
+    let transport = || dpd::simulation::MpiTransport::new(&session);
+    let mut flat = domain_fluid::<D2>(2)
+        .and_then(|sim| sim.decompose(transport()))
+        .expect("2D");
+    flat.run(DOMAIN_STEPS).expect("2D run");
+    let mut deep = domain_fluid::<D3>(2)
+        .and_then(|sim| sim.decompose(transport()))
+        .expect("3D");
+    deep.run(DOMAIN_STEPS).expect("3D run");
+    let hashes = format!(
+        "{} {}",
+        flat.state_hash().expect("hash"),
+        deep.state_hash().expect("hash")
+    );
+    fs::write(folder.join(format!("hash.{}", session.rank())), hashes).expect("hash file");
+}
+
+#[test]
+fn a_decomposed_run_under_mpirun_is_the_one_process_run_bit_for_bit() {
+    assert_mpirun_works();
+    let mut flat = domain_fluid::<D2>(1).expect("2D");
+    flat.run(DOMAIN_STEPS).expect("2D run");
+    let mut deep = domain_fluid::<D3>(1).expect("3D");
+    deep.run(DOMAIN_STEPS).expect("3D run");
+    let expected = format!("{} {}", flat.state_hash(), deep.state_hash());
+    for ranks in [1, 2, 3] {
+        let folder = tempfile::tempdir().expect("folder");
+        let status = Command::new("mpirun")
+            .args(["--allow-run-as-root", "--oversubscribe", "-n"])
+            .arg(ranks.to_string())
+            .args(["-x", DOMAIN])
+            .arg(std::env::current_exe().expect("test binary"))
+            .args([
+                "--exact",
+                "mpi_domain_rank",
+                "--nocapture",
+                "--test-threads=1",
+            ])
+            .env(DOMAIN, folder.path())
+            .env_remove(FOLDER)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .status()
+            .expect("mpirun");
+        assert!(status.success(), "mpirun -n {ranks}: {status}");
+        for rank in 0..ranks {
+            let hashes =
+                fs::read_to_string(folder.path().join(format!("hash.{rank}"))).expect("hash file");
+            assert_eq!(hashes, expected, "rank {rank} of {ranks}");
+        }
+    }
+}

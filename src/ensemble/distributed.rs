@@ -154,6 +154,11 @@ impl MpiSession {
         usize::try_from(self.world.rank()).unwrap_or(0)
     }
 
+    /// The MPI world, for the decomposed runs' transport.
+    pub(crate) fn world(&self) -> &SimpleCommunicator {
+        &self.world
+    }
+
     /// The number of ranks in the MPI world.
     ///
     /// ```

@@ -50,6 +50,22 @@ pub use pressure::PressureTensor;
 mod view;
 pub use view::View;
 
+mod domain;
+#[cfg(feature = "mpi")]
+pub use domain::MpiTransport;
+pub use domain::{Decomposed, ThreadRanks, Transport};
+
+/// What [`Error::Unstable`] says a particle did, one entry per check of the step (a decomposed
+/// run's ranks agree on an error by its index).
+const INSTABILITIES: [&str; 6] = [
+    "is fast enough to cross the interaction cutoff in one step",
+    "has a non-finite velocity",
+    "is a constituent of a body whose motion became non-finite",
+    "moved further than the interaction cutoff in one step",
+    "has a non-finite position",
+    "felt a pair force that is not finite or beyond 2^16 force units",
+];
+
 /// A running DPD simulation in the space `S`, with conservative force `F`, thermostat `T`,
 /// integrator `I` and, for the constituents of rigid bodies, tether law `B` (all statically
 /// dispatched).
@@ -280,9 +296,9 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
         }
         let k = first_too_fast;
         let what = if S::is_finite(velocities[k]) {
-            "is fast enough to cross the interaction cutoff in one step"
+            INSTABILITIES[0]
         } else {
-            "has a non-finite velocity"
+            INSTABILITIES[1]
         };
         Err(Error::Unstable {
             step,
@@ -312,7 +328,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
             Some(k) => Err(Error::Unstable {
                 step,
                 id: self.bodies.constituents(k)[0],
-                what: "is a constituent of a body whose motion became non-finite",
+                what: INSTABILITIES[2],
             }),
         }
     }
@@ -342,9 +358,9 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
             .max_by(|&a, &b| moved(a).total_cmp(&moved(b)))
             .unwrap_or(0);
         let what = if S::is_finite(p.positions[k]) {
-            "moved further than the interaction cutoff in one step"
+            INSTABILITIES[3]
         } else {
-            "has a non-finite position"
+            INSTABILITIES[4]
         };
         Error::Unstable {
             step,
@@ -451,7 +467,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
         result.map_err(|slot| Error::Unstable {
             step: self.step,
             id: p.ids[slot],
-            what: "felt a pair force that is not finite or beyond 2^16 force units",
+            what: INSTABILITIES[5],
         })
     }
 

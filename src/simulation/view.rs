@@ -244,15 +244,10 @@ pub trait View<S: Space> {
     /// different thread counts, or a restart, can be compared cheaply.
     fn state_hash(&self) -> u64 {
         let p = self.particles();
-        let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
-        for &slot in p.slot_of_id() {
+        let mut hash = hash_particles::<S>(p.slot_of_id().iter().map(|&slot| {
             let slot = slot as usize;
-            for v in [p.positions()[slot], p.velocities()[slot]] {
-                for axis in 0..S::DIM {
-                    fnv1a(&mut hash, v[axis]);
-                }
-            }
-        }
+            (p.positions()[slot], p.velocities()[slot])
+        }));
         let b = self.bodies();
         for k in 0..b.len() {
             for v in [b.positions()[k], b.velocities()[k]] {
@@ -280,6 +275,22 @@ pub(super) fn mean_peculiar_velocity<S: Space>(view: &(impl View<S> + ?Sized)) -
         acc + view.peculiar_velocity(k) * masses[p.species()[k] as usize]
     });
     momentum * (1.0 / view.particle_mass())
+}
+
+/// The FNV-1a hash of the bits of the particles' positions and velocities, `(r, v)` in id
+/// order: [`View::state_hash`] of a state without bodies.
+pub(super) fn hash_particles<S: Space>(
+    states: impl Iterator<Item = (S::Vector, S::Vector)>,
+) -> u64 {
+    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
+    for (r, v) in states {
+        for x in [r, v] {
+            for axis in 0..S::DIM {
+                fnv1a(&mut hash, x[axis]);
+            }
+        }
+    }
+    hash
 }
 
 /// Folds the bits of `x` into an FNV-1a hash.

@@ -6,6 +6,7 @@ mod common;
 
 mod bodies;
 mod checkpoint;
+mod decomposition;
 mod determinism;
 mod ensemble;
 mod errors;

@@ -1,0 +1,107 @@
+//! [`MpiTransport`]: the ranks of an MPI job as a decomposed run's [`Transport`].
+
+use super::Transport;
+use crate::ensemble::MpiSession;
+use mpi::collective::SystemOperation;
+use mpi::datatype::PartitionMut;
+use mpi::topology::SimpleCommunicator;
+use mpi::traits::{Communicator, CommunicatorCollectives, Destination, Source};
+use std::marker::PhantomData;
+
+/// The ranks of an MPI job (a communicator of their own, duplicated from the world, so that
+/// its messages never meet a sweep's), for as long as the [`MpiSession`] it came from lives.
+///
+/// ```
+/// let session = dpd::ensemble::MpiSession::start()?;
+/// let transport = dpd::simulation::MpiTransport::new(&session);
+/// # use dpd::simulation::Transport;
+/// assert_eq!(transport.ranks(), session.size());
+/// # Ok::<(), dpd::Error>(())
+/// ```
+pub struct MpiTransport<'session> {
+    comm: SimpleCommunicator,
+    counts: Vec<i32>,
+    _session: PhantomData<&'session MpiSession>,
+}
+
+impl std::fmt::Debug for MpiTransport<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "MpiTransport(rank {} of {})", self.rank(), self.ranks())
+    }
+}
+
+impl<'session> MpiTransport<'session> {
+    /// The ranks of `session`'s world.
+    pub fn new(session: &'session MpiSession) -> Self {
+        Self {
+            comm: session.world().duplicate(),
+            counts: Vec::new(),
+            _session: PhantomData,
+        }
+    }
+}
+
+impl Transport for MpiTransport<'_> {
+    fn rank(&self) -> usize {
+        usize::try_from(self.comm.rank()).unwrap_or(0)
+    }
+
+    fn ranks(&self) -> usize {
+        usize::try_from(self.comm.size()).unwrap_or(1)
+    }
+
+    fn exchange(&mut self, to: usize, data: &[f64], from: usize, into: &mut Vec<f64>) {
+        let (to, from) = (
+            self.comm.process_at_rank(to as i32),
+            self.comm.process_at_rank(from as i32),
+        );
+        *into = mpi::request::scope(|scope| {
+            let sent = to.immediate_send(scope, data);
+            let (received, _) = from.receive_vec::<f64>();
+            sent.wait();
+            received
+        });
+    }
+
+    fn exchange_into(&mut self, to: usize, data: &[f64], from: usize, into: &mut [f64]) {
+        let (to, from) = (
+            self.comm.process_at_rank(to as i32),
+            self.comm.process_at_rank(from as i32),
+        );
+        mpi::request::scope(|scope| {
+            let sent = to.immediate_send(scope, data);
+            from.receive_into(into);
+            sent.wait();
+        });
+    }
+
+    fn max(&mut self, value: f64) -> f64 {
+        // MPI's maximum of a NaN is unspecified: a NaN anywhere is made infinite and flagged.
+        let flagged = [
+            if value.is_nan() { f64::INFINITY } else { value },
+            f64::from(u8::from(value.is_nan())),
+        ];
+        let mut result = [0.0; 2];
+        self.comm
+            .all_reduce_into(&flagged[..], &mut result[..], SystemOperation::max());
+        if result[1] > 0.0 { f64::NAN } else { result[0] }
+    }
+
+    fn all_gather(&mut self, data: &[f64], into: &mut Vec<f64>) {
+        let count = data.len() as i32;
+        self.counts.resize(self.ranks(), 0);
+        self.comm.all_gather_into(&count, &mut self.counts[..]);
+        let displacements: Vec<i32> = self
+            .counts
+            .iter()
+            .scan(0, |at, &c| {
+                let start = *at;
+                *at += c;
+                Some(start)
+            })
+            .collect();
+        into.resize(self.counts.iter().map(|&c| c as usize).sum(), 0.0);
+        let mut partition = PartitionMut::new(&mut into[..], &self.counts[..], &displacements[..]);
+        self.comm.all_gather_varcount_into(data, &mut partition);
+    }
+}

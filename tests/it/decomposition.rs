@@ -1,0 +1,240 @@
+//! Domain decomposition (src/simulation/domain): a run shared by 1 to 4 ranks, each a thread
+//! here (`ThreadRanks`; tests/mpi.rs runs the same under `mpirun`), has the trajectory of one
+//! process bit for bit, in 2D and 3D, with velocity Verlet and Groot and Warren's predicted
+//! velocities, at 1 and 2 threads per rank, through rebuilds that move particles between
+//! ranks; gathered back, it runs on alone as if never shared; bad input is refused on every
+//! rank.
+
+use dpd::error::DecompositionError;
+use dpd::prelude::*;
+use dpd::simulation::{Decomposed, ThreadRanks};
+
+/// A dense, hot fluid (so that particles cross between slabs between rebuilds) in a box of
+/// edge `edge`.
+fn fluid<S: Space>(
+    edge: f64,
+    lambda: f64,
+    threads: usize,
+    seed: u64,
+) -> Result<DpdSimulation<S>, Error> {
+    let b = PeriodicBox::<S>::cubic(edge)?;
+    Simulation::builder(b)
+        .particles(ParticleSet::random_fluid(&b, 3.0, 1.5, 11)?)
+        .pair_force(SoftRepulsion::new(25.0, 1.0)?)
+        .thermostat(DpdThermostat::from_sigma_and_temperature(
+            3.0,
+            1.0,
+            1.0,
+            PowerLaw::new(0.5)?,
+        )?)
+        .integrator(if lambda == 0.5 {
+            VelocityVerlet::new()
+        } else {
+            VelocityVerlet::groot_warren(lambda)?
+        })
+        .time_step(0.03)
+        .seed(seed)
+        .threads(threads)
+        .build()
+}
+
+/// Runs `work` on each of `ranks` thread-ranks and returns their results in rank order.
+fn on_ranks<R: Send>(ranks: usize, work: impl Fn(ThreadRanks) -> R + Sync) -> Vec<R> {
+    std::thread::scope(|scope| {
+        let runs: Vec<_> = ThreadRanks::new(ranks)
+            .into_iter()
+            .map(|rank| scope.spawn(|| work(rank)))
+            .collect();
+        runs.into_iter().map(|r| r.join().expect("rank")).collect()
+    })
+}
+
+type Run<S> = Decomposed<
+    S,
+    SoftRepulsion,
+    DpdThermostat<PowerLaw>,
+    VelocityVerlet,
+    dpd::body::HarmonicTether,
+    ThreadRanks,
+>;
+
+fn check_against_one_process<S: Space>(edge: f64, lambda: f64) {
+    let steps = 120;
+    let mut alone = fluid::<S>(edge, lambda, 1, 5).expect("simulation");
+    alone.run(steps).expect("run");
+    let expected = alone.state_hash();
+    let builds = alone.neighbor_builds();
+    assert!(
+        builds > 3,
+        "only {builds} neighbor builds: no migration tested"
+    );
+    for ranks in 1..=4 {
+        for threads in [1, 2] {
+            let results = on_ranks(ranks, |rank| {
+                let mut run: Run<S> = fluid::<S>(edge, lambda, threads, 5)
+                    .expect("simulation")
+                    .decompose(rank)
+                    .expect("decomposed");
+                run.run(steps / 2).expect("run");
+                let ghosts = run.ghost_particles();
+                run.run(steps / 2).expect("run");
+                let hash = run.state_hash().expect("hash");
+                (hash, run.owned_particles(), ghosts)
+            });
+            let owned: usize = results.iter().map(|r| r.1).sum();
+            assert_eq!(
+                owned,
+                alone.particles().len(),
+                "{ranks} ranks own every particle once"
+            );
+            for (rank, (hash, _, ghosts)) in results.iter().enumerate() {
+                assert_eq!(
+                    *hash,
+                    expected,
+                    "{}D, lambda {lambda}: rank {rank} of {ranks} at {threads} threads",
+                    S::DIM
+                );
+                assert_eq!(*ghosts > 0, ranks > 1, "rank {rank} of {ranks}");
+            }
+        }
+    }
+}
+
+#[test]
+fn a_decomposed_2d_run_is_the_one_process_run_bit_for_bit() {
+    check_against_one_process::<D2>(12.0, 0.5);
+    check_against_one_process::<D2>(12.0, 0.65);
+}
+
+#[test]
+fn a_decomposed_3d_run_is_the_one_process_run_bit_for_bit() {
+    check_against_one_process::<D3>(6.0, 0.5);
+    check_against_one_process::<D3>(6.0, 0.65);
+}
+
+/// Gathered after some steps and run on in one process, a decomposed run ends where the
+/// one-process run does; and the gathered simulation is that run's state (its measures are
+/// that run's, to the rounding of sums taken in another order).
+#[test]
+fn a_gathered_run_goes_on_alone_as_if_never_shared() {
+    let mut alone = fluid::<D2>(12.0, 0.65, 1, 9).expect("simulation");
+    alone.run(40).expect("run");
+    let halfway = alone.kinetic_temperature();
+    alone.run(40).expect("run");
+    let results = on_ranks(3, |rank| {
+        let mut run: Run<D2> = fluid::<D2>(12.0, 0.65, 1, 9)
+            .expect("simulation")
+            .decompose(rank)
+            .expect("decomposed");
+        run.run(40).expect("run");
+        let mut sim = run.into_simulation().expect("gathered");
+        let temperature = sim.kinetic_temperature();
+        sim.run(40).expect("run");
+        (temperature, sim.state_hash())
+    });
+    for (temperature, hash) in results {
+        // A sum over the particles in another order: equal to rounding.
+        assert!(
+            (temperature - halfway).abs() < 1e-12 * halfway,
+            "{temperature} {halfway}"
+        );
+        assert_eq!(hash, alone.state_hash());
+    }
+}
+
+#[test]
+fn what_cannot_be_decomposed_is_refused_on_every_rank() {
+    // Slabs of 12 / 13 are thinner than rc + skin.
+    let refusals = on_ranks(13, |rank| {
+        fluid::<D2>(12.0, 0.5, 1, 1).unwrap().decompose(rank).err()
+    });
+    for e in refusals {
+        let Some(Error::Decomposition(DecompositionError::SlabTooThin {
+            ranks: 13, most, ..
+        })) = e
+        else {
+            panic!("{e:?}")
+        };
+        assert!((8..13).contains(&most), "{most}");
+    }
+    // Rank 1 was given another seed.
+    let refusals = on_ranks(3, |rank| {
+        let seed = if dpd::simulation::Transport::rank(&rank) == 1 {
+            2
+        } else {
+            1
+        };
+        fluid::<D2>(12.0, 0.5, 1, seed)
+            .unwrap()
+            .decompose(rank)
+            .err()
+    });
+    for e in refusals {
+        assert!(
+            matches!(
+                e,
+                Some(Error::Decomposition(DecompositionError::RanksDisagree))
+            ),
+            "{e:?}"
+        );
+    }
+    // Shear and Shardlow's splitting are not decomposed yet.
+    let b = PeriodicBox::<D2>::cubic(12.0).unwrap();
+    let sheared = Simulation::builder(b)
+        .particles(ParticleSet::random_fluid(&b, 3.0, 1.0, 1).unwrap())
+        .pair_force(SoftRepulsion::new(25.0, 1.0).unwrap())
+        .time_step(0.01)
+        .shear_rate(0.1)
+        .build()
+        .unwrap();
+    let e = sheared.decompose(ThreadRanks::new(1).remove(0)).err();
+    assert!(
+        matches!(
+            e,
+            Some(Error::Decomposition(DecompositionError::Unsupported(_)))
+        ),
+        "{e:?}"
+    );
+    let split = Simulation::builder(b)
+        .particles(ParticleSet::random_fluid(&b, 3.0, 1.0, 1).unwrap())
+        .pair_force(SoftRepulsion::new(25.0, 1.0).unwrap())
+        .thermostat(DpdThermostat::from_sigma_and_temperature(3.0, 1.0, 1.0, Linear).unwrap())
+        .integrator(Shardlow)
+        .time_step(0.01)
+        .build()
+        .unwrap();
+    let e = split.decompose(ThreadRanks::new(1).remove(0)).err();
+    assert!(
+        matches!(
+            e,
+            Some(Error::Decomposition(DecompositionError::Unsupported(_)))
+        ),
+        "{e:?}"
+    );
+}
+
+/// A run that blows up stops on every rank at the step the one-process run stops, with the
+/// same error on each.
+#[test]
+fn a_decomposed_run_that_blows_up_fails_alike_on_every_rank() {
+    let build = || {
+        let b = PeriodicBox::<D2>::cubic(12.0).unwrap();
+        Simulation::builder(b)
+            .particles(ParticleSet::random_fluid(&b, 3.0, 1.0, 3).unwrap())
+            .pair_force(SoftRepulsion::new(25.0, 1.0).unwrap())
+            .time_step(0.4)
+            .threads(1)
+            .build()
+            .unwrap()
+    };
+    let Err(Error::Unstable { step, .. }) = build().run(1000) else {
+        panic!("dt = 0.4 did not blow up")
+    };
+    let errors = on_ranks(3, |rank| build().decompose(rank).unwrap().run(1000).err());
+    let first = errors[0].clone();
+    assert!(
+        matches!(first, Some(Error::Unstable { step: s, .. }) if s == step),
+        "{first:?}"
+    );
+    assert!(errors.iter().all(|e| *e == first), "{errors:?}");
+}
