@@ -377,7 +377,7 @@ fn a_killed_rank_0_then_a_restart_loses_and_redoes_nothing() {
 const DOMAIN: &str = "DPD_MPI_DOMAIN";
 
 /// A hot 2D or 3D fluid (particles cross the slabs between rebuilds) with Groot and Warren's
-/// predicted velocities, on `threads` threads.
+/// predicted velocities, sheared by Lees-Edwards boundaries, on `threads` threads.
 fn domain_fluid<S: Space>(threads: usize) -> Result<DpdSimulation<S>, Error> {
     let b = PeriodicBox::<S>::cubic(if S::DIM == 2 { 12.0 } else { 7.0 })?;
     Simulation::builder(b)
@@ -387,6 +387,7 @@ fn domain_fluid<S: Space>(threads: usize) -> Result<DpdSimulation<S>, Error> {
         .integrator(VelocityVerlet::groot_warren(0.65)?)
         .time_step(0.03)
         .seed(8)
+        .shear_rate(0.3)
         .threads(threads)
         .build()
 }

@@ -1,7 +1,7 @@
 //! Domain decomposition (src/simulation/domain): a run shared by 1 to 4 ranks, each a thread
 //! here (`ThreadRanks`; tests/mpi.rs runs the same under `mpirun`), has the trajectory of one
 //! process bit for bit, in 2D and 3D, with velocity Verlet and Groot and Warren's predicted
-//! velocities, at 1 and 2 threads per rank, through rebuilds that move particles between
+//! velocities, periodic and sheared, at 1 and 2 threads per rank, through rebuilds that move particles between
 //! ranks; gathered back, it runs on alone as if never shared; bad input is refused on every
 //! rank.
 
@@ -17,8 +17,25 @@ fn fluid<S: Space>(
     threads: usize,
     seed: u64,
 ) -> Result<DpdSimulation<S>, Error> {
+    sheared_fluid(edge, lambda, 0.0, threads, seed)
+}
+
+/// [`fluid`] sheared at `rate` by Lees-Edwards boundaries (periodic at rate zero).
+fn sheared_fluid<S: Space>(
+    edge: f64,
+    lambda: f64,
+    rate: f64,
+    threads: usize,
+    seed: u64,
+) -> Result<DpdSimulation<S>, Error> {
     let b = PeriodicBox::<S>::cubic(edge)?;
-    Simulation::builder(b)
+    let builder = Simulation::builder(b);
+    let builder = if rate == 0.0 {
+        builder
+    } else {
+        builder.shear_rate(rate)
+    };
+    builder
         .particles(ParticleSet::random_fluid(&b, 3.0, 1.5, 11)?)
         .pair_force(SoftRepulsion::new(25.0, 1.0)?)
         .thermostat(DpdThermostat::from_sigma_and_temperature(
@@ -58,9 +75,9 @@ type Run<S> = Decomposed<
     ThreadRanks,
 >;
 
-fn check_against_one_process<S: Space>(edge: f64, lambda: f64) {
+fn check_against_one_process<S: Space>(edge: f64, lambda: f64, rate: f64) {
     let steps = 120;
-    let mut alone = fluid::<S>(edge, lambda, 1, 5).expect("simulation");
+    let mut alone = sheared_fluid::<S>(edge, lambda, rate, 1, 5).expect("simulation");
     alone.run(steps).expect("run");
     let expected = alone.state_hash();
     let builds = alone.neighbor_builds();
@@ -71,7 +88,7 @@ fn check_against_one_process<S: Space>(edge: f64, lambda: f64) {
     for ranks in 1..=4 {
         for threads in [1, 2] {
             let results = on_ranks(ranks, |rank| {
-                let mut run: Run<S> = fluid::<S>(edge, lambda, threads, 5)
+                let mut run: Run<S> = sheared_fluid::<S>(edge, lambda, rate, threads, 5)
                     .expect("simulation")
                     .decompose(rank)
                     .expect("decomposed");
@@ -91,7 +108,7 @@ fn check_against_one_process<S: Space>(edge: f64, lambda: f64) {
                 assert_eq!(
                     *hash,
                     expected,
-                    "{}D, lambda {lambda}: rank {rank} of {ranks} at {threads} threads",
+                    "{}D, lambda {lambda}, shear rate {rate}: rank {rank} of {ranks} at {threads} threads",
                     S::DIM
                 );
                 assert_eq!(*ghosts > 0, ranks > 1, "rank {rank} of {ranks}");
@@ -102,14 +119,23 @@ fn check_against_one_process<S: Space>(edge: f64, lambda: f64) {
 
 #[test]
 fn a_decomposed_2d_run_is_the_one_process_run_bit_for_bit() {
-    check_against_one_process::<D2>(12.0, 0.5);
-    check_against_one_process::<D2>(12.0, 0.65);
+    check_against_one_process::<D2>(12.0, 0.5, 0.0);
+    check_against_one_process::<D2>(12.0, 0.65, 0.0);
 }
 
 #[test]
 fn a_decomposed_3d_run_is_the_one_process_run_bit_for_bit() {
-    check_against_one_process::<D3>(6.0, 0.5);
-    check_against_one_process::<D3>(6.0, 0.65);
+    check_against_one_process::<D3>(6.0, 0.5, 0.0);
+    check_against_one_process::<D3>(6.0, 0.65, 0.0);
+}
+
+/// Under Lees-Edwards shear: in 2D the slabs cut the gradient axis, so the sheared boundary
+/// runs between the first and the last rank; in 3D they cut the vorticity axis. At this rate
+/// the offset crosses the box twice in the run, so the images move across the ghosts.
+#[test]
+fn a_decomposed_sheared_run_is_the_one_process_run_bit_for_bit() {
+    check_against_one_process::<D2>(12.0, 0.65, 0.6);
+    check_against_one_process::<D3>(6.0, 0.5, 0.6);
 }
 
 /// Gathered after some steps and run on in one process, a decomposed run ends where the
@@ -140,6 +166,36 @@ fn a_gathered_run_goes_on_alone_as_if_never_shared() {
         );
         assert_eq!(hash, alone.state_hash());
     }
+}
+
+/// A checkpoint of a run on two ranks (gathered, so written once) restarts on three, and the
+/// run ends where the one-process run does.
+#[test]
+fn a_checkpoint_of_two_ranks_restarts_on_three_bit_for_bit() {
+    let mut alone = sheared_fluid::<D2>(12.0, 0.65, 0.3, 1, 4).expect("simulation");
+    alone.run(80).expect("run");
+    let checkpoints = on_ranks(2, |rank| {
+        let mut run: Run<D2> = sheared_fluid::<D2>(12.0, 0.65, 0.3, 1, 4)
+            .expect("simulation")
+            .decompose(rank)
+            .expect("decomposed");
+        run.run(40).expect("run");
+        run.into_simulation().expect("gathered").checkpoint()
+    });
+    assert_eq!(checkpoints[0], checkpoints[1]);
+    let text = serde_json::to_string(&checkpoints[0]).expect("saved");
+    let hashes = on_ranks(3, |rank| {
+        let checkpoint = serde_json::from_str(&text).expect("read back");
+        let mut run: Run<D2> = SimulationBuilder::from_checkpoint(checkpoint)
+            .threads(2)
+            .build()
+            .expect("resumed")
+            .decompose(rank)
+            .expect("decomposed");
+        run.run(40).expect("run");
+        run.state_hash().expect("hash")
+    });
+    assert_eq!(hashes, [alone.state_hash(); 3]);
 }
 
 #[test]
@@ -178,23 +234,8 @@ fn what_cannot_be_decomposed_is_refused_on_every_rank() {
             "{e:?}"
         );
     }
-    // Shear and Shardlow's splitting are not decomposed yet.
+    // Shardlow's splitting is not decomposed yet.
     let b = PeriodicBox::<D2>::cubic(12.0).unwrap();
-    let sheared = Simulation::builder(b)
-        .particles(ParticleSet::random_fluid(&b, 3.0, 1.0, 1).unwrap())
-        .pair_force(SoftRepulsion::new(25.0, 1.0).unwrap())
-        .time_step(0.01)
-        .shear_rate(0.1)
-        .build()
-        .unwrap();
-    let e = sheared.decompose(ThreadRanks::new(1).remove(0)).err();
-    assert!(
-        matches!(
-            e,
-            Some(Error::Decomposition(DecompositionError::Unsupported(_)))
-        ),
-        "{e:?}"
-    );
     let split = Simulation::builder(b)
         .particles(ParticleSet::random_fluid(&b, 3.0, 1.0, 1).unwrap())
         .pair_force(SoftRepulsion::new(25.0, 1.0).unwrap())

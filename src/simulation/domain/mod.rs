@@ -40,9 +40,13 @@ use crate::thermostat::PairThermostat;
 /// are chosen anew. Ownership follows the positions at the last rebuild, which every rank
 /// sees the same, so no rank counts a particle twice.
 ///
-/// Not yet decomposed (refused with [`DecompositionError::Unsupported`]): rigid bodies,
-/// Lees-Edwards shear and integrators that split the thermostat off (Shardlow's); measures
-/// are taken on the simulation [`Decomposed::into_simulation`] gathers.
+/// Under Lees-Edwards shear the slabs span the flow direction whole (the first axis), so the
+/// ghosts need no shift: a rank sees its ghosts across the sheared boundary (in 2D the slabs
+/// cut the gradient axis) through the box's sheared minimum image, as one process does.
+///
+/// Not yet decomposed (refused with [`DecompositionError::Unsupported`]): rigid bodies and
+/// integrators that split the thermostat off (Shardlow's); measures are taken on the
+/// simulation [`Decomposed::into_simulation`] gathers.
 ///
 /// ```
 /// use dpd::prelude::*;
@@ -146,8 +150,8 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
     /// thread count ([`Decomposed`] says how).
     ///
     /// # Errors
-    /// - [`DecompositionError::Unsupported`] for rigid bodies, shear, or an integrator that
-    ///   splits the thermostat off.
+    /// - [`DecompositionError::Unsupported`] for rigid bodies, or an integrator that splits
+    ///   the thermostat off.
     /// - [`DecompositionError::SlabTooThin`] when `edge / ranks` along the last axis is below
     ///   the cutoff plus the skin (with two or more ranks).
     /// - [`DecompositionError::RanksDisagree`] on every rank when the ranks built different
@@ -159,9 +163,6 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
         let refuse = |what| Err(Error::Decomposition(DecompositionError::Unsupported(what)));
         if !self.bodies.is_empty() {
             return refuse("a simulation with rigid bodies");
-        }
-        if self.periodic_box.is_sheared() {
-            return refuse("a sheared box (Lees-Edwards)");
         }
         if self.integrator.splits_thermostat() {
             return refuse("an integrator that splits the thermostat off (Shardlow)");
@@ -401,6 +402,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
         let local = &mut self.local;
         threads.install(|| {
             local.integrate_first_half();
+            local.periodic_box.advance_shear(local.dt);
             local.wrap_positions();
         });
         self.refresh_ghosts();
