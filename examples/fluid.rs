@@ -43,6 +43,11 @@
 //! steps that are multiples of 10 (of K for frames) counted from the start, equilibration
 //! included. A progress bar with steps/s and the time left is drawn on stderr when stderr is a
 //! terminal, and nothing otherwise. The `summary` line is the last line on stdout.
+//!
+//! Built with the feature `mpi` and started by `mpirun` on more than one rank, the run is
+//! shared by the ranks (`Simulation::decompose`: slabs of the box, the trajectory of one
+//! process bit for bit), and rank 0 prints the summary with `ranks=N`; its kT is that of the
+//! final state, and the flags that sample the run as it goes are refused.
 
 use clap::Parser;
 use dpd::io::{LammpsDumpWriter, ThermoLog, XyzWriter};
@@ -286,6 +291,13 @@ fn run<S: Space>(args: &Args) -> Result<String, String> {
     }
     .build()
     .map_err(text)?;
+    #[cfg(feature = "mpi")]
+    {
+        let session = dpd::ensemble::MpiSession::start().map_err(text)?;
+        if session.size() > 1 {
+            return decomposed(args, sim, equil, &session);
+        }
+    }
     // Open the output files before running, so that a bad path fails at once.
     let mut rdf = match &args.rdf_out {
         Some(path) => {
@@ -409,6 +421,62 @@ fn run<S: Space>(args: &Args) -> Result<String, String> {
         args.system.steps,
         temperature / samples,
         pressure / samples,
+        n as f64 * args.system.steps as f64 / seconds / 1e3,
+        sim.state_hash(),
+    ))
+}
+
+/// The run shared by the ranks of an MPI job (feature `mpi`, under `mpirun` with more than
+/// one rank): `--equil` and `--steps` decomposed, timed alike, then the state gathered for the
+/// summary (its kT that of the final state; the pressure, which needs a pair loop's virial, is
+/// left out), printed by rank 0 with `ranks=N`; `--save` writes the gathered checkpoint once.
+#[cfg(feature = "mpi")]
+fn decomposed<S: Space>(
+    args: &Args,
+    sim: DpdSimulation<S>,
+    equil: u64,
+    session: &dpd::ensemble::MpiSession,
+) -> Result<String, String> {
+    let text = |e: Error| e.to_string();
+    let sampled = [
+        ("--rdf-out", args.rdf_out.is_some()),
+        ("--xyz-out", args.xyz_out.is_some()),
+        ("--dump-out", args.dump_out.is_some()),
+        ("--thermo-out", args.thermo_out.is_some()),
+        ("--save-every", args.save_every.is_some()),
+    ];
+    if let Some((flag, _)) = sampled.iter().find(|(_, given)| *given) {
+        return Err(format!(
+            "{flag} samples the run as it goes, which a run shared by {} ranks does not yet: run it in one process",
+            session.size()
+        ));
+    }
+    let mut run = sim
+        .decompose(dpd::simulation::MpiTransport::new(session).map_err(text)?)
+        .map_err(text)?;
+    run.run(equil).map_err(text)?;
+    let halo_words = run.halo_words_per_step();
+    let start = Instant::now();
+    run.run(args.system.steps).map_err(text)?;
+    let seconds = start.elapsed().as_secs_f64();
+    let ranks = run.ranks();
+    let sim = run.into_simulation().map_err(text)?;
+    if session.rank() != 0 {
+        // The summary is rank 0's; the others end quietly.
+        return Ok(String::new());
+    }
+    if let Some(path) = &args.save {
+        sim.save_checkpoint(path).map_err(text)?;
+    }
+    eprintln!("rank 0 sends {halo_words} words (f64) of halo per step");
+    let n = sim.particles().len();
+    Ok(format!(
+        "summary dim={} particles={} steps={} ranks={ranks} kT={:.4} katom_steps_per_s={:.1} \
+         state_hash={:016x}",
+        S::DIM,
+        n,
+        args.system.steps,
+        sim.kinetic_temperature(),
         n as f64 * args.system.steps as f64 / seconds / 1e3,
         sim.state_hash(),
     ))

@@ -564,6 +564,12 @@ pub enum DecompositionError {
         /// The most ranks whose slabs are at least `halo` thick.
         most: usize,
     },
+    /// A decomposed run over MPI ranks asked for inside a job of a sweep over them: the sweep
+    /// gives each rank other jobs, so the ranks would never meet in one run.
+    #[error(
+        "a run cannot be shared by the MPI ranks inside a job of a sweep over them: run the sweep's jobs in one process each, or the decomposed run outside the sweep"
+    )]
+    InsideSweep,
     /// The ranks were given different simulations: their states, steps, time steps or seeds
     /// differ (each rank must build the same one).
     #[error("the ranks were given different simulations (state, step, time step or seed)")]
@@ -626,6 +632,13 @@ pub enum SweepError {
     /// `workers(0)`.
     #[error("a sweep needs at least one worker")]
     NoWorkers,
+    /// A sweep over MPI ranks started while the ranks share a decomposed run
+    /// ([`MpiTransport`](crate::simulation::MpiTransport)): its jobs would take the ranks
+    /// that run needs.
+    #[error(
+        "a sweep over MPI ranks cannot run while the ranks share a decomposed run: end the run (drop its MpiTransport) first"
+    )]
+    InsideDecomposedRun,
     /// A point that serde_json cannot write (e.g. a map with non-string keys).
     #[error("point {index} cannot be written as JSON: {reason}")]
     PointNotJson {

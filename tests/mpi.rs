@@ -402,7 +402,7 @@ fn mpi_domain_rank() {
         return;
     };
     let session = dpd::ensemble::MpiSession::start().expect("MPI");
-    let transport = || dpd::simulation::MpiTransport::new(&session);
+    let transport = || dpd::simulation::MpiTransport::new(&session).expect("transport");
     let mut flat = domain_fluid::<D2>(2)
         .and_then(|sim| sim.decompose(transport()))
         .expect("2D");
@@ -452,5 +452,85 @@ fn a_decomposed_run_under_mpirun_is_the_one_process_run_bit_for_bit() {
                 fs::read_to_string(folder.path().join(format!("hash.{rank}"))).expect("hash file");
             assert_eq!(hashes, expected, "rank {rank} of {ranks}");
         }
+    }
+}
+
+/// Set in the MPI program of the nesting test: the folder of its report files.
+const NESTING: &str = "DPD_MPI_NESTING";
+
+/// One rank of the nesting test below (a no-op in a plain test run): a decomposed run asked
+/// for inside a sweep's job, and a sweep started while the ranks share a run, both refused
+/// before any collective call; then each works alone.
+#[test]
+fn mpi_nesting_rank() {
+    let Some(folder) = std::env::var_os(NESTING).map(PathBuf::from) else {
+        return;
+    };
+    let session = dpd::ensemble::MpiSession::start().expect("MPI");
+    let inside = Sweep::new([0_u32], 1)
+        .workers(1)
+        .run(|_, _| {
+            // A job cannot borrow the program's session (not `Sync`), but may start its own.
+            let nested = dpd::ensemble::MpiSession::start()?;
+            dpd::simulation::MpiTransport::new(&nested).map(|_| ())
+        })
+        .expect("sweep");
+    let transport = dpd::simulation::MpiTransport::new(&session).expect("transport");
+    let sweep = Sweep::new([0_u32], 1)
+        .workers(1)
+        .run(|_, seed| Ok(seed))
+        .err();
+    let mut run = domain_fluid::<D2>(1)
+        .and_then(|sim| sim.decompose(transport))
+        .expect("decomposed");
+    run.run(10).expect("run");
+    drop(run);
+    let after = Sweep::new([0_u32], 1).workers(1).run(|_, seed| Ok(seed));
+    let report = format!(
+        "{:?}\n{sweep:?}\n{}",
+        inside.failures.first().map(|f| f.error.to_string()),
+        after.is_ok()
+    );
+    fs::write(folder.join(format!("nesting.{}", session.rank())), report).expect("report");
+}
+
+#[test]
+fn a_sweep_and_a_decomposed_run_refuse_to_nest() {
+    assert_mpirun_works();
+    let folder = tempfile::tempdir().expect("folder");
+    let status = Command::new("mpirun")
+        .args([
+            "--allow-run-as-root",
+            "--oversubscribe",
+            "-n",
+            "2",
+            "-x",
+            NESTING,
+        ])
+        .arg(std::env::current_exe().expect("test binary"))
+        .args(["--exact", "mpi_nesting_rank", "--nocapture"])
+        .env(NESTING, folder.path())
+        .env_remove(FOLDER)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .status()
+        .expect("mpirun");
+    assert!(status.success(), "mpirun -n 2: {status}");
+    let reports: Vec<String> = (0..2)
+        .map(|rank| {
+            fs::read_to_string(folder.path().join(format!("nesting.{rank}"))).expect("report")
+        })
+        .collect();
+    // The job ran on one of the ranks; the sweep's results tell every rank.
+    assert!(
+        reports
+            .iter()
+            .any(|r| r.contains("inside a job of a sweep")),
+        "{reports:?}"
+    );
+    for report in &reports {
+        let lines: Vec<&str> = report.lines().collect();
+        assert!(lines[1].contains("InsideDecomposedRun"), "{report}");
+        assert_eq!(lines[2], "true", "{report}");
     }
 }

@@ -11,6 +11,7 @@
 //! section "Sweeps".
 
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::mpsc::{self, RecvTimeoutError};
 use std::sync::{Mutex, PoisonError};
 use std::time::{Duration, Instant};
@@ -58,6 +59,31 @@ impl Mpi {
     /// The number of ranks.
     pub(super) fn size(&self) -> usize {
         usize::try_from(self.world.size()).unwrap_or(1)
+    }
+}
+
+/// How many sweeps over MPI ranks run in this process now, and how many decomposed runs hold
+/// an [`MpiTransport`](crate::simulation::MpiTransport): each refuses to start inside the
+/// other, before any collective call (which would wait for ranks busy elsewhere).
+pub(crate) static MPI_SWEEPS: AtomicUsize = AtomicUsize::new(0);
+pub(crate) static MPI_DECOMPOSED: AtomicUsize = AtomicUsize::new(0);
+
+/// Counts a sweep in [`MPI_SWEEPS`] while it lives.
+struct Sweeping;
+
+impl Sweeping {
+    fn start() -> Result<Self, Error> {
+        if MPI_DECOMPOSED.load(Ordering::SeqCst) > 0 {
+            return Err(Error::Sweep(SweepError::InsideDecomposedRun));
+        }
+        MPI_SWEEPS.fetch_add(1, Ordering::SeqCst);
+        Ok(Self)
+    }
+}
+
+impl Drop for Sweeping {
+    fn drop(&mut self) {
+        MPI_SWEEPS.fetch_sub(1, Ordering::SeqCst);
     }
 }
 
@@ -224,6 +250,7 @@ where
     R: Serialize + DeserializeOwned,
     F: Fn(&P, u64) -> Result<R, Error> + Sync,
 {
+    let _sweeping = Sweeping::start()?;
     let world = &mpi.world;
     let _abort = AbortOnPanic(world);
     let size = mpi.size();

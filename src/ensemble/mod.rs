@@ -160,7 +160,7 @@
 //! ```
 
 #[cfg(feature = "mpi")]
-mod distributed;
+pub(crate) mod distributed;
 mod ledger;
 
 use std::num::NonZeroUsize;

@@ -79,12 +79,14 @@ pub fn same_system(path: &Path, differences: &[(&str, bool)]) -> Result<(), Stri
     }
 }
 
-/// The runs' exit convention: the `summary` line last on stdout, or one `error: ...` line on
-/// stderr and exit code 1.
+/// The runs' exit convention: the `summary` line last on stdout (none when it is empty: the
+/// ranks other than 0 of a shared run), or one `error: ...` line on stderr and exit code 1.
 pub fn finish(result: Result<String, String>) -> ExitCode {
     match result {
         Ok(summary) => {
-            println!("{summary}");
+            if !summary.is_empty() {
+                println!("{summary}");
+            }
             ExitCode::SUCCESS
         }
         Err(message) => {

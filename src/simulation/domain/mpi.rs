@@ -2,18 +2,21 @@
 
 use super::Transport;
 use crate::ensemble::MpiSession;
+use crate::ensemble::distributed::{MPI_DECOMPOSED, MPI_SWEEPS};
+use crate::error::{DecompositionError, Error};
 use mpi::collective::SystemOperation;
 use mpi::datatype::PartitionMut;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::{Communicator, CommunicatorCollectives, Destination, Source};
 use std::marker::PhantomData;
+use std::sync::atomic::Ordering;
 
 /// The ranks of an MPI job (a communicator of their own, duplicated from the world, so that
 /// its messages never meet a sweep's), for as long as the [`MpiSession`] it came from lives.
 ///
 /// ```
 /// let session = dpd::ensemble::MpiSession::start()?;
-/// let transport = dpd::simulation::MpiTransport::new(&session);
+/// let transport = dpd::simulation::MpiTransport::new(&session)?;
 /// # use dpd::simulation::Transport;
 /// assert_eq!(transport.ranks(), session.size());
 /// # Ok::<(), dpd::Error>(())
@@ -31,13 +34,28 @@ impl std::fmt::Debug for MpiTransport<'_> {
 }
 
 impl<'session> MpiTransport<'session> {
-    /// The ranks of `session`'s world.
-    pub fn new(session: &'session MpiSession) -> Self {
-        Self {
+    /// The ranks of `session`'s world (a collective call: every rank makes its transport).
+    ///
+    /// # Errors
+    /// [`DecompositionError::InsideSweep`] inside a job of a sweep over the MPI ranks (whose
+    /// other ranks run other jobs); a sweep started while a transport lives is refused in turn
+    /// ([`SweepError::InsideDecomposedRun`](crate::error::SweepError::InsideDecomposedRun)).
+    pub fn new(session: &'session MpiSession) -> Result<Self, Error> {
+        if MPI_SWEEPS.load(Ordering::SeqCst) > 0 {
+            return Err(Error::Decomposition(DecompositionError::InsideSweep));
+        }
+        MPI_DECOMPOSED.fetch_add(1, Ordering::SeqCst);
+        Ok(Self {
             comm: session.world().duplicate(),
             counts: Vec::new(),
             _session: PhantomData,
-        }
+        })
+    }
+}
+
+impl Drop for MpiTransport<'_> {
+    fn drop(&mut self) {
+        MPI_DECOMPOSED.fetch_sub(1, Ordering::SeqCst);
     }
 }
 
