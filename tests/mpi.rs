@@ -392,10 +392,34 @@ fn domain_fluid<S: Space>(threads: usize) -> Result<DpdSimulation<S>, Error> {
         .build()
 }
 
+/// Paper discs (4 constituents) in the 2D fluid of [`domain_fluid`], sheared alike.
+fn domain_suspension(threads: usize) -> Result<DpdSimulation<D2>, Error> {
+    let b = PeriodicBox::<D2>::cubic(12.0)?;
+    let s = dpd::body::Suspension::builder(b, dpd::body::BodyShape::paper_disc(4, 3.0)?, 3.0)
+        .colloids(15)
+        .cutoff(1.0)
+        .seed(5)
+        .build()?;
+    Simulation::builder(b)
+        .particles(s.particles)
+        .bodies(s.bodies)
+        .pair_force(SoftRepulsion::new(25.0, 1.0)?)
+        .thermostat(common::groot_warren_thermostat(0.5))
+        .integrator(VelocityVerlet::groot_warren(0.65)?)
+        .time_step(0.01)
+        .seed(8)
+        .shear_rate(0.3)
+        .threads(threads)
+        .build()
+}
+
 const DOMAIN_STEPS: u64 = 100;
+/// Set: rank 1 of the decomposed run aborts after 20 steps.
+const DOMAIN_ABORT: &str = "DPD_MPI_DOMAIN_ABORT";
 
 /// One rank of a decomposed run started by the test below (a no-op in a plain test run): the
-/// 2D and the 3D fluid on the ranks of the MPI world, two threads each, and their hashes.
+/// 2D and the 3D fluid and the 2D suspension on the ranks of the MPI world, two threads each,
+/// and their hashes.
 #[test]
 fn mpi_domain_rank() {
     let Some(folder) = std::env::var_os(DOMAIN).map(PathBuf::from) else {
@@ -406,17 +430,66 @@ fn mpi_domain_rank() {
     let mut flat = domain_fluid::<D2>(2)
         .and_then(|sim| sim.decompose(transport()))
         .expect("2D");
+    if std::env::var_os(DOMAIN_ABORT).is_some() && session.rank() == 1 {
+        flat.run(20).expect("2D run");
+        // A rank that dies mid-run, as under a node's failure.
+        std::process::abort();
+    }
     flat.run(DOMAIN_STEPS).expect("2D run");
     let mut deep = domain_fluid::<D3>(2)
         .and_then(|sim| sim.decompose(transport()))
         .expect("3D");
     deep.run(DOMAIN_STEPS).expect("3D run");
+    let mut colloids = domain_suspension(2)
+        .and_then(|sim| sim.decompose(transport()))
+        .expect("suspension");
+    colloids.run(DOMAIN_STEPS).expect("suspension run");
     let hashes = format!(
-        "{} {}",
+        "{} {} {}",
         flat.state_hash().expect("hash"),
-        deep.state_hash().expect("hash")
+        deep.state_hash().expect("hash"),
+        colloids.state_hash().expect("hash")
     );
     fs::write(folder.join(format!("hash.{}", session.rank())), hashes).expect("hash file");
+}
+
+/// `mpirun` starting [`mpi_domain_rank`] on `ranks` ranks with its files in `folder`.
+fn mpirun_domain(ranks: usize, folder: &Path) -> Command {
+    let mut command = Command::new("mpirun");
+    command
+        .args(["--allow-run-as-root", "--oversubscribe", "-n"])
+        .arg(ranks.to_string())
+        .args(["-x", DOMAIN, "-x", DOMAIN_ABORT])
+        .arg(std::env::current_exe().expect("test binary"))
+        .args([
+            "--exact",
+            "mpi_domain_rank",
+            "--nocapture",
+            "--test-threads=1",
+        ])
+        .env(DOMAIN, folder)
+        .env_remove(FOLDER)
+        .env_remove(DOMAIN_ABORT)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null());
+    command
+}
+
+/// A rank that dies mid-run stops the job: the others do not hang waiting for it, and none
+/// reports a result.
+#[test]
+fn a_decomposed_run_stops_when_a_rank_dies() {
+    assert_mpirun_works();
+    let folder = tempfile::tempdir().expect("folder");
+    let started = Instant::now();
+    let status = mpirun_domain(2, folder.path())
+        .env(DOMAIN_ABORT, "1")
+        .status()
+        .expect("mpirun");
+    assert!(!status.success(), "the job went on without its rank 1");
+    assert!(started.elapsed() < Duration::from_secs(60));
+    assert!(!folder.path().join("hash.0").exists());
 }
 
 #[test]
@@ -426,24 +499,17 @@ fn a_decomposed_run_under_mpirun_is_the_one_process_run_bit_for_bit() {
     flat.run(DOMAIN_STEPS).expect("2D run");
     let mut deep = domain_fluid::<D3>(1).expect("3D");
     deep.run(DOMAIN_STEPS).expect("3D run");
-    let expected = format!("{} {}", flat.state_hash(), deep.state_hash());
-    for ranks in [1, 2, 3] {
+    let mut colloids = domain_suspension(1).expect("suspension");
+    colloids.run(DOMAIN_STEPS).expect("suspension run");
+    let expected = format!(
+        "{} {} {}",
+        flat.state_hash(),
+        deep.state_hash(),
+        colloids.state_hash()
+    );
+    for ranks in [1, 2, 3, 4] {
         let folder = tempfile::tempdir().expect("folder");
-        let status = Command::new("mpirun")
-            .args(["--allow-run-as-root", "--oversubscribe", "-n"])
-            .arg(ranks.to_string())
-            .args(["-x", DOMAIN])
-            .arg(std::env::current_exe().expect("test binary"))
-            .args([
-                "--exact",
-                "mpi_domain_rank",
-                "--nocapture",
-                "--test-threads=1",
-            ])
-            .env(DOMAIN, folder.path())
-            .env_remove(FOLDER)
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
+        let status = mpirun_domain(ranks, folder.path())
             .status()
             .expect("mpirun");
         assert!(status.success(), "mpirun -n {ranks}: {status}");

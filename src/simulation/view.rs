@@ -244,26 +244,11 @@ pub trait View<S: Space> {
     /// different thread counts, or a restart, can be compared cheaply.
     fn state_hash(&self) -> u64 {
         let p = self.particles();
-        let mut hash = hash_particles::<S>(p.slot_of_id().iter().map(|&slot| {
+        let hash = hash_particles::<S>(p.slot_of_id().iter().map(|&slot| {
             let slot = slot as usize;
             (p.positions()[slot], p.velocities()[slot])
         }));
-        let b = self.bodies();
-        for k in 0..b.len() {
-            for v in [b.positions()[k], b.velocities()[k]] {
-                for axis in 0..S::DIM {
-                    fnv1a(&mut hash, v[axis]);
-                }
-            }
-            let (q, l) = (b.orientations()[k], b.angular_momenta()[k]);
-            for x in S::rotation_components(q)
-                .into_iter()
-                .chain(S::angular_components(l))
-            {
-                fnv1a(&mut hash, x);
-            }
-        }
-        hash
+        hash_bodies(hash, self.bodies())
     }
 }
 
@@ -288,6 +273,26 @@ pub(super) fn hash_particles<S: Space>(
             for axis in 0..S::DIM {
                 fnv1a(&mut hash, x[axis]);
             }
+        }
+    }
+    hash
+}
+
+/// `hash` with the bits of the bodies' positions, velocities, orientations and angular
+/// momenta folded in, body by body: the rest of [`View::state_hash`].
+pub(super) fn hash_bodies<S: Space>(mut hash: u64, b: &Bodies<S>) -> u64 {
+    for k in 0..b.len() {
+        for v in [b.positions()[k], b.velocities()[k]] {
+            for axis in 0..S::DIM {
+                fnv1a(&mut hash, v[axis]);
+            }
+        }
+        let (q, l) = (b.orientations()[k], b.angular_momenta()[k]);
+        for x in S::rotation_components(q)
+            .into_iter()
+            .chain(S::angular_components(l))
+        {
+            fnv1a(&mut hash, x);
         }
     }
     hash

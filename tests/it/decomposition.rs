@@ -1,7 +1,7 @@
 //! Domain decomposition (src/simulation/domain): a run shared by 1 to 4 ranks, each a thread
 //! here (`ThreadRanks`; tests/mpi.rs runs the same under `mpirun`), has the trajectory of one
 //! process bit for bit, in 2D and 3D, with velocity Verlet and Groot and Warren's predicted
-//! velocities, periodic and sheared, at 1 and 2 threads per rank, through rebuilds that move particles between
+//! velocities, periodic and sheared, with rigid bodies, at 1 and 2 threads per rank, through rebuilds that move particles between
 //! ranks; gathered back, it runs on alone as if never shared; bad input is refused on every
 //! rank.
 
@@ -198,6 +198,100 @@ fn a_checkpoint_of_two_ranks_restarts_on_three_bit_for_bit() {
     assert_eq!(hashes, [alone.state_hash(); 3]);
 }
 
+/// A suspension of `colloids` bodies of `shape` at density 3 (2D) in a box of edge `edge`,
+/// coupled by `coupling`, sheared at `rate`.
+fn suspension<S: Space>(
+    edge: f64,
+    shape: dpd::body::BodyShape<S>,
+    colloids: usize,
+    coupling: dpd::body::Coupling,
+    rate: f64,
+) -> Result<DpdSimulation<S>, Error> {
+    let b = PeriodicBox::<S>::cubic(edge)?;
+    let s = dpd::body::Suspension::builder(b, shape, 3.0)
+        .colloids(colloids)
+        .cutoff(1.0)
+        .seed(2)
+        .build()?;
+    let builder = Simulation::builder(b)
+        .particles(s.particles)
+        .bodies(s.bodies)
+        .coupling(coupling)
+        .pair_force(SoftRepulsion::new(25.0, 1.0)?)
+        .thermostat(DpdThermostat::from_sigma_and_temperature(
+            3.0,
+            1.0,
+            1.0,
+            PowerLaw::new(0.5)?,
+        )?)
+        .integrator(VelocityVerlet::groot_warren(0.65)?)
+        .time_step(0.01)
+        .seed(6)
+        .threads(1);
+    if rate == 0.0 {
+        builder.build()
+    } else {
+        builder.shear_rate(rate).build()
+    }
+}
+
+fn check_suspension<S: Space>(build: impl Fn() -> Result<DpdSimulation<S>, Error> + Sync) {
+    let steps = 60;
+    let mut alone = build().expect("suspension");
+    alone.run(steps).expect("run");
+    for ranks in [2, 3, 4] {
+        let hashes = on_ranks(ranks, |rank| {
+            let mut run: Run<S> = build()
+                .expect("suspension")
+                .decompose(rank)
+                .expect("decomposed");
+            run.run(steps).expect("run");
+            run.state_hash().expect("hash")
+        });
+        assert_eq!(hashes, vec![alone.state_hash(); ranks], "{ranks} ranks");
+    }
+}
+
+/// Rigid bodies: the paper's discs (both couplings, periodic and sheared), a resolved disc
+/// of radius 3 (85 constituents at n = 3) whose sites span two or more slabs, and 3D cubes; bit for
+/// bit the one-process run on 2 to 4 ranks.
+#[test]
+fn a_decomposed_suspension_is_the_one_process_run_bit_for_bit() {
+    use dpd::body::{BodyShape, Coupling};
+    for coupling in [Coupling::Reaction, Coupling::Paper] {
+        check_suspension(|| {
+            suspension::<D2>(12.0, BodyShape::paper_disc(4, 3.0)?, 12, coupling, 0.0)
+        });
+    }
+    check_suspension(|| {
+        suspension::<D2>(
+            12.0,
+            BodyShape::paper_disc(4, 3.0)?,
+            12,
+            Coupling::Reaction,
+            0.3,
+        )
+    });
+    check_suspension(|| {
+        suspension::<D2>(
+            20.0,
+            BodyShape::filled_disc(3.0, 3.0)?,
+            1,
+            Coupling::Reaction,
+            0.1,
+        )
+    });
+    check_suspension(|| {
+        suspension::<D3>(
+            6.0,
+            BodyShape::cube(0.3, false)?,
+            6,
+            Coupling::Reaction,
+            0.0,
+        )
+    });
+}
+
 #[test]
 fn what_cannot_be_decomposed_is_refused_on_every_rank() {
     // Slabs of 12 / 13 are thinner than rc + skin.
@@ -234,6 +328,29 @@ fn what_cannot_be_decomposed_is_refused_on_every_rank() {
             "{e:?}"
         );
     }
+    // Nor bodies whose constituents do not interact with each other.
+    let b = PeriodicBox::<D2>::cubic(12.0).unwrap();
+    let s =
+        dpd::body::Suspension::builder(b, dpd::body::BodyShape::paper_disc(4, 3.0).unwrap(), 3.0)
+            .colloids(4)
+            .build()
+            .unwrap();
+    let apart = Simulation::builder(b)
+        .particles(s.particles)
+        .bodies(s.bodies)
+        .interactions_within_bodies(false)
+        .pair_force(SoftRepulsion::new(25.0, 1.0).unwrap())
+        .time_step(0.01)
+        .build()
+        .unwrap();
+    let e = apart.decompose(ThreadRanks::new(1).remove(0)).err();
+    assert!(
+        matches!(
+            e,
+            Some(Error::Decomposition(DecompositionError::Unsupported(_)))
+        ),
+        "{e:?}"
+    );
     // Shardlow's splitting is not decomposed yet.
     let b = PeriodicBox::<D2>::cubic(12.0).unwrap();
     let split = Simulation::builder(b)

@@ -9,7 +9,8 @@ mod mpi;
 #[cfg(feature = "mpi")]
 pub use mpi::MpiTransport;
 
-use super::{INSTABILITIES, Simulation, View, view::hash_particles};
+use super::view::{hash_bodies, hash_particles};
+use super::{INSTABILITIES, Simulation, View};
 use crate::body::Tether;
 use crate::error::{DecompositionError, Error};
 use crate::force::PairForce;
@@ -44,9 +45,16 @@ use crate::thermostat::PairThermostat;
 /// ghosts need no shift: a rank sees its ghosts across the sheared boundary (in 2D the slabs
 /// cut the gradient axis) through the box's sheared minimum image, as one process does.
 ///
-/// Not yet decomposed (refused with [`DecompositionError::Unsupported`]): rigid bodies and
-/// integrators that split the thermostat off (Shardlow's); measures are taken on the
-/// simulation [`Decomposed::into_simulation`] gathers.
+/// Rigid bodies are moved by every rank alike: each step the owners of their constituents
+/// share the constituents' positions and pair forces, and every rank runs the coupling on
+/// them as one process does (the float sums of each body's force and torque in constituent
+/// order), so a colloid may span any number of slabs. This costs a gather of all constituents
+/// per step, which suits suspensions with a modest share of their particles in bodies.
+///
+/// Not yet decomposed (refused with [`DecompositionError::Unsupported`]): bodies whose
+/// constituents do not interact with each other, and integrators that split the thermostat
+/// off (Shardlow's); measures are taken on the simulation [`Decomposed::into_simulation`]
+/// gathers.
 ///
 /// ```
 /// use dpd::prelude::*;
@@ -95,9 +103,17 @@ pub struct Decomposed<S: Space, F, T, I, B, C> {
     ghost_slots: Vec<u32>,
     /// One per rank next to this one (one rank when there are two).
     neighbors: Vec<Halo>,
+    /// The bodies' constituents: the index of each id among them (`u32::MAX` for the
+    /// solvent), the owned ones' slots and indices, and all their positions and pair forces,
+    /// gathered each step. Every rank moves every body, alike.
+    constituent_of: Vec<u32>,
+    owned_constituents: Vec<(u32, u32)>,
+    constituent_positions: Vec<S::Vector>,
+    constituent_forces: Vec<S::Vector>,
     /// The particles being gathered at a rebuild.
     spare: Particles<S>,
     received: Vec<f64>,
+    spare_words: Vec<f64>,
 }
 
 /// The exchange with one neighboring rank.
@@ -150,8 +166,8 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
     /// thread count ([`Decomposed`] says how).
     ///
     /// # Errors
-    /// - [`DecompositionError::Unsupported`] for rigid bodies, or an integrator that splits
-    ///   the thermostat off.
+    /// - [`DecompositionError::Unsupported`] for bodies whose constituents do not interact,
+    ///   or an integrator that splits the thermostat off.
     /// - [`DecompositionError::SlabTooThin`] when `edge / ranks` along the last axis is below
     ///   the cutoff plus the skin (with two or more ranks).
     /// - [`DecompositionError::RanksDisagree`] on every rank when the ranks built different
@@ -161,8 +177,8 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
         mut transport: C,
     ) -> Result<Decomposed<S, F, T, I, B, C>, Error> {
         let refuse = |what| Err(Error::Decomposition(DecompositionError::Unsupported(what)));
-        if !self.bodies.is_empty() {
-            return refuse("a simulation with rigid bodies");
+        if !self.bodies.interact_within() {
+            return refuse("bodies whose constituents do not interact with each other");
         }
         if self.integrator.splits_thermostat() {
             return refuse("an integrator that splits the thermostat off (Shardlow)");
@@ -227,6 +243,15 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
         }
         let owned = local.particles.len();
         let spare = Particles::empty();
+        let constituents = (0..local.bodies.len()).flat_map(|k| local.bodies.constituents(k));
+        let mut constituent_of = Vec::new();
+        for (c, &id) in constituents.enumerate() {
+            if constituent_of.len() <= id as usize {
+                constituent_of.resize(id as usize + 1, u32::MAX);
+            }
+            constituent_of[id as usize] = c as u32;
+        }
+        let count = constituent_of.iter().filter(|&&c| c != u32::MAX).count();
         let mut run = Decomposed {
             local,
             transport,
@@ -235,8 +260,13 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
             owned,
             ghost_slots: Vec::new(),
             neighbors,
+            constituent_of,
+            owned_constituents: Vec::new(),
+            constituent_positions: vec![S::zero(); count],
+            constituent_forces: vec![S::zero(); count],
             spare,
             received: Vec::new(),
+            spare_words: Vec::new(),
         };
         run.attach_ghosts();
         // The owned particles keep the forces of the simulation they came from.
@@ -339,9 +369,8 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
             })
             .collect();
         states.sort_unstable_by_key(|s| s.0);
-        Ok(hash_particles::<S>(
-            states.into_iter().map(|(_, r, v)| (r, v)),
-        ))
+        let hash = hash_particles::<S>(states.into_iter().map(|(_, r, v)| (r, v)));
+        Ok(hash_bodies(hash, &self.local.bodies))
     }
 
     /// The whole simulation, gathered on every rank: the one-process simulation this run
@@ -403,6 +432,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
         threads.install(|| {
             local.integrate_first_half();
             local.periodic_box.advance_shear(local.dt);
+            local.bodies.first_half(local.dt, &local.periodic_box);
             local.wrap_positions();
         });
         self.refresh_ghosts();
@@ -428,16 +458,59 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
         let predicted = local.integrator.uses_predicted_velocities();
         let forces = threads.install(|| local.pair_forces::<false>(predicted).err());
         self.agree(step, forces)?;
+        self.couple_bodies();
         let (local, ghosts) = (&mut self.local, &self.ghost_slots);
         let velocities = threads.install(|| {
             local.integrate_second_half();
+            local.bodies.second_half(local.dt);
             let v = &mut local.particles.velocities;
             for &slot in ghosts {
                 v[slot as usize] = S::zero();
             }
             local.check_velocities(step).err()
         });
-        self.agree(step, velocities)
+        self.agree(step, velocities)?;
+        // The bodies are the same on every rank, and so is this check.
+        self.local.check_bodies(step)
+    }
+
+    /// The bodies' stage: every constituent's position and pair force gathered from its
+    /// owner, the coupling run on them as in one process (every rank alike), and the tether
+    /// forces added to the owned constituents' forces (the same additions, in the same order,
+    /// as one process makes).
+    fn couple_bodies(&mut self) {
+        if self.local.bodies.is_empty() {
+            return;
+        }
+        let p = &self.local.particles;
+        let mut words = std::mem::take(&mut self.received);
+        words.clear();
+        for &(slot, c) in &self.owned_constituents {
+            words.push(f64::from(c));
+            push_vector::<S>(&mut words, p.positions[slot as usize]);
+            push_vector::<S>(&mut words, p.forces[slot as usize]);
+        }
+        let mut all = std::mem::take(&mut self.spare_words);
+        self.transport.all_gather(&words, &mut all);
+        for w in all.chunks_exact(1 + 2 * S::DIM) {
+            let c = w[0] as usize;
+            self.constituent_positions[c] = vector::<S>(&w[1..]);
+            self.constituent_forces[c] = vector::<S>(&w[1 + S::DIM..]);
+        }
+        self.received = words;
+        self.spare_words = all;
+        let local = &mut self.local;
+        local.bodies.couple::<B, false>(
+            &local.threads,
+            &local.periodic_box,
+            &local.tether,
+            &self.constituent_positions,
+            &mut self.constituent_forces,
+            &self.constituent_of,
+        );
+        for &(slot, c) in &self.owned_constituents {
+            local.particles.forces[slot as usize] = self.constituent_forces[c as usize];
+        }
     }
 
     /// The error of `step` every rank returns when some rank has `own`: the one of the
@@ -560,6 +633,13 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
         }
         self.local.rebuild_neighbors();
         let p = &self.local.particles;
+        self.owned_constituents.clear();
+        for &slot in &p.slot_of_id[..self.owned] {
+            let id = p.ids[slot as usize] as usize;
+            if let Some(&c) = self.constituent_of.get(id).filter(|&&c| c != u32::MAX) {
+                self.owned_constituents.push((slot, c));
+            }
+        }
         self.ghost_slots.clear();
         self.ghost_slots
             .extend(p.slot_of_id[self.owned..].iter().copied());
