@@ -633,7 +633,7 @@ pub enum SweepError {
     #[error("a sweep needs at least one worker")]
     NoWorkers,
     /// A sweep over MPI ranks started while the ranks share a decomposed run
-    /// ([`MpiTransport`](crate::simulation::MpiTransport)): its jobs would take the ranks
+    /// (`simulation::MpiTransport`, feature `mpi`): its jobs would take the ranks
     /// that run needs.
     #[error(
         "a sweep over MPI ranks cannot run while the ranks share a decomposed run: end the run (drop its MpiTransport) first"

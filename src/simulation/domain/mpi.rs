@@ -23,7 +23,9 @@ use std::sync::atomic::Ordering;
 /// ```
 pub struct MpiTransport<'session> {
     comm: SimpleCommunicator,
+    /// Each rank's word count and where its words start, of the last gather.
     counts: Vec<i32>,
+    starts: Vec<i32>,
     _session: PhantomData<&'session MpiSession>,
 }
 
@@ -48,6 +50,7 @@ impl<'session> MpiTransport<'session> {
         Ok(Self {
             comm: session.world().duplicate(),
             counts: Vec::new(),
+            starts: Vec::new(),
             _session: PhantomData,
         })
     }
@@ -109,17 +112,14 @@ impl Transport for MpiTransport<'_> {
         let count = data.len() as i32;
         self.counts.resize(self.ranks(), 0);
         self.comm.all_gather_into(&count, &mut self.counts[..]);
-        let displacements: Vec<i32> = self
-            .counts
-            .iter()
-            .scan(0, |at, &c| {
-                let start = *at;
-                *at += c;
-                Some(start)
-            })
-            .collect();
-        into.resize(self.counts.iter().map(|&c| c as usize).sum(), 0.0);
-        let mut partition = PartitionMut::new(&mut into[..], &self.counts[..], &displacements[..]);
+        self.starts.clear();
+        let mut at = 0;
+        for &c in &self.counts {
+            self.starts.push(at);
+            at += c;
+        }
+        into.resize(at as usize, 0.0);
+        let mut partition = PartitionMut::new(&mut into[..], &self.counts[..], &self.starts[..]);
         self.comm.all_gather_varcount_into(data, &mut partition);
     }
 }
