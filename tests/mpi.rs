@@ -453,27 +453,28 @@ fn mpi_domain_rank() {
     fs::write(folder.join(format!("hash.{}", session.rank())), hashes).expect("hash file");
 }
 
-/// `mpirun` starting [`mpi_domain_rank`] on `ranks` ranks with its files in `folder`.
-fn mpirun_domain(ranks: usize, folder: &Path) -> Command {
+/// `mpirun` starting the test `program` of this binary on `ranks` ranks, with the variable
+/// `folder_variable` naming `folder` (and the others of this file's programs unset).
+fn mpirun_program(ranks: usize, program: &str, folder_variable: &str, folder: &Path) -> Command {
     let mut command = Command::new("mpirun");
     command
         .args(["--allow-run-as-root", "--oversubscribe", "-n"])
         .arg(ranks.to_string())
-        .args(["-x", DOMAIN, "-x", DOMAIN_ABORT])
+        .args(["-x", folder_variable, "-x", DOMAIN_ABORT])
         .arg(std::env::current_exe().expect("test binary"))
-        .args([
-            "--exact",
-            "mpi_domain_rank",
-            "--nocapture",
-            "--test-threads=1",
-        ])
-        .env(DOMAIN, folder)
+        .args(["--exact", program, "--nocapture", "--test-threads=1"])
+        .env(folder_variable, folder)
         .env_remove(FOLDER)
         .env_remove(DOMAIN_ABORT)
         .stdin(Stdio::null())
         .stdout(Stdio::null())
         .stderr(Stdio::null());
     command
+}
+
+/// `mpirun` starting [`mpi_domain_rank`] on `ranks` ranks with its files in `folder`.
+fn mpirun_domain(ranks: usize, folder: &Path) -> Command {
+    mpirun_program(ranks, "mpi_domain_rank", DOMAIN, folder)
 }
 
 /// A rank that dies mid-run stops the job: the others do not hang waiting for it, and none
@@ -564,21 +565,7 @@ fn mpi_nesting_rank() {
 fn a_sweep_and_a_decomposed_run_refuse_to_nest() {
     assert_mpirun_works();
     let folder = tempfile::tempdir().expect("folder");
-    let status = Command::new("mpirun")
-        .args([
-            "--allow-run-as-root",
-            "--oversubscribe",
-            "-n",
-            "2",
-            "-x",
-            NESTING,
-        ])
-        .arg(std::env::current_exe().expect("test binary"))
-        .args(["--exact", "mpi_nesting_rank", "--nocapture"])
-        .env(NESTING, folder.path())
-        .env_remove(FOLDER)
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
+    let status = mpirun_program(2, "mpi_nesting_rank", NESTING, folder.path())
         .status()
         .expect("mpirun");
     assert!(status.success(), "mpirun -n 2: {status}");

@@ -292,6 +292,23 @@ fn a_decomposed_suspension_is_the_one_process_run_bit_for_bit() {
     });
 }
 
+/// `sim` is refused as not decomposed yet.
+fn assert_unsupported<F, T, I>(sim: Simulation<D2, F, T, I>)
+where
+    F: dpd::force::PairForce,
+    T: dpd::thermostat::PairThermostat,
+    I: dpd::integrate::Integrator,
+{
+    let e = sim.decompose(ThreadRanks::new(1).remove(0)).err();
+    assert!(
+        matches!(
+            e,
+            Some(Error::Decomposition(DecompositionError::Unsupported(_)))
+        ),
+        "{e:?}"
+    );
+}
+
 #[test]
 fn what_cannot_be_decomposed_is_refused_on_every_rank() {
     // Slabs of 12 / 13 are thinner than rc + skin.
@@ -343,14 +360,7 @@ fn what_cannot_be_decomposed_is_refused_on_every_rank() {
         .time_step(0.01)
         .build()
         .unwrap();
-    let e = apart.decompose(ThreadRanks::new(1).remove(0)).err();
-    assert!(
-        matches!(
-            e,
-            Some(Error::Decomposition(DecompositionError::Unsupported(_)))
-        ),
-        "{e:?}"
-    );
+    assert_unsupported(apart);
     // Shardlow's splitting is not decomposed yet.
     let b = PeriodicBox::<D2>::cubic(12.0).unwrap();
     let split = Simulation::builder(b)
@@ -361,14 +371,7 @@ fn what_cannot_be_decomposed_is_refused_on_every_rank() {
         .time_step(0.01)
         .build()
         .unwrap();
-    let e = split.decompose(ThreadRanks::new(1).remove(0)).err();
-    assert!(
-        matches!(
-            e,
-            Some(Error::Decomposition(DecompositionError::Unsupported(_)))
-        ),
-        "{e:?}"
-    );
+    assert_unsupported(split);
 }
 
 /// A run that blows up stops on every rank at the step the one-process run stops, with the
