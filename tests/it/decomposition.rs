@@ -309,6 +309,74 @@ where
     );
 }
 
+/// Observers on a decomposed run see the whole state, gathered: an XYZ trajectory written on
+/// rank 0 is the one-process run's file byte for byte, a temperature sampled on every rank is
+/// the same bits on all of them (and the one-process value to rounding: its sum runs over the
+/// particles in another order), and an observer that asks for the pressure is refused on
+/// every rank.
+#[test]
+fn observers_of_a_decomposed_run_see_the_one_process_run() {
+    use dpd::io::XyzWriter;
+    use dpd::simulation::{every, observe_fn};
+    let folder = tempfile::tempdir().expect("folder");
+    let alone_path = folder.path().join("alone.xyz");
+    let mut alone = sheared_fluid::<D2>(12.0, 0.65, 0.3, 1, 3).expect("simulation");
+    let mut writer = every(20, XyzWriter::create(&alone_path).expect("xyz")).expect("every");
+    let mut temperatures = Vec::new();
+    let mut sampler = every(
+        10,
+        observe_fn(|sim: &dyn View<D2>, _| {
+            temperatures.push(sim.kinetic_temperature());
+            Ok(())
+        }),
+    )
+    .expect("every");
+    alone
+        .run_observed(80, &mut (&mut writer, &mut sampler))
+        .expect("run");
+    drop((writer, sampler));
+    let shared_path = folder.path().join("shared.xyz");
+    let sampled = on_ranks(3, |rank| {
+        let mut run: Run<D2> = sheared_fluid::<D2>(12.0, 0.65, 0.3, 1, 3)
+            .expect("simulation")
+            .decompose(rank)
+            .expect("decomposed");
+        let writer = (run.rank() == 0)
+            .then(|| every(20, XyzWriter::create(&shared_path).expect("xyz")).expect("every"));
+        let mut temperatures = Vec::new();
+        let sampler = every(
+            10,
+            observe_fn(|sim: &dyn View<D2>, _| {
+                temperatures.push(sim.kinetic_temperature());
+                Ok(())
+            }),
+        )
+        .expect("every");
+        run.run_observed(80, &mut (writer, sampler)).expect("run");
+        let pressure = observe_fn(|_: &dyn View<D2>, _| Ok(())).with_pressure();
+        let refused = run.run_observed(1, &mut Some(pressure)).err();
+        (temperatures, refused)
+    });
+    assert_eq!(
+        std::fs::read(&shared_path).expect("shared"),
+        std::fs::read(&alone_path).expect("alone")
+    );
+    for (values, refused) in &sampled {
+        assert_eq!(values, &sampled[0].0);
+        for (a, b) in values.iter().zip(&temperatures) {
+            assert!((a - b).abs() < 1e-12 * b, "{a} {b}");
+        }
+        assert_eq!(values.len(), 8);
+        assert!(
+            matches!(
+                refused,
+                Some(Error::Decomposition(DecompositionError::Unsupported(_)))
+            ),
+            "{refused:?}"
+        );
+    }
+}
+
 #[test]
 fn what_cannot_be_decomposed_is_refused_on_every_rank() {
     // Slabs of 12 / 13 are thinner than rc + skin.

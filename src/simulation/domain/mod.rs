@@ -10,7 +10,7 @@ mod mpi;
 pub use mpi::MpiTransport;
 
 use super::view::{hash_bodies, hash_particles};
-use super::{INSTABILITIES, Simulation, View};
+use super::{INSTABILITIES, Needs, Observer, Simulation, View};
 use crate::body::Tether;
 use crate::error::{DecompositionError, Error};
 use crate::force::PairForce;
@@ -53,8 +53,8 @@ use crate::thermostat::PairThermostat;
 ///
 /// Not yet decomposed (refused with [`DecompositionError::Unsupported`]): bodies whose
 /// constituents do not interact with each other, and integrators that split the thermostat
-/// off (Shardlow's); measures are taken on the simulation [`Decomposed::into_simulation`]
-/// gathers.
+/// off (Shardlow's). Measures are taken on the gathered state ([`Decomposed::run_observed`],
+/// [`Decomposed::into_simulation`]); the pressure tensor is not measured on the ranks yet.
 ///
 /// ```
 /// use dpd::prelude::*;
@@ -379,46 +379,31 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
     /// # Errors
     /// None yet; the `Result` leaves room for a transport that can fail.
     pub fn into_simulation(mut self) -> Result<Simulation<S, F, T, I, B>, Error> {
-        let stride = 2 + 4 * S::DIM;
+        let mut all = Vec::new();
+        self.gather(&mut all);
+        let mut sim = self.local;
+        fill_from_gathered(&mut sim, &all);
+        Ok(sim)
+    }
+
+    /// Every owned particle's id, species, position, velocity, force and predicted velocity
+    /// (zero where not kept), from every rank, into `all` on every rank (`gathered_words`
+    /// each).
+    fn gather(&mut self, all: &mut Vec<f64>) {
         let p = &self.local.particles;
-        let predicted = !p.predicted_velocities.is_empty();
-        let mut words = Vec::with_capacity(self.owned * stride);
+        let mut words = std::mem::take(&mut self.received);
+        words.clear();
         for label in 0..self.owned {
             let slot = p.slot_of_id[label] as usize;
             words.extend([f64::from(p.ids[slot]), f64::from(p.species[slot])]);
             for v in [p.positions[slot], p.velocities[slot], p.forces[slot]] {
                 push_vector::<S>(&mut words, v);
             }
-            push_vector::<S>(
-                &mut words,
-                p.predicted_velocities
-                    .get(slot)
-                    .copied()
-                    .unwrap_or(S::zero()),
-            );
+            let predicted = p.predicted_velocities.get(slot).copied();
+            push_vector::<S>(&mut words, predicted.unwrap_or(S::zero()));
         }
-        let mut all = Vec::new();
-        self.transport.all_gather(&words, &mut all);
-        let mut rows: Vec<&[f64]> = all.chunks_exact(stride).collect();
-        rows.sort_unstable_by(|a, b| a[0].total_cmp(&b[0]));
-        let mut sim = self.local;
-        sim.particles.clear();
-        for w in &rows {
-            let at = |k: usize| vector::<S>(&w[2 + k * S::DIM..]);
-            sim.particles.push(
-                w[0] as u32,
-                w[1] as u32,
-                at(0),
-                at(1),
-                predicted.then(|| at(3)),
-            );
-        }
-        sim.rebuild_neighbors();
-        let p = &mut sim.particles;
-        for (id, w) in rows.iter().enumerate() {
-            p.forces[p.slot_of_id[id] as usize] = vector::<S>(&w[2 + 2 * S::DIM..]);
-        }
-        Ok(sim)
+        self.transport.all_gather(&words, all);
+        self.received = words;
     }
 
     /// One time step (the stages of `Simulation::advance` for a periodic box without bodies,
@@ -656,6 +641,82 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
     }
 }
 
+impl<S, F, T, I, B, C> Decomposed<S, F, T, I, B, C>
+where
+    S: Space,
+    F: PairForce + Clone,
+    T: PairThermostat + Clone,
+    I: Integrator + Clone,
+    B: Tether + Clone,
+    C: Transport,
+{
+    /// Advances `steps` time steps, calling `observer` after the steps it asks for with the
+    /// whole simulation gathered in id order (the same state on every rank and at any rank
+    /// count, so what it measures does not depend on the ranks), and its
+    /// [`flush`](Observer::flush) at the end. Each rank calls its own observer; the state is
+    /// gathered on the steps that any rank's observer asks for, so a rank's observer may ask
+    /// for nothing (`None`, e.g. the trajectory writer on the ranks other than 0). A gather
+    /// costs about one step's worth of the whole system's particles on every rank: observe
+    /// every so many steps.
+    ///
+    /// # Errors
+    /// As [`run`](Self::run); an observer's error on its rank, and [`Error::Remote`] naming
+    /// that rank on the others; [`DecompositionError::Unsupported`] on every rank when an
+    /// observer asks for the pressure (not yet measured on decomposed runs).
+    pub fn run_observed<O>(&mut self, steps: u64, observer: &mut O) -> Result<(), Error>
+    where
+        O: Observer<S> + ?Sized,
+    {
+        let mut snapshot: Option<Simulation<S, F, T, I, B>> = None;
+        let mut all = Vec::new();
+        let run = (0..steps).try_for_each(|_| {
+            let needs = observer.needs(self.local.step + 1);
+            self.advance()?;
+            let asked = self.transport.max(match needs {
+                Needs::Nothing => 0.0,
+                Needs::State => 1.0,
+                Needs::Pressure => 2.0,
+            });
+            if asked == 2.0 {
+                return Err(Error::Decomposition(DecompositionError::Unsupported(
+                    "the pressure tensor of a decomposed run",
+                )));
+            }
+            if asked == 0.0 {
+                return Ok(());
+            }
+            self.gather(&mut all);
+            let local = &self.local;
+            let sim = snapshot.get_or_insert_with(|| local.clone());
+            sim.step = local.step;
+            sim.periodic_box = local.periodic_box;
+            sim.bodies.clone_from(&local.bodies);
+            fill_from_gathered(sim, &all);
+            let observed = match needs {
+                Needs::Nothing => Ok(()),
+                _ => observer.observe(&*sim, None),
+            };
+            // The ranks stop together: the first rank whose observer failed, on every rank.
+            let failed = if observed.is_err() {
+                -(self.rank() as f64)
+            } else {
+                f64::NEG_INFINITY
+            };
+            let first = -self.transport.max(failed);
+            match observed {
+                Err(e) => Err(e),
+                Ok(()) if first.is_finite() => Err(Error::Remote {
+                    rank: first as usize,
+                    message: "the observer failed".into(),
+                }),
+                Ok(()) => Ok(()),
+            }
+        });
+        let flushed = observer.flush();
+        run.and(flushed)
+    }
+}
+
 /// The words of a particle that moves to or is copied by another rank: id, species,
 /// position, velocity and the predicted velocity where kept.
 fn pack_particle<S: Space>(words: &mut Vec<f64>, p: &Particles<S>, k: usize) {
@@ -691,4 +752,41 @@ fn vector<S: Space>(words: &[f64]) -> S::Vector {
         v[axis] = words[axis];
     }
     v
+}
+
+/// The words per particle of [`Decomposed::gather`]: id, species, and four vectors.
+const fn gathered_words(dim: usize) -> usize {
+    2 + 4 * dim
+}
+
+/// `sim`'s particles replaced by the gathered ones of `all`, in id order, sorted by cell, with
+/// their forces: the one-process simulation of the gathered state.
+fn fill_from_gathered<S, F, T, I, B>(sim: &mut Simulation<S, F, T, I, B>, all: &[f64])
+where
+    S: Space,
+    F: PairForce,
+    T: PairThermostat,
+    I: Integrator,
+    B: Tether,
+{
+    let stride = gathered_words(S::DIM);
+    let predicted = !sim.particles.predicted_velocities.is_empty();
+    let mut rows: Vec<&[f64]> = all.chunks_exact(stride).collect();
+    rows.sort_unstable_by(|a, b| a[0].total_cmp(&b[0]));
+    sim.particles.clear();
+    for w in &rows {
+        let at = |k: usize| vector::<S>(&w[2 + k * S::DIM..]);
+        sim.particles.push(
+            w[0] as u32,
+            w[1] as u32,
+            at(0),
+            at(1),
+            predicted.then(|| at(3)),
+        );
+    }
+    sim.rebuild_neighbors();
+    let p = &mut sim.particles;
+    for (id, w) in rows.iter().enumerate() {
+        p.forces[p.slot_of_id[id] as usize] = vector::<S>(&w[2 + 2 * S::DIM..]);
+    }
 }
