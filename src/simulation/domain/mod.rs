@@ -123,8 +123,7 @@ struct Halo {
     /// Labels, then slots, of the owned particles that are its ghosts, in the order sent.
     send_labels: Vec<u32>,
     send_slots: Vec<u32>,
-    /// The labels of the ghosts it sends, then their slots.
-    first_label: u32,
+    /// The labels of the ghosts it sends (while they are placed), then their slots.
     receive_slots: Vec<u32>,
     outgoing: Vec<f64>,
     incoming: Vec<f64>,
@@ -406,8 +405,8 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
         self.received = words;
     }
 
-    /// One time step (the stages of `Simulation::advance` for a periodic box without bodies,
-    /// with the exchanges between them).
+    /// One time step: the stages of `Simulation::advance` (but Shardlow's), with the
+    /// exchanges between them.
     fn advance(&mut self) -> Result<(), Error> {
         // The threads are kept awake for the stages between the exchanges only, which run on
         // the calling thread (an MPI communicator may not move to another).
@@ -611,10 +610,10 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
         for h in &mut self.neighbors {
             self.transport
                 .exchange(h.rank, &h.outgoing, h.rank, &mut self.received);
-            h.first_label = p.len() as u32;
+            let first_label = p.len() as u32;
             unpack_particles(p, &self.received, predicted);
             h.receive_slots.clear();
-            h.receive_slots.extend(h.first_label..p.len() as u32);
+            h.receive_slots.extend(first_label..p.len() as u32);
         }
         self.local.rebuild_neighbors();
         let p = &self.local.particles;
