@@ -196,17 +196,7 @@ impl<S: Space> Particles<S> {
 
     /// No particles, for [`push`](Self::push).
     pub(crate) fn empty() -> Self {
-        Self {
-            positions: Vec::new(),
-            velocities: Vec::new(),
-            forces: Vec::new(),
-            predicted_velocities: Vec::new(),
-            ids: Vec::new(),
-            slot_of_id: Vec::new(),
-            species: Vec::new(),
-            scratch_vectors: Vec::new(),
-            scratch_labels: Vec::new(),
-        }
+        Self::from_set(ParticleSet::at_rest(Vec::new()))
     }
 
     /// Empties every array, keeping their capacity, for [`push`](Self::push).

@@ -120,8 +120,8 @@ pub struct Decomposed<S: Space, F, T, I, B, C> {
 #[derive(Debug, Default)]
 struct Halo {
     rank: usize,
-    /// Labels, then slots, of the owned particles that are its ghosts, in the order sent.
-    send_labels: Vec<u32>,
+    /// Labels (while they are chosen), then slots, of the owned particles that are its
+    /// ghosts, in the order sent.
     send_slots: Vec<u32>,
     /// The labels of the ghosts it sends (while they are placed), then their slots.
     receive_slots: Vec<u32>,
@@ -244,13 +244,14 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
         let spare = Particles::empty();
         let constituents = (0..local.bodies.len()).flat_map(|k| local.bodies.constituents(k));
         let mut constituent_of = Vec::new();
-        for (c, &id) in constituents.enumerate() {
+        let mut count = 0;
+        for &id in constituents {
             if constituent_of.len() <= id as usize {
                 constituent_of.resize(id as usize + 1, u32::MAX);
             }
-            constituent_of[id as usize] = c as u32;
+            constituent_of[id as usize] = count as u32;
+            count += 1;
         }
-        let count = constituent_of.iter().filter(|&&c| c != u32::MAX).count();
         let mut run = Decomposed {
             local,
             transport,
@@ -347,29 +348,13 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
     /// # Errors
     /// None yet; the `Result` leaves room for a transport that can fail.
     pub fn state_hash(&mut self) -> Result<u64, Error> {
-        let p = &self.local.particles;
-        let mut words = Vec::with_capacity(self.owned * (1 + 2 * S::DIM));
-        for label in 0..self.owned {
-            let slot = p.slot_of_id[label] as usize;
-            words.push(f64::from(p.ids[slot]));
-            push_vector::<S>(&mut words, p.positions[slot]);
-            push_vector::<S>(&mut words, p.velocities[slot]);
-        }
         let mut all = Vec::new();
-        self.transport.all_gather(&words, &mut all);
-        let mut states: Vec<_> = all
-            .chunks_exact(1 + 2 * S::DIM)
-            .map(|w| {
-                (
-                    w[0] as u32,
-                    vector::<S>(&w[1..]),
-                    vector::<S>(&w[1 + S::DIM..]),
-                )
-            })
-            .collect();
-        states.sort_unstable_by_key(|s| s.0);
-        let hash = hash_particles::<S>(states.into_iter().map(|(_, r, v)| (r, v)));
-        Ok(hash_bodies(hash, &self.local.bodies))
+        self.gather(&mut all);
+        let rows = rows_by_id::<S>(&all);
+        let states = rows
+            .iter()
+            .map(|w| (vector::<S>(&w[2..]), vector::<S>(&w[2 + S::DIM..])));
+        Ok(hash_bodies(hash_particles::<S>(states), &self.local.bodies))
     }
 
     /// The whole simulation, gathered on every rank: the one-process simulation this run
@@ -386,8 +371,8 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
     }
 
     /// Every owned particle's id, species, position, velocity, force and predicted velocity
-    /// (zero where not kept), from every rank, into `all` on every rank (`gathered_words`
-    /// each).
+    /// (zero where not kept), from every rank, into `all` on every rank (read by
+    /// `rows_by_id`).
     fn gather(&mut self, all: &mut Vec<f64>) {
         let p = &self.local.particles;
         let mut words = std::mem::take(&mut self.received);
@@ -529,6 +514,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
 
     /// Copies the owners' positions and velocities into their ghosts.
     fn refresh_ghosts(&mut self) {
+        let words_per_ghost = self.words_per_ghost();
         let p = &mut self.local.particles;
         let predicted = !p.predicted_velocities.is_empty();
         for h in &mut self.neighbors {
@@ -543,9 +529,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
             }
             self.transport
                 .exchange_into(h.rank, &h.outgoing, h.rank, &mut h.incoming);
-            let words = h
-                .incoming
-                .chunks_exact(if predicted { 3 } else { 2 } * S::DIM);
+            let words = h.incoming.chunks_exact(words_per_ghost);
             for (&slot, w) in h.receive_slots.iter().zip(words) {
                 let slot = slot as usize;
                 p.positions[slot] = vector::<S>(w);
@@ -598,11 +582,11 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
         let p = &mut self.local.particles;
         let predicted = !p.predicted_velocities.is_empty();
         for h in &mut self.neighbors {
-            h.send_labels.clear();
+            h.send_slots.clear();
             h.outgoing.clear();
             for k in 0..self.owned {
                 if self.slabs.distance(p.positions[k][S::DIM - 1], h.rank) < self.halo {
-                    h.send_labels.push(k as u32);
+                    h.send_slots.push(k as u32);
                     pack_particle(&mut h.outgoing, p, k);
                 }
             }
@@ -629,10 +613,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
             .extend(p.slot_of_id[self.owned..].iter().copied());
         let words = self.words_per_ghost();
         for h in &mut self.neighbors {
-            h.send_slots.clear();
-            h.send_slots
-                .extend(h.send_labels.iter().map(|&l| p.slot_of_id[l as usize]));
-            for slot in &mut h.receive_slots {
+            for slot in h.send_slots.iter_mut().chain(&mut h.receive_slots) {
                 *slot = p.slot_of_id[*slot as usize];
             }
             h.incoming.resize(h.receive_slots.len() * words, 0.0);
@@ -753,9 +734,12 @@ fn vector<S: Space>(words: &[f64]) -> S::Vector {
     v
 }
 
-/// The words per particle of [`Decomposed::gather`]: id, species, and four vectors.
-const fn gathered_words(dim: usize) -> usize {
-    2 + 4 * dim
+/// The particles of [`Decomposed::gather`]'s words (id, species, and four vectors each), in
+/// id order.
+fn rows_by_id<S: Space>(all: &[f64]) -> Vec<&[f64]> {
+    let mut rows: Vec<&[f64]> = all.chunks_exact(2 + 4 * S::DIM).collect();
+    rows.sort_unstable_by(|a, b| a[0].total_cmp(&b[0]));
+    rows
 }
 
 /// `sim`'s particles replaced by the gathered ones of `all`, in id order, sorted by cell, with
@@ -768,10 +752,8 @@ where
     I: Integrator,
     B: Tether,
 {
-    let stride = gathered_words(S::DIM);
     let predicted = !sim.particles.predicted_velocities.is_empty();
-    let mut rows: Vec<&[f64]> = all.chunks_exact(stride).collect();
-    rows.sort_unstable_by(|a, b| a[0].total_cmp(&b[0]));
+    let rows = rows_by_id::<S>(all);
     sim.particles.clear();
     for w in &rows {
         let at = |k: usize| vector::<S>(&w[2 + k * S::DIM..]);
