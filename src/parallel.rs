@@ -15,41 +15,52 @@ use crate::error::Error;
 /// passes on one thread (docs/performance.md).
 const MIN_SHARE: usize = 2048;
 
-/// The threads a simulation runs on.
-#[derive(Debug, Clone)]
+/// The threads a simulation runs on: the caller's alone, or a pool of the simulation's own.
+///
+/// The pool is never shared with another simulation (a clone builds its own), because a run
+/// keeps the pool's threads spinning for its work ([`KeepAwake`]), which is safe only while it
+/// is the one run on the pool: a spinner that another run's thread picks up while waiting holds
+/// that run's frame beneath it until the spinning run ends, and two runs doing so to each other
+/// never end.
+#[derive(Debug)]
 pub(crate) struct Threads {
     #[cfg(feature = "parallel")]
     pool: Option<std::sync::Arc<rayon::ThreadPool>>,
     count: usize,
 }
 
+/// A clone of a simulation runs on a pool of its own ([`Threads`]), of as many threads. Should
+/// the operating system refuse the threads, the clone runs on its caller's thread alone, with the
+/// same trajectory (a run does not depend on its thread count).
+impl Clone for Threads {
+    fn clone(&self) -> Self {
+        Self::new(Some(self.count)).unwrap_or_else(|_| Self::serial())
+    }
+}
+
 impl Threads {
-    /// `requested` threads, or by default as many as rayon's global pool has (which honours
-    /// `RAYON_NUM_THREADS`), in a pool of the simulation's own.
+    /// `requested` threads, or by default as many as rayon's current pool has (the global one
+    /// honours `RAYON_NUM_THREADS`), in a pool of the simulation's own.
     pub(crate) fn new(requested: Option<usize>) -> Result<Self, Error> {
         if requested == Some(0) {
             return Err(Error::Threads("the thread count must be at least 1".into()));
         }
         #[cfg(feature = "parallel")]
         {
-            match requested {
-                None => Ok(Self {
-                    pool: None,
-                    count: rayon::current_num_threads(),
-                }),
+            match requested.unwrap_or_else(rayon::current_num_threads) {
                 // One thread runs on the caller's: handing work to a pool of one only adds
                 // the latency of waking it.
-                Some(1) => Ok(Self {
+                1 => Ok(Self {
                     pool: None,
                     count: 1,
                 }),
                 // Rayon silently caps a pool at its maximum, which would leave the segment
                 // count (and its buffers) at the request (`usize::MAX` would overflow them).
-                Some(count) if count > rayon::max_num_threads() => Err(Error::Threads(format!(
+                count if count > rayon::max_num_threads() => Err(Error::Threads(format!(
                     "{count} threads requested, rayon supports at most {}",
                     rayon::max_num_threads()
                 ))),
-                Some(count) => {
+                count => {
                     let pool = rayon::ThreadPoolBuilder::new()
                         .num_threads(count)
                         .build()
@@ -77,17 +88,23 @@ impl Threads {
     /// ([`KeepAwake`]) until `work` returns.
     pub(crate) fn install<R: Send>(&self, work: impl FnOnce() -> R + Send) -> R {
         #[cfg(feature = "parallel")]
-        if self.count > 1 {
-            let hot = move || {
+        if let Some(pool) = &self.pool {
+            return pool.install(move || {
                 let _awake = KeepAwake::start();
                 work()
-            };
-            return match &self.pool {
-                Some(pool) => pool.install(hot),
-                None => rayon::scope(move |_| hot()),
-            };
+            });
         }
         work()
+    }
+
+    /// The same threads, to run a simulation's work on while it is borrowed (not a clone's
+    /// pool of its own).
+    pub(crate) fn same(&self) -> Self {
+        Self {
+            #[cfg(feature = "parallel")]
+            pool: self.pool.clone(),
+            count: self.count,
+        }
     }
 
     /// The calling thread alone.
@@ -107,14 +124,11 @@ impl Threads {
     /// Calls `work(item)` for every item, in parallel where possible.
     pub(crate) fn for_each<A: Send>(&self, items: &mut [A], work: impl Fn(&mut A) + Sync) {
         #[cfg(feature = "parallel")]
-        if self.count > 1 {
+        if let Some(pool) = &self.pool {
             use rayon::prelude::*;
             let work = &work;
-            let mut run = move || items.par_iter_mut().for_each(work);
-            match &self.pool {
-                Some(pool) => pool.install(run),
-                None => run(),
-            }
+            let run = move || items.par_iter_mut().for_each(work);
+            pool.install(run);
             return;
         }
         items.iter_mut().for_each(work);
@@ -127,18 +141,15 @@ impl Threads {
         B: Send,
     {
         #[cfg(feature = "parallel")]
-        if self.count > 1 {
+        if let Some(pool) = &self.pool {
             use rayon::prelude::*;
             let work = &work;
-            let mut run = move || {
+            let run = move || {
                 a.par_iter()
                     .zip(b.par_iter_mut())
                     .for_each(|(x, y)| work(x, y))
             };
-            match &self.pool {
-                Some(pool) => pool.install(run),
-                None => run(),
-            }
+            pool.install(run);
             return;
         }
         a.iter().zip(b.iter_mut()).for_each(|(x, y)| work(x, y));
@@ -177,19 +188,16 @@ impl Threads {
     ) {
         let chunk = self.share_of(items.len(), least);
         #[cfg(feature = "parallel")]
-        if self.count > 1 {
+        if let Some(pool) = &self.pool {
             use rayon::prelude::*;
             let work = &work;
-            let mut run = move || {
+            let run = move || {
                 items
                     .par_chunks_mut(chunk)
                     .enumerate()
                     .for_each(|(k, c)| work(k * chunk, c))
             };
-            match &self.pool {
-                Some(pool) => pool.install(run),
-                None => run(),
-            }
+            pool.install(run);
             return;
         }
         items
@@ -205,12 +213,9 @@ impl Threads {
         b: impl FnOnce() -> B + Send,
     ) -> (A, B) {
         #[cfg(feature = "parallel")]
-        if self.count > 1 {
+        if let Some(pool) = &self.pool {
             let run = move || rayon::join(a, b);
-            return match &self.pool {
-                Some(pool) => pool.install(run),
-                None => run(),
-            };
+            return pool.install(run);
         }
         (a(), b())
     }
@@ -242,7 +247,7 @@ impl Threads {
         let range = |c: usize| c * chunk..((c + 1) * chunk).min(len);
         let chunks = len.div_ceil(chunk);
         #[cfg(feature = "parallel")]
-        if self.count > 1 {
+        if let Some(pool) = &self.pool {
             use rayon::prelude::*;
             let (map, reduce, identity) = (&map, &reduce, &identity);
             let run = move || {
@@ -251,10 +256,7 @@ impl Threads {
                     .map(|c| map(range(c)))
                     .reduce(identity, reduce)
             };
-            return match &self.pool {
-                Some(pool) => pool.install(run),
-                None => run(),
-            };
+            return pool.install(run);
         }
         (0..chunks).map(|c| map(range(c))).fold(identity(), reduce)
     }
@@ -276,17 +278,27 @@ struct KeepAwake {
 
 #[cfg(feature = "parallel")]
 impl KeepAwake {
+    /// Sets the other threads of the pool spinning and returns once all of them are.
+    ///
+    /// The wait is what makes the spinning safe. A thread that took a part of the work before
+    /// its spinner (it was looking for work as the run began), and then waited inside that part
+    /// for another thread, would pick its spinner up there and spin on top of the part until the
+    /// run ends, which it cannot while the part is unfinished: every thread spinning, none
+    /// working. Once every other thread spins, parts of the work run only inside the spinners,
+    /// above them.
     fn start() -> Self {
-        use std::sync::atomic::{AtomicBool, Ordering};
+        use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
         let done = std::sync::Arc::new(AtomicBool::new(false));
+        let spinning = std::sync::Arc::new(AtomicUsize::new(0));
         let caller = rayon::current_thread_index();
-        let flag = done.clone();
+        let (flag, count) = (done.clone(), spinning.clone());
         rayon::spawn_broadcast(move |context| {
             // The caller runs `work`; a copy it picks up while waiting inside `work` must not
             // spin there.
             if Some(context.index()) == caller {
                 return;
             }
+            count.fetch_add(1, Ordering::AcqRel);
             // Each `yield_now` runs one pending job of the pool (a part of a parallel section)
             // if there is one.
             while !flag.load(Ordering::Acquire) {
@@ -295,6 +307,11 @@ impl KeepAwake {
                 }
             }
         });
+        // The caller must take no job while it waits: none exists yet but the spinners.
+        let others = rayon::current_num_threads() - 1;
+        while spinning.load(Ordering::Acquire) < others {
+            std::thread::yield_now();
+        }
         Self { done }
     }
 }
@@ -373,7 +390,40 @@ impl Balance {
 
 #[cfg(test)]
 mod tests {
-    use super::Balance;
+    use super::{Balance, Threads};
+
+    /// Runs of a few parallel sections each, back to back: without the wait for the spinners
+    /// in `KeepAwake::start`, every thread ended up spinning within a few thousand such runs at
+    /// two to four threads (one in six sets of 10 000 at three). A hang fails the test at the
+    /// watchdog, which the 30 000 runs beat by two orders of magnitude on a loaded machine.
+    #[cfg(feature = "parallel")]
+    #[test]
+    fn back_to_back_runs_never_leave_every_thread_spinning() {
+        let (finished, outcome) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let mut sums = Vec::new();
+            for count in 2..=4 {
+                let threads = Threads::new(Some(count)).expect("threads");
+                let mut items = vec![[0_u64; 100]; 200];
+                for run in 0..10_000 {
+                    threads.install(|| {
+                        for _ in 0..3 {
+                            threads.for_each(&mut items, |item| {
+                                item.iter_mut().for_each(|x| *x += run)
+                            });
+                        }
+                    });
+                }
+                sums.push(items.iter().flatten().sum::<u64>());
+            }
+            finished.send(sums).expect("the test waits");
+        });
+        let sums = outcome
+            .recv_timeout(std::time::Duration::from_secs(300))
+            .expect("every thread spinning, none working");
+        // Each of the 20 000 numbers gets 3 (0 + 1 + ... + 9 999) at every thread count.
+        assert_eq!(sums, [20_000 * 3 * (9_999 * 10_000 / 2); 3]);
+    }
 
     #[test]
     fn equal_shares_until_measured() {

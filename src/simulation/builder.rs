@@ -360,8 +360,11 @@ impl<S: Space, F, T, I, B> SimulationBuilder<S, F, T, I, B> {
         self
     }
 
-    /// The number of threads (default: all of rayon's global pool, which honours
-    /// `RAYON_NUM_THREADS`). The trajectory is bit-identical at any thread count.
+    /// The number of threads (default: as many as rayon's current pool has; the global pool
+    /// honours `RAYON_NUM_THREADS`). The trajectory is bit-identical at any thread count.
+    ///
+    /// The simulation runs on a pool of threads of its own, and so does each clone of it, so
+    /// that simulations run side by side from several threads never wait on one another.
     ///
     /// With more than one, the other threads spin for work for as long as a call of
     /// [`run`](Simulation::run) lasts instead of sleeping between the parallel passes of a step

@@ -158,7 +158,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
     /// # Errors
     /// As [`step`](Self::step).
     pub fn step_with_pressure(&mut self) -> Result<PressureTensor<S>, Error> {
-        let threads = self.threads.clone();
+        let threads = self.threads.same();
         let virial = threads.install(|| self.advance::<true>())?;
         Ok(self.pressure_tensor_from(virial))
     }
@@ -168,7 +168,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
     /// # Errors
     /// As [`step`](Self::step), naming the step that failed.
     pub fn run(&mut self, steps: u64) -> Result<(), Error> {
-        let threads = self.threads.clone();
+        let threads = self.threads.same();
         threads.install(|| (0..steps).try_for_each(|_| self.advance::<false>().map(|_| ())))
     }
 

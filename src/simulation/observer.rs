@@ -109,7 +109,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
     where
         O: Observer<S> + Send + ?Sized,
     {
-        let threads = self.threads.clone();
+        let threads = self.threads.same();
         let run = threads.install(|| {
             (0..steps).try_for_each(|_| match observer.needs(self.step + 1) {
                 Needs::Nothing => self.advance::<false>().map(|_| ()),

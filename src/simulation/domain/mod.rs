@@ -395,7 +395,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
     fn advance(&mut self) -> Result<(), Error> {
         // The threads are kept awake for the stages between the exchanges only, which run on
         // the calling thread (an MPI communicator may not move to another).
-        let threads = self.local.threads.clone();
+        let threads = self.local.threads.same();
         let step = self.local.step + 1;
         let local = &mut self.local;
         threads.install(|| {
