@@ -55,6 +55,11 @@ pub(crate) struct PairInputs<'a, S: Space> {
     pub velocities: &'a [S::Vector],
     pub ids: &'a [u32],
     pub species: &'a [u32],
+    /// Which slots a rank of a decomposed run owns (empty in one process, where all are). The
+    /// virial then counts a pair on the rank that owns its smaller id only, and sums it pair
+    /// by pair in fixed point, so that the ranks' totals add up to the same bits however the
+    /// pairs are shared among them.
+    pub owned: &'a [bool],
 }
 
 /// The interactions of one force evaluation.
@@ -93,10 +98,30 @@ impl FixedTensor {
     pub(crate) fn tensor<S: Space>(&self) -> S::Tensor {
         S::tensor_from_fn(|r, c| self.0[3 * r + c] as f64 / VIRIAL_SCALE)
     }
+
+    /// The words of [`push_words`](Self::push_words).
+    pub(crate) const WORDS: usize = 18;
+
+    /// Appends the sum as `f64` words that any transport carries exactly: each element as
+    /// its upper and lower 32 bits, integers.
+    pub(crate) fn push_words(&self, words: &mut Vec<f64>) {
+        for &x in &self.0 {
+            words.extend([f64::from((x >> 32) as i32), f64::from(x as u32)]);
+        }
+    }
+
+    /// The sum from the [`WORDS`](Self::WORDS) words of [`push_words`](Self::push_words).
+    pub(crate) fn from_words(words: &[f64]) -> Self {
+        let mut sum = Self::default();
+        for (x, w) in sum.0.iter_mut().zip(words.chunks_exact(2)) {
+            *x = (i64::from(w[0] as i32) << 32) | i64::from(w[1] as u32);
+        }
+        sum
+    }
 }
 
 /// A virial in fixed point: conservative, dissipative, random.
-type FixedVirial = [FixedTensor; 3];
+pub(crate) type FixedVirial = [FixedTensor; 3];
 
 /// The buffers of one segment's evaluation, kept between steps.
 #[derive(Debug, Clone, Default)]
@@ -122,6 +147,17 @@ pub(crate) struct ForceWork<S: Space> {
 }
 
 impl<S: Space> ForceWork<S> {
+    /// The last evaluation's virial in fixed point: conservative, dissipative, random.
+    pub(crate) fn virial_sums(&self) -> FixedVirial {
+        let mut virial = FixedVirial::default();
+        for w in &self.segments {
+            for (total, part) in virial.iter_mut().zip(&w.virial) {
+                total.merge(part);
+            }
+        }
+        virial
+    }
+
     /// The seconds each segment took since the last call, which starts the count again: how
     /// fast each thread is, for [`Balance`](crate::parallel::Balance).
     pub(crate) fn take_busy_seconds(&mut self) -> impl Iterator<Item = f64> + '_ {
@@ -151,11 +187,16 @@ where
 {
     work.segments
         .resize_with(list.segments().len(), SegmentWork::default);
-    // Compiled for each kind of box, so that a periodic one pays nothing for shear.
-    let evaluate_segment = if periodic_box.is_sheared() {
-        evaluate_segment::<S, F, T, VIRIAL, true>
-    } else {
-        evaluate_segment::<S, F, T, VIRIAL, false>
+    // Compiled for each kind of box, so that a periodic one pays nothing for shear, and for
+    // each way of summing the virial (one process: cell by cell in floating point).
+    let evaluate_segment = match (
+        periodic_box.is_sheared(),
+        VIRIAL && !inputs.owned.is_empty(),
+    ) {
+        (true, false) => evaluate_segment::<S, F, T, VIRIAL, true, false>,
+        (false, false) => evaluate_segment::<S, F, T, VIRIAL, false, false>,
+        (true, true) => evaluate_segment::<S, F, T, true, true, true>,
+        (false, true) => evaluate_segment::<S, F, T, true, false, true>,
     };
     threads.zip_for_each(
         list.segments(),
@@ -207,12 +248,7 @@ where
             *force = S::from_fixed(sum, 1.0 / FORCE_SCALE);
         }
     });
-    let mut virial = FixedVirial::default();
-    for w in segments {
-        for (total, part) in virial.iter_mut().zip(&w.virial) {
-            total.merge(part);
-        }
-    }
+    let virial = work.virial_sums();
     Ok(PairVirial {
         conservative: virial[0].tensor::<S>(),
         dissipative: virial[1].tensor::<S>(),
@@ -222,7 +258,7 @@ where
     })
 }
 
-fn evaluate_segment<S, F, T, const VIRIAL: bool, const SHEARED: bool>(
+fn evaluate_segment<S, F, T, const VIRIAL: bool, const SHEARED: bool, const PAIR_BY_PAIR: bool>(
     periodic_box: &PeriodicBox<S>,
     list: &VerletList<S>,
     segment: &Segment,
@@ -239,6 +275,7 @@ fn evaluate_segment<S, F, T, const VIRIAL: bool, const SHEARED: bool>(
         velocities,
         ids,
         species,
+        owned,
     } = *inputs;
     let cutoff = interactions
         .force
@@ -255,6 +292,7 @@ fn evaluate_segment<S, F, T, const VIRIAL: bool, const SHEARED: bool>(
     work.virial = FixedVirial::default();
     work.bad = None;
     let (own_sums, spill, close) = (&mut work.own, &mut work.spill, &mut work.close);
+    let virial = &mut work.virial;
     let lists_pairs = list.lists_pairs();
     for cell in segment.cells.clone() {
         let mut cell_virial = [S::zero_tensor(); 3];
@@ -325,9 +363,15 @@ fn evaluate_segment<S, F, T, const VIRIAL: bool, const SHEARED: bool>(
                         }
                         if VIRIAL {
                             let re = S::outer(separation, e);
-                            cell_virial[0] += S::scale_tensor(re, conservative);
-                            cell_virial[1] += S::scale_tensor(re, thermal.dissipative);
-                            cell_virial[2] += S::scale_tensor(re, thermal.random);
+                            if !PAIR_BY_PAIR {
+                                cell_virial[0] += S::scale_tensor(re, conservative);
+                                cell_virial[1] += S::scale_tensor(re, thermal.dissipative);
+                                cell_virial[2] += S::scale_tensor(re, thermal.random);
+                            } else if owned[if id_i < ids[j] { i } else { j }] {
+                                virial[0].add::<S>(S::scale_tensor(re, conservative));
+                                virial[1].add::<S>(S::scale_tensor(re, thermal.dissipative));
+                                virial[2].add::<S>(S::scale_tensor(re, thermal.random));
+                            }
                         }
                     }
                     (fi, bad)
@@ -346,8 +390,8 @@ fn evaluate_segment<S, F, T, const VIRIAL: bool, const SHEARED: bool>(
                 work.bad = Some(i);
             }
         }
-        if VIRIAL {
-            for (total, part) in work.virial.iter_mut().zip(cell_virial) {
+        if VIRIAL && !PAIR_BY_PAIR {
+            for (total, part) in virial.iter_mut().zip(cell_virial) {
                 total.add::<S>(part);
             }
         }

@@ -20,6 +20,7 @@ use std::time::{Duration, Instant};
 use dpd::ensemble::{Sweep, SweepResults};
 use dpd::error::SweepError;
 use dpd::prelude::*;
+use dpd::simulation::observe_fn;
 use serde::{Deserialize, Serialize};
 
 /// Set in the MPI programs: the folder of the sweep's files.
@@ -443,9 +444,19 @@ fn mpi_domain_rank() {
     let mut colloids = domain_suspension(2)
         .and_then(|sim| sim.decompose(transport()))
         .expect("suspension");
-    colloids.run(DOMAIN_STEPS).expect("suspension run");
+    colloids.run(DOMAIN_STEPS - 1).expect("suspension run");
+    // The last step with the pressure tensor, whose bits do not depend on the rank count.
+    let mut pressure = Vec::new();
+    let sampler = observe_fn(|_: &dyn View<D2>, p: Option<&PressureTensor<D2>>| {
+        let total = p.expect("asked for").total();
+        pressure.extend((0..4).map(|k| D2::tensor_element(total, k / 2, k % 2).to_bits()));
+        Ok(())
+    });
+    colloids
+        .run_observed(1, &mut sampler.with_pressure())
+        .expect("suspension step");
     let hashes = format!(
-        "{} {} {}",
+        "{} {} {} {pressure:x?}",
         flat.state_hash().expect("hash"),
         deep.state_hash().expect("hash"),
         colloids.state_hash().expect("hash")
@@ -508,6 +519,7 @@ fn a_decomposed_run_under_mpirun_is_the_one_process_run_bit_for_bit() {
         deep.state_hash(),
         colloids.state_hash()
     );
+    let mut pressures = Vec::new();
     for ranks in [1, 2, 3, 4] {
         let folder = tempfile::tempdir().expect("folder");
         let status = mpirun_domain(ranks, folder.path())
@@ -517,9 +529,15 @@ fn a_decomposed_run_under_mpirun_is_the_one_process_run_bit_for_bit() {
         for rank in 0..ranks {
             let hashes =
                 fs::read_to_string(folder.path().join(format!("hash.{rank}"))).expect("hash file");
+            let (hashes, pressure) = hashes.split_at(hashes.find(" [").expect("pressure"));
             assert_eq!(hashes, expected, "rank {rank} of {ranks}");
+            pressures.push(pressure.to_string());
         }
     }
+    assert!(
+        pressures.iter().all(|p| *p == pressures[0]),
+        "{pressures:?}"
+    );
 }
 
 /// Set in the MPI program of the nesting test: the folder of its report files.

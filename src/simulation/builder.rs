@@ -587,7 +587,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
             }
             (Some(forces), None) if sim.bodies.is_empty() => sim.restore_forces(&forces)?,
             _ => {
-                sim.pair_forces::<false>(false)?;
+                sim.pair_forces::<false>(false, &[])?;
                 sim.couple_bodies::<false>();
             }
         }

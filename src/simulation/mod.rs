@@ -191,7 +191,8 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
         let moved2 = self.check_displacements(step)?;
         self.rebuild_if_needed(moved2);
         self.step = step;
-        let mut virial = self.pair_forces::<VIRIAL>(self.integrator.uses_predicted_velocities())?;
+        let predicted = self.integrator.uses_predicted_velocities();
+        let mut virial = self.pair_forces::<VIRIAL>(predicted, &[])?;
         if let Some((dissipative, random)) = split {
             (virial.dissipative, virial.random) = (dissipative, random);
         }
@@ -340,7 +341,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
     /// # Errors
     /// [`Error::Unstable`] if a pair force is not finite or beyond `2^16` force units.
     pub fn evaluate_forces(&mut self) -> Result<(), Error> {
-        self.pair_forces::<false>(false)?;
+        self.pair_forces::<false>(false, &[])?;
         self.couple_bodies::<false>();
         Ok(())
     }
@@ -422,8 +423,12 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
     }
 
     /// The pair forces at the current positions, with the thermostat's unless the integrator
-    /// splits it off, and their virial when `VIRIAL`.
-    fn pair_forces<const VIRIAL: bool>(&mut self, predicted: bool) -> Result<PairVirial<S>, Error> {
+    /// splits it off, and their virial when `VIRIAL` (counted as [`PairInputs::owned`] says).
+    fn pair_forces<const VIRIAL: bool>(
+        &mut self,
+        predicted: bool,
+        owned: &[bool],
+    ) -> Result<PairVirial<S>, Error> {
         let p = &mut self.particles;
         let velocities = if predicted {
             &p.predicted_velocities
@@ -435,6 +440,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
             velocities,
             ids: &p.ids,
             species: &p.species,
+            owned,
         };
         let noise = self.noise.at_step(self.step, self.dt);
         let pairs = Pairs {

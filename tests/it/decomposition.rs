@@ -312,8 +312,7 @@ where
 /// Observers on a decomposed run see the whole state, gathered: an XYZ trajectory written on
 /// rank 0 is the one-process run's file byte for byte, a temperature sampled on every rank is
 /// the same bits on all of them (and the one-process value to rounding: its sum runs over the
-/// particles in another order), and an observer that asks for the pressure is refused on
-/// every rank.
+/// particles in another order).
 #[test]
 fn observers_of_a_decomposed_run_see_the_one_process_run() {
     use dpd::io::XyzWriter;
@@ -353,28 +352,116 @@ fn observers_of_a_decomposed_run_see_the_one_process_run() {
         )
         .expect("every");
         run.run_observed(80, &mut (writer, sampler)).expect("run");
-        let pressure = observe_fn(|_: &dyn View<D2>, _| Ok(())).with_pressure();
-        let refused = run.run_observed(1, &mut Some(pressure)).err();
-        (temperatures, refused)
+        temperatures
     });
     assert_eq!(
         std::fs::read(&shared_path).expect("shared"),
         std::fs::read(&alone_path).expect("alone")
     );
-    for (values, refused) in &sampled {
-        assert_eq!(values, &sampled[0].0);
+    for values in &sampled {
+        assert_eq!(values, &sampled[0]);
         for (a, b) in values.iter().zip(&temperatures) {
             assert!((a - b).abs() < 1e-12 * b, "{a} {b}");
         }
         assert_eq!(values.len(), 8);
-        assert!(
-            matches!(
-                refused,
-                Some(Error::Decomposition(DecompositionError::Unsupported(_)))
-            ),
-            "{refused:?}"
-        );
     }
+}
+
+/// The pressure tensor sampled every 10 of 60 steps, with the pairs within the cutoff
+/// counted on the same state.
+fn sampled_pressures<S: Space>(
+    run: impl FnOnce(&mut (dyn dpd::simulation::Observer<S> + Send)) -> Result<(), Error>,
+) -> Vec<(dpd::observe::PressureTensor<S>, usize)> {
+    use dpd::simulation::{every, observe_fn};
+    let mut samples = Vec::new();
+    let sampler = every(
+        10,
+        observe_fn(|sim: &dyn View<S>, pressure: Option<&_>| {
+            let (b, r) = (sim.periodic_box(), sim.particles().positions());
+            let pairs = (0..r.len())
+                .flat_map(|i| (0..i).map(move |j| (i, j)))
+                .filter(|&(i, j)| {
+                    let d = b.separation(r[i], r[j]);
+                    S::dot(d, d) < 1.0
+                })
+                .count();
+            samples.push((*pressure.expect("asked for"), pairs));
+            Ok(())
+        })
+        .with_pressure(),
+    )
+    .expect("every");
+    run(&mut { sampler }).expect("run");
+    samples
+}
+
+/// The pressure of a decomposed run has the same bits on every rank and at 1 to 4 ranks, in
+/// 2D and 3D, sheared, and with bodies (the tethers' and links' virial, the bodies' kinetic
+/// part): its pair virial is summed pair by pair in fixed point and added up over the ranks
+/// exactly. One process rounds the pairs of a cell in floating point first, so the two agree
+/// to the fixed point's rounding: at most `2^-20` per pair within the cutoff and part, over
+/// the volume (the kinetic part agrees to a sum in another order, 1e-12 relative).
+#[test]
+fn the_pressure_of_a_decomposed_run_has_the_same_bits_at_any_rank_count() {
+    use dpd::body::{BodyShape, Coupling};
+    fn check<S: Space>(build: impl Fn() -> Result<DpdSimulation<S>, Error> + Sync) {
+        let mut alone = build().expect("simulation");
+        let volume = alone.periodic_box().volume();
+        let reference = sampled_pressures(|o| alone.run_observed(60, o));
+        assert_eq!(reference.len(), 6);
+        let mut first: Option<Vec<_>> = None;
+        for ranks in 1..=4 {
+            for sampled in on_ranks(ranks, |rank| {
+                let mut run: Run<S> = build()
+                    .expect("simulation")
+                    .decompose(rank)
+                    .expect("decomposed");
+                sampled_pressures(|o| run.run_observed(60, o))
+            }) {
+                let pressures: Vec<_> = sampled.iter().map(|s| s.0).collect();
+                assert_eq!(
+                    pressures,
+                    *first.get_or_insert(pressures.clone()),
+                    "{ranks}"
+                );
+                for ((p, pairs), (q, _)) in sampled.iter().zip(&reference) {
+                    let rounding = *pairs as f64 * 2f64.powi(-20) / volume;
+                    let parts = |t: &dpd::observe::PressureTensor<S>| {
+                        [
+                            t.conservative,
+                            t.dissipative,
+                            t.random,
+                            t.kinetic,
+                            t.springs,
+                            t.links,
+                        ]
+                    };
+                    let elements = || (0..S::DIM).flat_map(|r| (0..S::DIM).map(move |c| (r, c)));
+                    for (k, (a, b)) in parts(p).into_iter().zip(parts(q)).enumerate() {
+                        let largest = elements()
+                            .map(|(r, c)| S::tensor_element(b, r, c).abs())
+                            .fold(0.0, f64::max);
+                        let tolerance = if k < 3 { rounding } else { 0.0 } + 1e-12 * largest;
+                        for (r, c) in elements() {
+                            let (a, b) = (S::tensor_element(a, r, c), S::tensor_element(b, r, c));
+                            assert!((a - b).abs() <= tolerance, "part {k} ({r},{c}): {a} {b}");
+                        }
+                    }
+                }
+            }
+        }
+    }
+    check(|| sheared_fluid::<D2>(12.0, 0.65, 0.3, 1, 3));
+    check(|| fluid::<D3>(6.0, 0.5, 2, 4));
+    check(|| {
+        suspension::<D2>(
+            12.0,
+            BodyShape::paper_disc(4, 3.0)?,
+            12,
+            Coupling::Reaction,
+            0.3,
+        )
+    });
 }
 
 #[test]

@@ -15,6 +15,7 @@ use crate::body::Tether;
 use crate::error::{DecompositionError, Error};
 use crate::force::PairForce;
 use crate::integrate::Integrator;
+use crate::pair_loop::{FixedTensor, FixedVirial, PairVirial};
 use crate::particles::Particles;
 use crate::space::Space;
 use crate::thermostat::PairThermostat;
@@ -54,7 +55,9 @@ use crate::thermostat::PairThermostat;
 /// Not yet decomposed (refused with [`DecompositionError::Unsupported`]): bodies whose
 /// constituents do not interact with each other, and integrators that split the thermostat
 /// off (Shardlow's). Measures are taken on the gathered state ([`Decomposed::run_observed`],
-/// [`Decomposed::into_simulation`]); the pressure tensor is not measured on the ranks yet.
+/// [`Decomposed::into_simulation`]), but for the pressure tensor's pair virial, which each rank
+/// sums over the pairs whose smaller id it owns and the ranks add up exactly (fixed point), so
+/// that the pressure has the same bits at any rank count.
 ///
 /// ```
 /// use dpd::prelude::*;
@@ -101,6 +104,9 @@ pub struct Decomposed<S: Space, F, T, I, B, C> {
     /// The slots of the ghosts, whose velocities are cleared after the step's last half (they
     /// were moved with part of their force).
     ghost_slots: Vec<u32>,
+    /// Whether this rank owns the particle in each slot (not for the ghosts): which pairs its
+    /// virial counts.
+    owns: Vec<bool>,
     /// One per rank next to this one (one rank when there are two).
     neighbors: Vec<Halo>,
     /// The bodies' constituents: the index of each id among them (`u32::MAX` for the
@@ -259,6 +265,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
             halo,
             owned,
             ghost_slots: Vec::new(),
+            owns: Vec::new(),
             neighbors,
             constituent_of,
             owned_constituents: Vec::new(),
@@ -339,7 +346,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
     /// As [`Simulation::run`], on every rank alike: the step that failed and the smallest id
     /// among the particles that failed it.
     pub fn run(&mut self, steps: u64) -> Result<(), Error> {
-        (0..steps).try_for_each(|_| self.advance())
+        (0..steps).try_for_each(|_| self.advance::<false>().map(|_| ()))
     }
 
     /// [`View::state_hash`] of the whole simulation, on every rank: equal to the hash of the
@@ -391,8 +398,10 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
     }
 
     /// One time step: the stages of `Simulation::advance` (but Shardlow's), with the
-    /// exchanges between them.
-    fn advance(&mut self) -> Result<(), Error> {
+    /// exchanges between them; with `VIRIAL`, the whole system's virial, the same bits on every
+    /// rank and at any rank count (the pairs' parts summed exactly over the ranks, the bodies'
+    /// computed alike on each).
+    fn advance<const VIRIAL: bool>(&mut self) -> Result<PairVirial<S>, Error> {
         // The threads are kept awake for the stages between the exchanges only, which run on
         // the calling thread (an MPI communicator may not move to another).
         let threads = self.local.threads.same();
@@ -417,17 +426,24 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
         let limit = sim.cutoff + 0.5 * sim.neighbors.skin();
         if moved2 > limit * limit {
             let own = (own.is_nan() || own > limit * limit).then(|| sim.instability(step));
-            return self.agree(step, own);
+            // Some rank's particle moved too far: the error of every rank.
+            self.agree(step, own)?;
         }
+        let sim = &self.local;
         if sim.neighbors.needs_rebuild(&sim.periodic_box, moved2) {
             self.redistribute();
         }
         let local = &mut self.local;
         local.step = step;
         let predicted = local.integrator.uses_predicted_velocities();
-        let forces = threads.install(|| local.pair_forces::<false>(predicted).err());
-        self.agree(step, forces)?;
-        self.couple_bodies();
+        let owns = &self.owns;
+        let forces = threads.install(|| local.pair_forces::<VIRIAL>(predicted, owns));
+        self.agree(step, forces.as_ref().err().cloned())?;
+        let mut virial = forces?;
+        if VIRIAL {
+            self.reduce_pair_virial(&mut virial);
+        }
+        (virial.springs, virial.links) = self.couple_bodies::<VIRIAL>();
         let (local, ghosts) = (&mut self.local, &self.ghost_slots);
         let velocities = threads.install(|| {
             local.integrate_second_half();
@@ -440,16 +456,41 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
         });
         self.agree(step, velocities)?;
         // The bodies are the same on every rank, and so is this check.
-        self.local.check_bodies(step)
+        self.local.check_bodies(step)?;
+        Ok(virial)
+    }
+
+    /// Replaces this rank's pair virial with the sum over the ranks: the fixed-point sums
+    /// added as integers (each travels as two exact 32-bit halves).
+    fn reduce_pair_virial(&mut self, virial: &mut PairVirial<S>) {
+        let sums = self.local.force_work.virial_sums();
+        let mut words = std::mem::take(&mut self.received);
+        words.clear();
+        for sum in &sums {
+            sum.push_words(&mut words);
+        }
+        let mut all = std::mem::take(&mut self.spare_words);
+        self.transport.all_gather(&words, &mut all);
+        let mut total = FixedVirial::default();
+        for rank in all.chunks_exact(words.len()) {
+            for (t, part) in total.iter_mut().zip(rank.chunks_exact(FixedTensor::WORDS)) {
+                t.merge(&FixedTensor::from_words(part));
+            }
+        }
+        self.received = words;
+        self.spare_words = all;
+        virial.conservative = total[0].tensor::<S>();
+        virial.dissipative = total[1].tensor::<S>();
+        virial.random = total[2].tensor::<S>();
     }
 
     /// The bodies' stage: every constituent's position and pair force gathered from its
     /// owner, the coupling run on them as in one process (every rank alike), and the tether
     /// forces added to the owned constituents' forces (the same additions, in the same order,
     /// as one process makes).
-    fn couple_bodies(&mut self) {
+    fn couple_bodies<const VIRIAL: bool>(&mut self) -> (S::Tensor, S::Tensor) {
         if self.local.bodies.is_empty() {
-            return;
+            return (S::zero_tensor(), S::zero_tensor());
         }
         let p = &self.local.particles;
         let mut words = std::mem::take(&mut self.received);
@@ -469,7 +510,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
         self.received = words;
         self.spare_words = all;
         let local = &mut self.local;
-        local.bodies.couple::<B, false>(
+        let virial = local.bodies.couple::<B, VIRIAL>(
             &local.threads,
             &local.periodic_box,
             &local.tether,
@@ -480,6 +521,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
         for &(slot, c) in &self.owned_constituents {
             local.particles.forces[slot as usize] = self.constituent_forces[c as usize];
         }
+        virial
     }
 
     /// The error of `step` every rank returns when some rank has `own`: the one of the
@@ -611,6 +653,11 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
         self.ghost_slots.clear();
         self.ghost_slots
             .extend(p.slot_of_id[self.owned..].iter().copied());
+        self.owns.clear();
+        self.owns.resize(p.len(), true);
+        for &slot in &self.ghost_slots {
+            self.owns[slot as usize] = false;
+        }
         let words = self.words_per_ghost();
         for h in &mut self.neighbors {
             for slot in h.send_slots.iter_mut().chain(&mut h.receive_slots) {
@@ -639,10 +686,15 @@ where
     /// costs about one step's worth of the whole system's particles on every rank: observe
     /// every so many steps.
     ///
+    /// The pressure tensor, on the steps an observer asks for it, is the same on every rank and
+    /// at any rank count: its pair virial is summed pair by pair in fixed point (multiples of
+    /// `2^-20`) and added up over the ranks exactly, its kinetic part is the gathered state's.
+    /// It agrees with the one-process run's to that rounding (one process sums the pairs of a
+    /// cell in floating point first).
+    ///
     /// # Errors
     /// As [`run`](Self::run); an observer's error on its rank, and [`Error::Remote`] naming
-    /// that rank on the others; [`DecompositionError::Unsupported`] on every rank when an
-    /// observer asks for the pressure (not yet measured on decomposed runs).
+    /// that rank on the others.
     pub fn run_observed<O>(&mut self, steps: u64, observer: &mut O) -> Result<(), Error>
     where
         O: Observer<S> + ?Sized,
@@ -651,17 +703,19 @@ where
         let mut all = Vec::new();
         let run = (0..steps).try_for_each(|_| {
             let needs = observer.needs(self.local.step + 1);
-            self.advance()?;
+            // Every rank takes the step with the virial when any observer asks for the
+            // pressure: its sum over the ranks is a collective call.
             let asked = self.transport.max(match needs {
                 Needs::Nothing => 0.0,
                 Needs::State => 1.0,
                 Needs::Pressure => 2.0,
             });
-            if asked == 2.0 {
-                return Err(Error::Decomposition(DecompositionError::Unsupported(
-                    "the pressure tensor of a decomposed run",
-                )));
-            }
+            let virial = if asked == 2.0 {
+                Some(self.advance::<true>()?)
+            } else {
+                self.advance::<false>()?;
+                None
+            };
             if asked == 0.0 {
                 return Ok(());
             }
@@ -672,9 +726,10 @@ where
             sim.periodic_box = local.periodic_box;
             sim.bodies.clone_from(&local.bodies);
             fill_from_gathered(sim, &all);
+            let pressure = virial.map(|virial| sim.pressure_tensor_from(virial));
             let observed = match needs {
                 Needs::Nothing => Ok(()),
-                _ => observer.observe(&*sim, None),
+                _ => observer.observe(&*sim, pressure.as_ref()),
             };
             // The ranks stop together: the first rank whose observer failed, on every rank.
             let failed = if observed.is_err() {
