@@ -55,6 +55,12 @@
 //! (OVITO, ASE), a frame every `--every K` steps (default 100), on the steps that are multiples
 //! of K counted from the start, equilibration included. A progress bar is drawn on stderr when
 //! stderr is a terminal. Errors are one `error: ...` line on stderr and exit code 1.
+//!
+//! Built with the feature `mpi` and started by `mpirun` on more than one rank, the run is
+//! shared by the ranks (`Simulation::decompose`: slabs of the box, the trajectory of one
+//! process bit for bit). The samples are taken on the state gathered every 10 steps, as in one
+//! process; rank 0 writes `--xyz-out` and `--save` and prints the summary with `ranks=N`, and no
+//! progress bar is drawn (it would gather the state every step).
 
 use clap::Parser;
 use dpd::body::{
@@ -175,6 +181,8 @@ struct Args {
 
 type Colloids<S> =
     SimulationBuilder<S, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet, HarmonicTether>;
+type Suspended<S> =
+    Simulation<S, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet, HarmonicTether>;
 
 fn main() -> ExitCode {
     let args = Args::parse();
@@ -329,13 +337,15 @@ fn run<S: Space>(args: &Args, shape: BodyShape<S>) -> Result<String, String> {
     }
     .build()
     .map_err(text)?;
+    #[cfg(feature = "mpi")]
+    {
+        let session = dpd::ensemble::MpiSession::start().map_err(text)?;
+        if session.size() > 1 {
+            return decomposed(args, sim, equil, &session);
+        }
+    }
     // Open the trajectory before running, so that a bad path fails at once.
-    let xyz = args
-        .xyz_out
-        .as_ref()
-        .map(|path| XyzWriter::create(path).and_then(|w| every(args.every, w)))
-        .transpose()
-        .map_err(text)?;
+    let xyz = trajectory(args)?;
     let bar = progress_bar(equil + args.steps);
     // A resumed run starts at the checkpoint's step; the bar counts this run's steps.
     let first_step = sim.current_step();
@@ -348,23 +358,12 @@ fn run<S: Space>(args: &Args, shape: BodyShape<S>) -> Result<String, String> {
     bar.set_message("equilibration");
     sim.run_observed(equil, &mut progress()).map_err(text)?;
     bar.set_message("production");
-    let mut sums = [0.0; 4];
-    let mut samples = 0u64;
-    let sampler = observe_fn(|sim: &dyn View<S>, _| {
-        let values = [
-            sim.kinetic_temperature(),
-            sim.body_translational_temperature().unwrap_or(f64::NAN),
-            sim.bodies().rotational_temperature().unwrap_or(f64::NAN),
-            sim.mean_squared_extension().unwrap_or(f64::NAN),
-        ];
-        for (sum, value) in sums.iter_mut().zip(values) {
-            *sum += value;
-        }
-        samples += 1;
-        Ok(())
-    });
+    let mut samples = Samples::default();
     let mut observers = (
-        Timed::new((every(SAMPLE_INTERVAL, sampler).map_err(text)?, xyz)),
+        Timed::new((
+            every(SAMPLE_INTERVAL, samples.sampler()).map_err(text)?,
+            xyz,
+        )),
         progress(),
     );
     let start = Instant::now();
@@ -380,27 +379,126 @@ fn run<S: Space>(args: &Args, shape: BodyShape<S>) -> Result<String, String> {
         sim.neighbor_skin(),
         sim.neighbor_builds()
     );
-    if let Some(path) = &args.save {
-        sim.save_checkpoint(path).map_err(text)?;
-        eprintln!(
-            "checkpoint of step {} written to {}",
-            sim.current_step(),
-            path.display()
-        );
+    save(args, &sim)?;
+    Ok(summary(&sim, &samples, args.steps, seconds, None))
+}
+
+/// The run shared by the ranks of an MPI job (feature `mpi`, under `mpirun` with more than
+/// one rank): `--equil` and `--steps` decomposed (`Simulation::decompose`, the trajectory of
+/// one process bit for bit), sampled on the gathered state as in one process, then gathered
+/// for the summary, which rank 0 prints with `ranks=N` and writes `--save` and `--xyz-out`
+/// (no progress bar: it would gather the state every step). The throughput counts the
+/// gathers of the samples.
+#[cfg(feature = "mpi")]
+fn decomposed<S: Space>(
+    args: &Args,
+    sim: Suspended<S>,
+    equil: u64,
+    session: &dpd::ensemble::MpiSession,
+) -> Result<String, String> {
+    let text = |e: Error| e.to_string();
+    let xyz = if session.rank() == 0 {
+        trajectory(args)?
+    } else {
+        None
+    };
+    let mut run = sim
+        .decompose(dpd::simulation::MpiTransport::new(session).map_err(text)?)
+        .map_err(text)?;
+    run.run(equil).map_err(text)?;
+    let mut samples = Samples::default();
+    let mut observers = (
+        every(SAMPLE_INTERVAL, samples.sampler()).map_err(text)?,
+        xyz,
+    );
+    let start = Instant::now();
+    run.run_observed(args.steps, &mut observers).map_err(text)?;
+    let seconds = start.elapsed().as_secs_f64();
+    drop(observers);
+    let ranks = run.ranks();
+    let sim = run.into_simulation().map_err(text)?;
+    if session.rank() != 0 {
+        // The summary is rank 0's; the others end quietly.
+        return Ok(String::new());
     }
-    let [kt, kt_bodies, kt_rotation, extension2] = sums.map(|sum| sum / samples.max(1) as f64);
+    save(args, &sim)?;
+    Ok(summary(&sim, &samples, args.steps, seconds, Some(ranks)))
+}
+
+/// The `--xyz-out` trajectory, a frame every `--every` steps.
+fn trajectory(args: &Args) -> Result<Option<dpd::simulation::Every<XyzWriter>>, String> {
+    args.xyz_out
+        .as_ref()
+        .map(|path| XyzWriter::create(path).and_then(|w| every(args.every, w)))
+        .transpose()
+        .map_err(|e| e.to_string())
+}
+
+/// The `--save` checkpoint of the final state.
+fn save<S: Space>(args: &Args, sim: &Suspended<S>) -> Result<(), String> {
+    let Some(path) = &args.save else {
+        return Ok(());
+    };
+    sim.save_checkpoint(path).map_err(|e| e.to_string())?;
+    eprintln!(
+        "checkpoint of step {} written to {}",
+        sim.current_step(),
+        path.display()
+    );
+    Ok(())
+}
+
+/// The sums of the sampled kinetic temperature, the bodies' translational and rotational
+/// temperatures and the mean squared spring extension.
+#[derive(Default)]
+struct Samples {
+    sums: [f64; 4],
+    count: u64,
+}
+
+impl Samples {
+    /// An observer adding each sample.
+    fn sampler<S: Space>(&mut self) -> impl dpd::simulation::Observer<S> + Send + '_ {
+        observe_fn(|sim: &dyn View<S>, _| {
+            let values = [
+                sim.kinetic_temperature(),
+                sim.body_translational_temperature().unwrap_or(f64::NAN),
+                sim.bodies().rotational_temperature().unwrap_or(f64::NAN),
+                sim.mean_squared_extension().unwrap_or(f64::NAN),
+            ];
+            for (sum, value) in self.sums.iter_mut().zip(values) {
+                *sum += value;
+            }
+            self.count += 1;
+            Ok(())
+        })
+    }
+}
+
+/// The summary line of a run of `steps` timed steps that took `seconds` (on `ranks` ranks of
+/// an MPI job, when shared).
+fn summary<S: Space>(
+    sim: &impl View<S>,
+    samples: &Samples,
+    steps: u64,
+    seconds: f64,
+    ranks: Option<usize>,
+) -> String {
+    let [kt, kt_bodies, kt_rotation, extension2] =
+        samples.sums.map(|sum| sum / samples.count.max(1) as f64);
     let n = sim.particles().len();
     let colloids = sim.bodies().len();
     let constituents: usize = (0..colloids)
         .map(|k| sim.bodies().constituents(k).len())
         .sum();
-    Ok(format!(
-        "summary dim={} colloids={colloids} particles={n} phi={:.4} kT={kt:.4} \
+    let ranks = ranks.map(|r| format!(" ranks={r}")).unwrap_or_default();
+    format!(
+        "summary dim={} colloids={colloids} particles={n}{ranks} phi={:.4} kT={kt:.4} \
          kT_bodies={kt_bodies:.2} kT_rotation={kt_rotation:.2} spring_extension2={extension2:.6} \
          katom_steps_per_s={:.1} state_hash={:016x}",
         S::DIM,
         constituents as f64 / n as f64,
-        n as f64 * args.steps as f64 / seconds / 1e3,
+        n as f64 * steps as f64 / seconds / 1e3,
         sim.state_hash(),
-    ))
+    )
 }
