@@ -547,22 +547,43 @@ pub enum DecompositionError {
     /// The simulation uses a part that is not decomposed yet: run it in one process.
     #[error("{0} cannot be decomposed yet; run it in one process")]
     Unsupported(&'static str),
-    /// The slabs would be thinner than the halo, so that a particle could interact with, or
-    /// move to, a rank that is not next to its own.
+    /// No grid of this many sub-boxes fits the box: every way of cutting it leaves a sub-box
+    /// thinner than the halo, so that a particle could interact with, or move to, a rank that
+    /// is not next to its own. A sheared box is not cut along its flow axis (the first).
     #[error(
-        "{ranks} slabs of the box's last edge {edge} are {thickness} thick, thinner than the halo rc + skin = {halo}; use at most {most} ranks"
+        "no grid of {ranks} sub-boxes of the box {edges:?} has every sub-box at least as thick as the halo rc + skin = {halo} (a sheared box is not cut along its first axis); its largest grid has {most} ranks"
     )]
-    SlabTooThin {
-        /// The number of ranks, one slab each.
+    TooManyRanks {
+        /// The number of ranks, one sub-box each.
         ranks: usize,
-        /// The box's edge along its last axis, which the slabs divide.
-        edge: f64,
-        /// `edge / ranks`.
+        /// The box's edges.
+        edges: Vec<f64>,
+        /// The interaction cutoff plus the neighbor skin.
+        halo: f64,
+        /// The ranks of the largest grid that fits: `floor(edge / halo)` sub-boxes along each
+        /// axis that may be cut.
+        most: usize,
+    },
+    /// A grid that does not give one count of sub-boxes per axis of the box, each at least 1,
+    /// with as many sub-boxes in all as there are ranks.
+    #[error("the grid {grid:?} does not cut the box into {ranks} sub-boxes, one count per axis")]
+    GridMismatch {
+        /// The grid asked for.
+        grid: Vec<usize>,
+        /// The number of ranks.
+        ranks: usize,
+    },
+    /// The grid's sub-boxes are thinner than the halo along a cut axis.
+    #[error(
+        "the sub-boxes are {thickness} thick along axis {axis}, thinner than the halo rc + skin = {halo}"
+    )]
+    SubBoxTooThin {
+        /// The axis (0 for x).
+        axis: usize,
+        /// The box's edge along it over the sub-boxes along it.
         thickness: f64,
         /// The interaction cutoff plus the neighbor skin.
         halo: f64,
-        /// The most ranks whose slabs are at least `halo` thick.
-        most: usize,
     },
     /// A decomposed run over MPI ranks asked for inside a job of a sweep over them: the sweep
     /// gives each rank other jobs, so the ranks would never meet in one run.

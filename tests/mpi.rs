@@ -419,8 +419,9 @@ const DOMAIN_STEPS: u64 = 100;
 const DOMAIN_ABORT: &str = "DPD_MPI_DOMAIN_ABORT";
 
 /// One rank of a decomposed run started by the test below (a no-op in a plain test run): the
-/// 2D and the 3D fluid and the 2D suspension on the ranks of the MPI world, two threads each,
-/// and their hashes.
+/// 2D and the 3D fluid, the 2D suspension (its last step with the pressure) and the 3D fluid on
+/// a grid that cuts two axes at even rank counts, on the ranks of the MPI world, two threads
+/// each, and their hashes.
 #[test]
 fn mpi_domain_rank() {
     let Some(folder) = std::env::var_os(DOMAIN).map(PathBuf::from) else {
@@ -441,6 +442,17 @@ fn mpi_domain_rank() {
         .and_then(|sim| sim.decompose(transport()))
         .expect("3D");
     deep.run(DOMAIN_STEPS).expect("3D run");
+    // The 3D fluid again on a grid that cuts two axes where the rank count is even.
+    let ranks = session.size();
+    let grid = if ranks % 2 == 0 {
+        [1, 2, ranks / 2]
+    } else {
+        [1, 1, ranks]
+    };
+    let mut gridded = domain_fluid::<D3>(2)
+        .and_then(|sim| sim.decompose_on_grid(transport(), &grid))
+        .expect("3D on a grid");
+    gridded.run(DOMAIN_STEPS).expect("3D run on a grid");
     let mut colloids = domain_suspension(2)
         .and_then(|sim| sim.decompose(transport()))
         .expect("suspension");
@@ -456,10 +468,11 @@ fn mpi_domain_rank() {
         .run_observed(1, &mut sampler.with_pressure())
         .expect("suspension step");
     let hashes = format!(
-        "{} {} {} {pressure:x?}",
+        "{} {} {} {} {pressure:x?}",
         flat.state_hash().expect("hash"),
         deep.state_hash().expect("hash"),
-        colloids.state_hash().expect("hash")
+        colloids.state_hash().expect("hash"),
+        gridded.state_hash().expect("hash")
     );
     fs::write(folder.join(format!("hash.{}", session.rank())), hashes).expect("hash file");
 }
@@ -514,10 +527,11 @@ fn a_decomposed_run_under_mpirun_is_the_one_process_run_bit_for_bit() {
     let mut colloids = domain_suspension(1).expect("suspension");
     colloids.run(DOMAIN_STEPS).expect("suspension run");
     let expected = format!(
-        "{} {} {}",
+        "{} {} {} {}",
         flat.state_hash(),
         deep.state_hash(),
-        colloids.state_hash()
+        colloids.state_hash(),
+        deep.state_hash()
     );
     let mut pressures = Vec::new();
     for ranks in [1, 2, 3, 4] {

@@ -138,6 +138,84 @@ fn a_decomposed_sheared_run_is_the_one_process_run_bit_for_bit() {
     check_against_one_process::<D3>(6.0, 0.5, 0.6);
 }
 
+/// Grids that cut two or three axes: 9 ranks cut the 2D box 3 x 3 (slabs of 12 / 9 would
+/// hold more ghosts), 8 ranks cut the 3D box 1 x 2 x 4, sheared or not (a sheared box keeps its
+/// flow axis whole), and a box 12 x 12 x 6 given the grid 2 x 2 x 2; each ghost of an edge or a
+/// corner is passed on through two or three stages, and a particle crossing one moves through
+/// them. Bit for bit the one-process run, every particle owned once.
+#[test]
+fn a_grid_of_ranks_is_the_one_process_run_bit_for_bit() {
+    fn check<S: Space>(
+        build: impl Fn() -> Result<DpdSimulation<S>, Error> + Sync,
+        ranks: usize,
+        grid: &[usize],
+        given: bool,
+    ) {
+        let steps = 120;
+        let mut alone = build().expect("simulation");
+        alone.run(steps).expect("run");
+        assert!(alone.neighbor_builds() > 3, "no migration tested");
+        let results = on_ranks(ranks, |rank| {
+            let sim = build().expect("simulation");
+            let mut run: Run<S> = if given {
+                sim.decompose_on_grid(rank, grid)
+            } else {
+                sim.decompose(rank)
+            }
+            .expect("decomposed");
+            run.run(steps).expect("run");
+            let hash = run.state_hash().expect("hash");
+            (hash, run.owned_particles(), run.grid().to_vec())
+        });
+        let owned: usize = results.iter().map(|r| r.1).sum();
+        assert_eq!(owned, alone.particles().len());
+        for (hash, _, shape) in &results {
+            assert_eq!(shape, grid);
+            assert_eq!(*hash, alone.state_hash(), "{grid:?}");
+        }
+    }
+    check(|| fluid::<D2>(12.0, 0.65, 1, 5), 9, &[3, 3], false);
+    check(|| fluid::<D3>(6.0, 0.5, 1, 5), 8, &[1, 2, 4], false);
+    check(
+        || sheared_fluid::<D3>(6.0, 0.65, 0.6, 1, 5),
+        8,
+        &[1, 2, 4],
+        false,
+    );
+    let deep = || {
+        let b = PeriodicBox::<D3>::new(dpd::glam::DVec3::new(12.0, 12.0, 6.0))?;
+        Simulation::builder(b)
+            .particles(ParticleSet::random_fluid(&b, 3.0, 1.5, 11)?)
+            .pair_force(SoftRepulsion::new(25.0, 1.0)?)
+            .thermostat(DpdThermostat::from_sigma_and_temperature(
+                3.0,
+                1.0,
+                1.0,
+                PowerLaw::new(0.5)?,
+            )?)
+            .time_step(0.03)
+            .seed(5)
+            .threads(1)
+            .build()
+    };
+    check(deep, 8, &[2, 2, 2], true);
+    use dpd::body::{BodyShape, Coupling};
+    let disc = || BodyShape::filled_disc(3.0, 3.0);
+    check(
+        || suspension::<D2>(20.0, disc()?, 1, Coupling::Reaction, 0.0),
+        9,
+        &[3, 3],
+        false,
+    );
+    let cube = || BodyShape::cube(0.3, false);
+    check(
+        || suspension::<D3>(6.0, cube()?, 6, Coupling::Reaction, 0.0),
+        8,
+        &[1, 2, 4],
+        false,
+    );
+}
+
 /// Gathered after some steps and run on in one process, a decomposed run ends where the
 /// one-process run does; and the gathered simulation is that run's state (its measures are
 /// that run's, to the rounding of sums taken in another order).
@@ -466,18 +544,62 @@ fn the_pressure_of_a_decomposed_run_has_the_same_bits_at_any_rank_count() {
 
 #[test]
 fn what_cannot_be_decomposed_is_refused_on_every_rank() {
-    // Slabs of 12 / 13 are thinner than rc + skin.
-    let refusals = on_ranks(13, |rank| {
-        fluid::<D2>(12.0, 0.5, 1, 1).unwrap().decompose(rank).err()
-    });
-    for e in refusals {
-        let Some(Error::Decomposition(DecompositionError::SlabTooThin {
-            ranks: 13, most, ..
-        })) = e
-        else {
-            panic!("{e:?}")
-        };
-        assert!((8..13).contains(&most), "{most}");
+    // 13 is prime, and slabs of 12 / 13 are thinner than rc + skin; a sheared box is not cut
+    // along its flow axis, which leaves it at most 12 / (rc + skin) ranks.
+    for rate in [0.0, 0.3] {
+        let refusals = on_ranks(13, |rank| {
+            sheared_fluid::<D2>(12.0, 0.5, rate, 1, 1)
+                .unwrap()
+                .decompose(rank)
+                .err()
+        });
+        for e in refusals {
+            let Some(Error::Decomposition(DecompositionError::TooManyRanks {
+                ranks: 13,
+                halo,
+                most,
+                ..
+            })) = e
+            else {
+                panic!("{e:?}")
+            };
+            let along = (12.0 / halo) as usize;
+            assert!((8..13).contains(&along), "{halo}");
+            assert_eq!(most, if rate == 0.0 { along * along } else { along });
+        }
+    }
+    // Grids that do not fit the ranks, are too fine, or cut a sheared box along its flow.
+    let sim = || fluid::<D2>(12.0, 0.5, 1, 1).unwrap();
+    for (grid, ranks) in [(&[2, 2][..], 3), (&[4][..], 4), (&[0, 4][..], 4)] {
+        let e = on_ranks(ranks, |rank| sim().decompose_on_grid(rank, grid).err());
+        for e in e {
+            assert!(
+                matches!(&e, Some(Error::Decomposition(DecompositionError::GridMismatch { grid: g, ranks: r })) if g == grid && *r == ranks),
+                "{e:?}"
+            );
+        }
+    }
+    for e in on_ranks(10, |rank| sim().decompose_on_grid(rank, &[1, 10]).err()) {
+        assert!(
+            matches!(
+                e,
+                Some(Error::Decomposition(DecompositionError::SubBoxTooThin {
+                    axis: 1,
+                    ..
+                }))
+            ),
+            "{e:?}"
+        );
+    }
+    let sheared = || sheared_fluid::<D2>(12.0, 0.5, 0.3, 1, 1).unwrap();
+    for e in on_ranks(2, |rank| sheared().decompose_on_grid(rank, &[2, 1]).err()) {
+        assert!(
+            matches!(
+                e,
+                Some(Error::Decomposition(DecompositionError::Unsupported(_)))
+            ),
+            "{e:?}"
+        );
     }
     // Rank 1 was given another seed.
     let refusals = on_ranks(3, |rank| {

@@ -1,5 +1,5 @@
 //! Domain decomposition: one simulation shared by several ranks, each owning the particles of
-//! one slab of the box ([`Decomposed`], which says how).
+//! one sub-box of the box ([`Decomposed`], which says how).
 
 mod transport;
 pub use transport::{ThreadRanks, Transport};
@@ -21,35 +21,36 @@ use crate::space::Space;
 use crate::thermostat::PairThermostat;
 
 /// A [`Simulation`] shared by the ranks of a [`Transport`] (MPI processes, or threads as
-/// ranks), this rank holding the particles of its slab of the box and the ghosts next to it,
+/// ranks), this rank holding the particles of its sub-box of the box and the ghosts next to it,
 /// with the trajectory of one process bit for bit; made by [`Simulation::decompose`]. Every
 /// method is collective: each rank calls it, in the same order.
 ///
-/// The box is cut along its last axis into as many slabs as there are ranks (`neighbor`'s cells
-/// run fastest along the first axis, so a slab is a range of whole cell planes). A rank keeps
-/// the particles it owns and, as *ghosts*, copies of the particles of the slabs next to it
-/// within `rc + skin` of its own: the pairs of its owned particles are then all on the rank,
-/// and the pair loop computes them as in one process. A pair across two slabs is computed on
-/// both ranks (each keeps the force on its own particle), so no force travels back. The
-/// forces are fixed-point sums of pair forces that depend only on the pair (`pair_loop`,
-/// counter-based noise keyed on the step and the ids), so each owned particle's force has the
-/// bits it has in one process, whatever the slabs.
+/// The box is cut by a grid into as many sub-boxes as there are ranks (slabs along the last
+/// axis for two ranks; [`Simulation::decompose`] says how the grid is chosen). A rank keeps
+/// the particles it owns and, as *ghosts*, copies of the particles of the sub-boxes around it
+/// within `rc + skin` of its own, exchanged in one stage per cut axis (a ghost received along
+/// one axis is passed on along the next, which covers the edges and corners): the pairs of its
+/// owned particles are then all on the rank, and the pair loop computes them as in one
+/// process. A pair across two sub-boxes is computed on both ranks (each keeps the force on its
+/// own particle), so no force travels back. The forces are fixed-point sums of pair forces
+/// that depend only on the pair (`pair_loop`, counter-based noise keyed on the step and the
+/// ids), so each owned particle's force has the bits it has in one process, whatever the grid.
 ///
 /// Each step: the integrator's first half on every local particle, the ghosts' positions and
 /// velocities refreshed from their owners, the largest displacement agreed on by all ranks
 /// (and with it whether to rebuild the neighbor lists), the pair forces, the second half. At
-/// a rebuild, particles that left their slab move to the rank of their new one and the ghosts
+/// a rebuild, particles that left their sub-box move to the rank of their new one and the ghosts
 /// are chosen anew. Ownership follows the positions at the last rebuild, which every rank
 /// sees the same, so no rank counts a particle twice.
 ///
-/// Under Lees-Edwards shear the slabs span the flow direction whole (the first axis), so the
-/// ghosts need no shift: a rank sees its ghosts across the sheared boundary (in 2D the slabs
-/// cut the gradient axis) through the box's sheared minimum image, as one process does.
+/// Under Lees-Edwards shear the grid does not cut the flow direction (the first axis), so the
+/// ghosts need no shift: a rank sees its ghosts across the sheared boundary (where the grid
+/// cuts the gradient axis) through the box's sheared minimum image, as one process does.
 ///
 /// Rigid bodies are moved by every rank alike: each step the owners of their constituents
 /// share the constituents' positions and pair forces, and every rank runs the coupling on
 /// them as one process does (the float sums of each body's force and torque in constituent
-/// order), so a colloid may span any number of slabs. This costs a gather of all constituents
+/// order), so a colloid may span any number of sub-boxes. This costs a gather of all constituents
 /// per step, which suits suspensions with a modest share of their particles in bodies.
 ///
 /// Not yet decomposed (refused with [`DecompositionError::Unsupported`]): bodies whose
@@ -97,8 +98,8 @@ pub struct Decomposed<S: Space, F, T, I, B, C> {
     /// `slot_of_id`, then the ghosts.
     local: Simulation<S, F, T, I, B>,
     transport: C,
-    slabs: Slabs,
-    /// The list cutoff `rc + skin`: the ghosts are the particles this close to the slab.
+    grid: Grid,
+    /// The list cutoff `rc + skin`: the ghosts are the particles this close to the sub-box.
     halo: f64,
     owned: usize,
     /// The slots of the ghosts, whose velocities are cleared after the step's last half (they
@@ -107,8 +108,11 @@ pub struct Decomposed<S: Space, F, T, I, B, C> {
     /// Whether this rank owns the particle in each slot (not for the ghosts): which pairs its
     /// virial counts.
     owns: Vec<bool>,
-    /// One per rank next to this one (one rank when there are two).
+    /// One per rank next to this one along each cut axis (one when there are two along it),
+    /// in the order of the exchanges ([`Grid::halos`]).
     neighbors: Vec<Halo>,
+    /// The ranges of `neighbors` that are the stages of the exchanges, one per cut axis.
+    stages: Vec<std::ops::Range<usize>>,
     /// The bodies' constituents: the index of each id among them (`u32::MAX` for the
     /// solvent), the owned ones' slots and indices, and all their positions and pair forces,
     /// gathered each step. Every rank moves every body, alike.
@@ -122,10 +126,13 @@ pub struct Decomposed<S: Space, F, T, I, B, C> {
     spare_words: Vec<f64>,
 }
 
-/// The exchange with one neighboring rank.
+/// The exchange with one neighboring rank, along one axis of the grid.
 #[derive(Debug, Default)]
 struct Halo {
     rank: usize,
+    axis: usize,
+    /// The neighbor's index along `axis`.
+    index: usize,
     /// Labels (while they are chosen), then slots, of the owned particles that are its
     /// ghosts, in the order sent.
     send_slots: Vec<u32>,
@@ -135,51 +142,224 @@ struct Halo {
     incoming: Vec<f64>,
 }
 
-/// The slabs along the box's last axis, one per rank.
+/// The ranks' grid over the box: `shape[a]` sub-boxes along axis `a` (1 along an axis that is
+/// not cut, and along the axes a space does not have), the ranks numbered with the first axis
+/// fastest, this rank's sub-box at `at`.
 #[derive(Debug, Clone, Copy)]
-struct Slabs {
+struct Grid {
     rank: usize,
     ranks: usize,
-    edge: f64,
+    shape: [usize; 3],
+    at: [usize; 3],
+    edges: [f64; 3],
 }
 
-impl Slabs {
-    /// The rank whose slab holds the coordinate `z` along the last axis (`0 <= z < edge`).
-    fn owner(&self, z: f64) -> usize {
-        ((z / self.edge * self.ranks as f64) as usize).min(self.ranks - 1)
+impl Grid {
+    fn new(rank: usize, shape: [usize; 3], edges: [f64; 3]) -> Self {
+        let at = [
+            rank % shape[0],
+            rank / shape[0] % shape[1],
+            rank / (shape[0] * shape[1]),
+        ];
+        Self {
+            rank,
+            ranks: shape.iter().product(),
+            shape,
+            at,
+            edges,
+        }
     }
 
-    /// How far `z` is from the slab of `rank`, through the periodic boundary.
-    fn distance(&self, z: f64, rank: usize) -> f64 {
-        let thickness = self.edge / self.ranks as f64;
-        let (low, high) = (rank as f64 * thickness, (rank + 1) as f64 * thickness);
-        if (low..high).contains(&z) {
+    /// The rank of the sub-box at `at`.
+    fn rank_at(&self, at: [usize; 3]) -> usize {
+        at[0] + self.shape[0] * (at[1] + self.shape[1] * at[2])
+    }
+
+    /// The index along `axis` of the sub-box that holds the coordinate `x` (`0 <= x < edge`).
+    fn index(&self, axis: usize, x: f64) -> usize {
+        let cuts = self.shape[axis];
+        ((x / self.edges[axis] * cuts as f64) as usize).min(cuts - 1)
+    }
+
+    /// The rank whose sub-box holds `r`.
+    fn owner<S: Space>(&self, r: S::Vector) -> usize {
+        let mut at = [0; 3];
+        for (axis, a) in at.iter_mut().enumerate().take(S::DIM) {
+            *a = self.index(axis, r[axis]);
+        }
+        self.rank_at(at)
+    }
+
+    /// How far the coordinate `x` along `axis` is from the sub-boxes at `index` along it,
+    /// through the periodic boundary.
+    fn distance(&self, axis: usize, x: f64, index: usize) -> f64 {
+        let (edge, cuts) = (self.edges[axis], self.shape[axis]);
+        let thickness = edge / cuts as f64;
+        let (low, high) = (index as f64 * thickness, (index + 1) as f64 * thickness);
+        if (low..high).contains(&x) {
             return 0.0;
         }
-        (low - z)
-            .rem_euclid(self.edge)
-            .min((z - high).rem_euclid(self.edge))
+        (low - x).rem_euclid(edge).min((x - high).rem_euclid(edge))
     }
+
+    /// The exchanges of this rank, stage by stage: the cut axes from the last to the first,
+    /// along each the one or two neighbors in increasing rank order. Every rank then takes the
+    /// exchanges (the pairs of ranks) in one global order, so that none waits for a rank that
+    /// waits for another; a ghost received in one stage is passed on in the next ones, which
+    /// brings the sub-boxes across an edge or a corner their ghosts.
+    fn halos(&self, dim: usize) -> Vec<Halo> {
+        let mut halos = Vec::new();
+        for axis in (0..dim).rev() {
+            let cuts = self.shape[axis];
+            let mut next_to: Vec<(usize, usize)> = [self.at[axis] + cuts - 1, self.at[axis] + 1]
+                .into_iter()
+                .map(|index| {
+                    let mut at = self.at;
+                    at[axis] = index % cuts;
+                    (self.rank_at(at), at[axis])
+                })
+                .filter(|&(rank, _)| rank != self.rank)
+                .collect();
+            next_to.sort_unstable();
+            next_to.dedup();
+            halos.extend(next_to.into_iter().map(|(rank, index)| Halo {
+                rank,
+                axis,
+                index,
+                ..Halo::default()
+            }));
+        }
+        halos
+    }
+}
+
+/// The grid of `ranks` sub-boxes of a box with these edges that holds the fewest ghosts: the
+/// volume of the sub-box grown by `halo` on both sides of each cut axis, less its own. Every
+/// sub-box must be at least `halo` thick, and a sheared box keeps its flow axis (the first)
+/// whole. Ties go to fewer cut axes, then to the later axes (two ranks cut the last axis).
+fn choose_grid(ranks: usize, edges: &[f64], halo: f64, sheared: bool) -> Option<[usize; 3]> {
+    let dim = edges.len();
+    let divisors = |n: usize| (1..=n).filter(move |d| n.is_multiple_of(*d));
+    let mut best: Option<(f64, usize, [usize; 3])> = None;
+    for x in divisors(ranks) {
+        for y in divisors(ranks / x) {
+            let shape = [x, y, ranks / (x * y)];
+            if (dim == 2 && shape[2] > 1) || (sheared && x > 1) {
+                continue;
+            }
+            let fits = (0..dim).all(|a| shape[a] == 1 || edges[a] / shape[a] as f64 >= halo);
+            if !fits {
+                continue;
+            }
+            let sub = |a: usize| edges[a] / shape[a] as f64;
+            let grown: f64 = (0..dim)
+                .map(|a| sub(a) + if shape[a] > 1 { 2.0 * halo } else { 0.0 })
+                .product();
+            let ghosts = grown - (0..dim).map(sub).product::<f64>();
+            let cut = shape.iter().filter(|&&c| c > 1).count();
+            let better = match best {
+                None => true,
+                Some((g, c, b)) => {
+                    let tie = (ghosts - g).abs() <= 1e-9 * g.max(1.0);
+                    // Later axes first: compare the shapes from the last axis.
+                    let later = shape.iter().rev().cmp(b.iter().rev()).is_gt();
+                    (!tie && ghosts < g) || (tie && (cut < c || (cut == c && later)))
+                }
+            };
+            if better {
+                best = Some((ghosts, cut, shape));
+            }
+        }
+    }
+    best.map(|(_, _, shape)| shape)
 }
 
 impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
     Simulation<S, F, T, I, B>
 {
     /// Shares this simulation among the ranks of `transport`, each owning the particles in one
-    /// slab of the box along its last axis. Every rank builds the same simulation and calls
-    /// this; the decomposed run then has this one's trajectory bit for bit, at any rank and
-    /// thread count ([`Decomposed`] says how).
+    /// sub-box of a grid over the box: of the grids of as many sub-boxes, the one with the
+    /// fewest ghosts per rank (two ranks cut the last axis; [`Decomposed::grid`] tells which).
+    /// Every rank builds the same simulation and calls this; the decomposed run then has this
+    /// one's trajectory bit for bit, at any rank and thread count ([`Decomposed`] says how).
     ///
     /// # Errors
     /// - [`DecompositionError::Unsupported`] for bodies whose constituents do not interact,
     ///   or an integrator that splits the thermostat off.
-    /// - [`DecompositionError::SlabTooThin`] when `edge / ranks` along the last axis is below
-    ///   the cutoff plus the skin (with two or more ranks).
+    /// - [`DecompositionError::TooManyRanks`] when every grid of `ranks` sub-boxes has one
+    ///   thinner than the cutoff plus the skin (a sheared box is not cut along its flow axis).
     /// - [`DecompositionError::RanksDisagree`] on every rank when the ranks built different
     ///   simulations.
     pub fn decompose<C: Transport>(
         self,
+        transport: C,
+    ) -> Result<Decomposed<S, F, T, I, B, C>, Error> {
+        let (ranks, halo) = (transport.ranks(), self.cutoff + self.neighbors.skin());
+        let sheared = self.periodic_box.is_sheared();
+        let edges: Vec<f64> = (0..S::DIM).map(|a| self.periodic_box.edges()[a]).collect();
+        let Some(shape) = choose_grid(ranks, &edges, halo, sheared) else {
+            let cuts = |a: usize| {
+                if sheared && a == 0 {
+                    1
+                } else {
+                    ((edges[a] / halo) as usize).max(1)
+                }
+            };
+            return Err(Error::Decomposition(DecompositionError::TooManyRanks {
+                ranks,
+                most: (0..S::DIM).map(cuts).product(),
+                edges,
+                halo,
+            }));
+        };
+        self.decompose_on_grid(transport, &shape[..S::DIM])
+    }
+
+    /// [`decompose`](Self::decompose) on a given grid: `grid[a]` sub-boxes along axis `a`,
+    /// as many in all as the transport has ranks.
+    ///
+    /// ```
+    /// use dpd::prelude::*;
+    /// use dpd::simulation::ThreadRanks;
+    /// let b = PeriodicBox::<D2>::cubic(12.0)?;
+    /// let build = || {
+    ///     Simulation::builder(b)
+    ///         .particles(ParticleSet::random_fluid(&b, 3.0, 1.0, 7)?)
+    ///         .pair_force(SoftRepulsion::new(25.0, 1.0)?)
+    ///         .thermostat(DpdThermostat::from_sigma_and_temperature(3.0, 1.0, 1.0, Linear)?)
+    ///         .time_step(0.02)
+    ///         .threads(1)
+    ///         .build()
+    /// };
+    /// // Four ranks, each a thread here, on a grid of 2 x 2 sub-boxes.
+    /// let grids = std::thread::scope(|scope| {
+    ///     let ranks: Vec<_> = ThreadRanks::new(4)
+    ///         .into_iter()
+    ///         .map(|rank| {
+    ///             scope.spawn(move || -> Result<Vec<usize>, Error> {
+    ///                 let mut run = build()?.decompose_on_grid(rank, &[2, 2])?;
+    ///                 run.run(10)?;
+    ///                 Ok(run.grid().to_vec())
+    ///             })
+    ///         })
+    ///         .collect();
+    ///     ranks.into_iter().map(|r| r.join().unwrap()).collect::<Result<Vec<_>, _>>()
+    /// })?;
+    /// assert_eq!(grids, vec![vec![2, 2]; 4]);
+    /// # Ok::<(), dpd::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// - [`DecompositionError::GridMismatch`] when `grid` does not give one count per axis,
+    ///   each at least 1, whose product is the number of ranks.
+    /// - [`DecompositionError::SubBoxTooThin`] when a cut axis's sub-boxes are thinner than the
+    ///   cutoff plus the skin.
+    /// - [`DecompositionError::Unsupported`] for a grid that cuts a sheared box along its flow
+    ///   axis (the first), and as [`decompose`](Self::decompose).
+    pub fn decompose_on_grid<C: Transport>(
+        self,
         mut transport: C,
+        grid: &[usize],
     ) -> Result<Decomposed<S, F, T, I, B, C>, Error> {
         let refuse = |what| Err(Error::Decomposition(DecompositionError::Unsupported(what)));
         if !self.bodies.interact_within() {
@@ -189,17 +369,27 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
             return refuse("an integrator that splits the thermostat off (Shardlow)");
         }
         let ranks = transport.ranks();
-        let edge = self.periodic_box.edges()[S::DIM - 1];
-        let halo = self.cutoff + self.neighbors.skin();
-        let thickness = edge / ranks as f64;
-        if ranks > 1 && thickness < halo {
-            return Err(Error::Decomposition(DecompositionError::SlabTooThin {
+        if grid.len() != S::DIM || grid.contains(&0) || grid.iter().product::<usize>() != ranks {
+            return Err(Error::Decomposition(DecompositionError::GridMismatch {
+                grid: grid.to_vec(),
                 ranks,
-                edge,
-                thickness,
-                halo,
-                most: ((edge / halo) as usize).max(1),
             }));
+        }
+        if self.periodic_box.is_sheared() && grid[0] > 1 {
+            return refuse("a grid that cuts a sheared box along its flow axis");
+        }
+        let halo = self.cutoff + self.neighbors.skin();
+        let (mut shape, mut edges) = ([1; 3], [1.0; 3]);
+        for axis in 0..S::DIM {
+            (shape[axis], edges[axis]) = (grid[axis], self.periodic_box.edges()[axis]);
+            let thickness = edges[axis] / grid[axis] as f64;
+            if grid[axis] > 1 && thickness < halo {
+                return Err(Error::Decomposition(DecompositionError::SubBoxTooThin {
+                    axis,
+                    thickness,
+                    halo,
+                }));
+            }
         }
         // The same input on every rank: its fingerprint's largest and smallest agree.
         let fingerprint = self.fingerprint();
@@ -212,31 +402,21 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
         if !agree {
             return Err(Error::Decomposition(DecompositionError::RanksDisagree));
         }
-        let slabs = Slabs {
-            rank: transport.rank(),
-            ranks,
-            edge,
-        };
-        // In increasing rank order: every rank then takes the exchanges (the pairs of ranks)
-        // in one global order, so that none waits for a rank that waits for another.
-        let mut next_to = [slabs.rank + ranks - 1, slabs.rank + 1].map(|r| r % ranks);
-        next_to.sort_unstable();
-        let neighbors = next_to
-            .into_iter()
-            .enumerate()
-            .filter(|&(k, r)| r != slabs.rank && (k == 0 || r != next_to[0]))
-            .map(|(_, r)| r)
-            .map(|rank| Halo {
-                rank,
-                ..Halo::default()
-            })
-            .collect();
+        let grid = Grid::new(transport.rank(), shape, edges);
+        let neighbors = grid.halos(S::DIM);
+        let mut stages: Vec<std::ops::Range<usize>> = Vec::new();
+        for (k, h) in neighbors.iter().enumerate() {
+            match stages.last_mut() {
+                Some(stage) if neighbors[stage.start].axis == h.axis => stage.end = k + 1,
+                _ => stages.push(k..k + 1),
+            }
+        }
         let mut local = self;
         let all = std::mem::replace(&mut local.particles, Particles::empty());
         let predicted = !all.predicted_velocities.is_empty();
         for id in 0..all.len() {
             let k = all.slot_of(id);
-            if slabs.owner(all.positions[k][S::DIM - 1]) == slabs.rank {
+            if grid.owner::<S>(all.positions[k]) == grid.rank {
                 local.particles.push(
                     id as u32,
                     all.species[k],
@@ -261,12 +441,13 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
         let mut run = Decomposed {
             local,
             transport,
-            slabs,
+            grid,
             halo,
             owned,
             ghost_slots: Vec::new(),
             owns: Vec::new(),
             neighbors,
+            stages,
             constituent_of,
             owned_constituents: Vec::new(),
             constituent_positions: vec![S::zero(); count],
@@ -305,12 +486,18 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
 {
     /// This rank, in `0..ranks()`.
     pub fn rank(&self) -> usize {
-        self.slabs.rank
+        self.grid.rank
     }
 
-    /// The number of ranks (slabs).
+    /// The number of ranks (sub-boxes).
     pub fn ranks(&self) -> usize {
-        self.slabs.ranks
+        self.grid.ranks
+    }
+
+    /// The grid of sub-boxes: how many along each axis of the box (the example of
+    /// [`Simulation::decompose_on_grid`] reads it).
+    pub fn grid(&self) -> &[usize] {
+        &self.grid.shape[..S::DIM]
     }
 
     /// The number of steps taken since the start.
@@ -324,7 +511,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
     }
 
     /// The ghosts this rank holds now: copies of its neighbors' particles within the cutoff
-    /// plus the skin of its slab.
+    /// plus the skin of its sub-box.
     pub fn ghost_particles(&self) -> usize {
         self.local.particles.len() - self.owned
     }
@@ -583,63 +770,85 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
         }
     }
 
-    /// At a rebuild: the owned particles that left the slab go to the rank of their new one,
-    /// and the ghosts are chosen anew.
+    /// At a rebuild: the owned particles that left the sub-box go to the rank of their new
+    /// one, stage by stage (a particle that crossed an edge or a corner is passed on), and the
+    /// ghosts are chosen anew.
     fn redistribute(&mut self) {
-        let p = &self.local.particles;
-        let predicted = !p.predicted_velocities.is_empty();
-        self.spare.clear();
-        for h in &mut self.neighbors {
-            h.outgoing.clear();
-        }
-        for label in 0..self.owned {
-            let k = p.slot_of_id[label] as usize;
-            let owner = self.slabs.owner(p.positions[k][S::DIM - 1]);
-            if owner == self.slabs.rank {
-                self.spare.push(
-                    p.ids[k],
-                    p.species[k],
-                    p.positions[k],
-                    p.velocities[k],
-                    predicted.then(|| p.predicted_velocities[k]),
-                );
-            } else if let Some(h) = self.neighbors.iter_mut().find(|h| h.rank == owner) {
-                pack_particle(&mut h.outgoing, p, k);
+        let predicted = !self.local.particles.predicted_velocities.is_empty();
+        // The candidates are labels `0..count`: at first the owned particles (the ghosts are
+        // left behind), then those kept and received by the last stage.
+        let mut count = self.owned;
+        // One pass at least, which leaves the ghosts behind.
+        for stage in 0..self.stages.len().max(1) {
+            let halos = self.stages.get(stage).cloned().unwrap_or(0..0);
+            let axis = self.neighbors.get(halos.start).map(|h| h.axis);
+            let p = &self.local.particles;
+            self.spare.clear();
+            for h in &mut self.neighbors[halos.clone()] {
+                h.outgoing.clear();
             }
+            for label in 0..count {
+                let k = p.slot_of_id[label] as usize;
+                let away = axis.map(|a| (a, self.grid.index(a, p.positions[k][a])));
+                match away.filter(|&(a, index)| index != self.grid.at[a]) {
+                    None => self.spare.push(
+                        p.ids[k],
+                        p.species[k],
+                        p.positions[k],
+                        p.velocities[k],
+                        predicted.then(|| p.predicted_velocities[k]),
+                    ),
+                    // A particle moves less than a sub-box is thick between rebuilds, so its
+                    // new sub-box is next to the old one.
+                    Some((_, index)) => {
+                        if let Some(h) = self.neighbors[halos.clone()]
+                            .iter_mut()
+                            .find(|h| h.index == index)
+                        {
+                            pack_particle(&mut h.outgoing, p, k);
+                        }
+                    }
+                }
+            }
+            for h in &mut self.neighbors[halos] {
+                self.transport
+                    .exchange(h.rank, &h.outgoing, h.rank, &mut self.received);
+                unpack_particles(&mut self.spare, &self.received, predicted);
+            }
+            std::mem::swap(&mut self.local.particles, &mut self.spare);
+            count = self.local.particles.len();
         }
-        for h in &mut self.neighbors {
-            self.transport
-                .exchange(h.rank, &h.outgoing, h.rank, &mut self.received);
-            unpack_particles(&mut self.spare, &self.received, predicted);
-        }
-        std::mem::swap(&mut self.local.particles, &mut self.spare);
-        self.owned = self.local.particles.len();
+        self.owned = count;
         self.attach_ghosts();
     }
 
-    /// Appends the ghosts to the owned particles (in push order, not yet sorted), sorts the
-    /// particles by cell and rebuilds the neighbor structure, and records the slots of the
-    /// exchanges.
+    /// Appends the ghosts to the owned particles (in push order, not yet sorted), stage by
+    /// stage (the ghosts of a stage are candidates for the next ones), sorts the particles by
+    /// cell and rebuilds the neighbor structure, and records the slots of the exchanges.
     fn attach_ghosts(&mut self) {
-        let p = &mut self.local.particles;
-        let predicted = !p.predicted_velocities.is_empty();
-        for h in &mut self.neighbors {
-            h.send_slots.clear();
-            h.outgoing.clear();
-            for k in 0..self.owned {
-                if self.slabs.distance(p.positions[k][S::DIM - 1], h.rank) < self.halo {
-                    h.send_slots.push(k as u32);
-                    pack_particle(&mut h.outgoing, p, k);
+        let predicted = !self.local.particles.predicted_velocities.is_empty();
+        for stage in 0..self.stages.len() {
+            let halos = self.stages[stage].clone();
+            let p = &mut self.local.particles;
+            let candidates = p.len();
+            for h in &mut self.neighbors[halos.clone()] {
+                h.send_slots.clear();
+                h.outgoing.clear();
+                for k in 0..candidates {
+                    if self.grid.distance(h.axis, p.positions[k][h.axis], h.index) < self.halo {
+                        h.send_slots.push(k as u32);
+                        pack_particle(&mut h.outgoing, p, k);
+                    }
                 }
             }
-        }
-        for h in &mut self.neighbors {
-            self.transport
-                .exchange(h.rank, &h.outgoing, h.rank, &mut self.received);
-            let first_label = p.len() as u32;
-            unpack_particles(p, &self.received, predicted);
-            h.receive_slots.clear();
-            h.receive_slots.extend(first_label..p.len() as u32);
+            for h in &mut self.neighbors[halos] {
+                self.transport
+                    .exchange(h.rank, &h.outgoing, h.rank, &mut self.received);
+                let first_label = p.len() as u32;
+                unpack_particles(p, &self.received, predicted);
+                h.receive_slots.clear();
+                h.receive_slots.extend(first_label..p.len() as u32);
+            }
         }
         self.local.rebuild_neighbors();
         let p = &self.local.particles;
