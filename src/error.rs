@@ -549,9 +549,9 @@ pub enum DecompositionError {
     Unsupported(&'static str),
     /// No grid of this many sub-boxes fits the box: every way of cutting it leaves a sub-box
     /// thinner than the halo, so that a particle could interact with, or move to, a rank that
-    /// is not next to its own. A sheared box is not cut along its flow axis (the first).
+    /// is not next to its own.
     #[error(
-        "no grid of {ranks} sub-boxes of the box {edges:?} has every sub-box at least as thick as the halo rc + skin = {halo} (a sheared box is not cut along its first axis); its largest grid has {most} ranks"
+        "no grid of {ranks} sub-boxes of the box {edges:?} has every sub-box at least as thick as the halo rc + skin = {halo}; its largest grid has {most} ranks"
     )]
     TooManyRanks {
         /// The number of ranks, one sub-box each.
@@ -561,7 +561,7 @@ pub enum DecompositionError {
         /// The interaction cutoff plus the neighbor skin.
         halo: f64,
         /// The ranks of the largest grid that fits: `floor(edge / halo)` sub-boxes along each
-        /// axis that may be cut.
+        /// axis.
         most: usize,
     },
     /// A grid that does not give one count of sub-boxes per axis of the box, each at least 1,

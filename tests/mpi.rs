@@ -420,8 +420,8 @@ const DOMAIN_ABORT: &str = "DPD_MPI_DOMAIN_ABORT";
 
 /// One rank of a decomposed run started by the test below (a no-op in a plain test run): the
 /// 2D and the 3D fluid, the 2D suspension (its last step with the pressure) and the 3D fluid on
-/// a grid that cuts two axes at even rank counts, on the ranks of the MPI world, two threads
-/// each, and their hashes.
+/// a grid that cuts its flow axis at even rank counts, on the ranks of the MPI world, two
+/// threads each, and their hashes.
 #[test]
 fn mpi_domain_rank() {
     let Some(folder) = std::env::var_os(DOMAIN).map(PathBuf::from) else {
@@ -442,10 +442,11 @@ fn mpi_domain_rank() {
         .and_then(|sim| sim.decompose(transport()))
         .expect("3D");
     deep.run(DOMAIN_STEPS).expect("3D run");
-    // The 3D fluid again on a grid that cuts two axes where the rank count is even.
+    // The sheared 3D fluid again on a grid that cuts its flow axis where the rank count is
+    // even (and a second axis at four ranks).
     let ranks = session.size();
-    let grid = if ranks % 2 == 0 {
-        [1, 2, ranks / 2]
+    let grid = if ranks.is_multiple_of(2) {
+        [2, 1, ranks / 2]
     } else {
         [1, 1, ranks]
     };

@@ -140,9 +140,10 @@ fn a_decomposed_sheared_run_is_the_one_process_run_bit_for_bit() {
 
 /// Grids that cut two or three axes: 9 ranks cut the 2D box 3 x 3 (slabs of 12 / 9 would
 /// hold more ghosts), 8 ranks cut the 3D box 1 x 2 x 4, sheared or not (a sheared box keeps its
-/// flow axis whole), and a box 12 x 12 x 6 given the grid 2 x 2 x 2; each ghost of an edge or a
-/// corner is passed on through two or three stages, and a particle crossing one moves through
-/// them. Bit for bit the one-process run, every particle owned once.
+/// flow axis whole), a box 12 x 12 x 6 given the grid 2 x 2 x 2, sheared boxes given grids that
+/// cut the flow axis, and suspensions; each ghost of an edge or a corner is passed on through
+/// two or three stages, and a particle crossing one moves through them. Bit for bit the
+/// one-process run, every particle owned once.
 #[test]
 fn a_grid_of_ranks_is_the_one_process_run_bit_for_bit() {
     fn check<S: Space>(
@@ -199,6 +200,27 @@ fn a_grid_of_ranks_is_the_one_process_run_bit_for_bit() {
             .build()
     };
     check(deep, 8, &[2, 2, 2], true);
+    // Sheared, with the flow axis cut: the rows at the sheared boundary hold the whole width of
+    // the row across as ghosts (one row: the ghosts of the row itself), and a particle that
+    // crosses the boundary moves to the rank the offset points to.
+    for grid in [[2, 1], [2, 2], [3, 2], [2, 3]] {
+        let ranks = grid.iter().product();
+        check(
+            || sheared_fluid::<D2>(12.0, 0.65, 0.6, 1, 5),
+            ranks,
+            &grid,
+            true,
+        );
+    }
+    for grid in [[2, 1, 1], [2, 2, 1], [2, 1, 2]] {
+        let ranks = grid.iter().product();
+        check(
+            || sheared_fluid::<D3>(6.0, 0.5, 0.6, 1, 5),
+            ranks,
+            &grid,
+            true,
+        );
+    }
     use dpd::body::{BodyShape, Coupling};
     let disc = || BodyShape::filled_disc(3.0, 3.0);
     check(
@@ -213,6 +235,13 @@ fn a_grid_of_ranks_is_the_one_process_run_bit_for_bit() {
         8,
         &[1, 2, 4],
         false,
+    );
+    let discs = || BodyShape::paper_disc(4, 3.0);
+    check(
+        || suspension::<D2>(12.0, discs()?, 12, Coupling::Reaction, 0.6),
+        4,
+        &[2, 2],
+        true,
     );
 }
 
@@ -544,8 +573,7 @@ fn the_pressure_of_a_decomposed_run_has_the_same_bits_at_any_rank_count() {
 
 #[test]
 fn what_cannot_be_decomposed_is_refused_on_every_rank() {
-    // 13 is prime, and slabs of 12 / 13 are thinner than rc + skin; a sheared box is not cut
-    // along its flow axis, which leaves it at most 12 / (rc + skin) ranks.
+    // 13 is prime, and slabs of 12 / 13 are thinner than rc + skin, sheared or not.
     for rate in [0.0, 0.3] {
         let refusals = on_ranks(13, |rank| {
             sheared_fluid::<D2>(12.0, 0.5, rate, 1, 1)
@@ -565,10 +593,10 @@ fn what_cannot_be_decomposed_is_refused_on_every_rank() {
             };
             let along = (12.0 / halo) as usize;
             assert!((8..13).contains(&along), "{halo}");
-            assert_eq!(most, if rate == 0.0 { along * along } else { along });
+            assert_eq!(most, along * along);
         }
     }
-    // Grids that do not fit the ranks, are too fine, or cut a sheared box along its flow.
+    // Grids that do not fit the ranks, or are too fine.
     let sim = || fluid::<D2>(12.0, 0.5, 1, 1).unwrap();
     for (grid, ranks) in [(&[2, 2][..], 3), (&[4][..], 4), (&[0, 4][..], 4)] {
         let e = on_ranks(ranks, |rank| sim().decompose_on_grid(rank, grid).err());
@@ -587,16 +615,6 @@ fn what_cannot_be_decomposed_is_refused_on_every_rank() {
                     axis: 1,
                     ..
                 }))
-            ),
-            "{e:?}"
-        );
-    }
-    let sheared = || sheared_fluid::<D2>(12.0, 0.5, 0.3, 1, 1).unwrap();
-    for e in on_ranks(2, |rank| sheared().decompose_on_grid(rank, &[2, 1]).err()) {
-        assert!(
-            matches!(
-                e,
-                Some(Error::Decomposition(DecompositionError::Unsupported(_)))
             ),
             "{e:?}"
         );

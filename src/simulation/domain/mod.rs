@@ -43,9 +43,13 @@ use crate::thermostat::PairThermostat;
 /// are chosen anew. Ownership follows the positions at the last rebuild, which every rank
 /// sees the same, so no rank counts a particle twice.
 ///
-/// Under Lees-Edwards shear the grid does not cut the flow direction (the first axis), so the
-/// ghosts need no shift: a rank sees its ghosts across the sheared boundary (where the grid
-/// cuts the gradient axis) through the box's sheared minimum image, as one process does.
+/// Under Lees-Edwards shear a rank sees its ghosts across the sheared boundary (normal to the
+/// second axis) through the box's sheared minimum image, as one process does. Where the grid
+/// keeps the flow direction (the first axis) whole, as [`Simulation::decompose`] does where it
+/// can, those ghosts need no shift; where it cuts it, the images across the boundary lie in
+/// sub-boxes that the offset chooses and that change every step, so every rank of a row at the
+/// boundary holds the whole width of the row across within `rc + skin` of it as ghosts, fixed
+/// between rebuilds.
 ///
 /// Rigid bodies are moved by every rank alike: each step the owners of their constituents
 /// share the constituents' positions and pair forces, and every rank runs the coupling on
@@ -131,8 +135,8 @@ pub struct Decomposed<S: Space, F, T, I, B, C> {
 struct Halo {
     rank: usize,
     axis: usize,
-    /// The neighbor's index along `axis`.
-    index: usize,
+    /// The neighbor's place in the grid.
+    at: [usize; 3],
     /// Labels (while they are chosen), then slots, of the owned particles that are its
     /// ghosts, in the order sent.
     send_slots: Vec<u32>,
@@ -152,10 +156,14 @@ struct Grid {
     shape: [usize; 3],
     at: [usize; 3],
     edges: [f64; 3],
+    /// Whether the grid cuts the flow axis (the first) of a sheared box: the images across the
+    /// sheared boundary (normal to the second axis) then lie in sub-boxes that the offset
+    /// chooses, and change every step.
+    sheared_cut: bool,
 }
 
 impl Grid {
-    fn new(rank: usize, shape: [usize; 3], edges: [f64; 3]) -> Self {
+    fn new(rank: usize, shape: [usize; 3], edges: [f64; 3], sheared: bool) -> Self {
         let at = [
             rank % shape[0],
             rank / shape[0] % shape[1],
@@ -167,6 +175,7 @@ impl Grid {
             shape,
             at,
             edges,
+            sheared_cut: sheared && shape[0] > 1,
         }
     }
 
@@ -202,8 +211,50 @@ impl Grid {
         (low - x).rem_euclid(edge).min((x - high).rem_euclid(edge))
     }
 
+    /// Whether the rows (indices along the gradient axis, the second) `a` and `b` face each
+    /// other across the sheared boundary.
+    fn rows_across(&self, a: usize, b: usize) -> bool {
+        let last = self.shape[1] - 1;
+        (a == 0 && b == last) || (a == last && b == 0)
+    }
+
+    /// Whether a particle at `y` on the gradient axis, in row `row`, is within `halo` of the
+    /// sheared boundary on its row's side.
+    fn near_sheared(&self, y: f64, row: usize, halo: f64) -> bool {
+        (row == 0 && y < halo) || (row == self.shape[1] - 1 && self.edges[1] - y < halo)
+    }
+
+    /// Whether every rank of a cut flow axis receives the particle at `r` straight from its
+    /// owner's row across the sheared boundary ([`Self::sends`]), so that no stage after that
+    /// boundary's passes it on.
+    fn across_sheared<S: Space>(&self, r: S::Vector, halo: f64) -> bool {
+        let row = self.index(1, r[1]);
+        self.sheared_cut && self.rows_across(row, self.at[1]) && self.near_sheared(r[1], row, halo)
+    }
+
+    /// Whether this rank sends a particle at `r` (owned, or a ghost of an earlier stage) to
+    /// the neighbor of `h`. Within `halo` of the neighbor's sub-boxes along the halo's axis,
+    /// through the periodic boundary; but where the grid cuts a sheared box's flow axis, along
+    /// the gradient axis a neighbor in this column gets what is within `halo` of its face, and
+    /// every rank of the row across the sheared boundary the particles within `halo` of it,
+    /// whatever their place along the flow: the offset that decides which of them are close
+    /// changes every step, and the ghosts stay fixed between rebuilds.
+    fn sends<S: Space>(&self, h: &Halo, r: S::Vector, halo: f64) -> bool {
+        let axis = h.axis;
+        if !(self.sheared_cut && axis == 1) {
+            return self.distance(axis, r[axis], h.at[axis]) < halo;
+        }
+        let across =
+            self.rows_across(self.at[1], h.at[1]) && self.near_sheared(r[1], self.at[1], halo);
+        let column = h.at[0] == self.at[0] && h.at[1].abs_diff(self.at[1]) == 1;
+        let thickness = self.edges[1] / self.shape[1] as f64;
+        let (low, high) = (h.at[1] as f64 * thickness, (h.at[1] + 1) as f64 * thickness);
+        across || (column && (low - r[1]).max(r[1] - high) < halo)
+    }
+
     /// The exchanges of this rank, stage by stage: the cut axes from the last to the first,
-    /// along each the one or two neighbors in increasing rank order. Every rank then takes the
+    /// along each the one or two neighbors in increasing rank order (across a sheared boundary
+    /// whose flow axis is cut, every rank of the row across). Every rank then takes the
     /// exchanges (the pairs of ranks) in one global order, so that none waits for a rank that
     /// waits for another; a ghost received in one stage is passed on in the next ones, which
     /// brings the sub-boxes across an edge or a corner their ghosts.
@@ -211,21 +262,36 @@ impl Grid {
         let mut halos = Vec::new();
         for axis in (0..dim).rev() {
             let cuts = self.shape[axis];
-            let mut next_to: Vec<(usize, usize)> = [self.at[axis] + cuts - 1, self.at[axis] + 1]
+            let mut next_to: Vec<[usize; 3]> = [self.at[axis] + cuts - 1, self.at[axis] + 1]
                 .into_iter()
                 .map(|index| {
                     let mut at = self.at;
                     at[axis] = index % cuts;
-                    (self.rank_at(at), at[axis])
+                    at
                 })
+                .collect();
+            if self.sheared_cut && axis == 1 {
+                for row in 0..cuts {
+                    if self.rows_across(self.at[1], row) {
+                        next_to.extend((0..self.shape[0]).map(|column| {
+                            let mut at = self.at;
+                            (at[0], at[1]) = (column, row);
+                            at
+                        }));
+                    }
+                }
+            }
+            let mut next_to: Vec<(usize, [usize; 3])> = next_to
+                .into_iter()
+                .map(|at| (self.rank_at(at), at))
                 .filter(|&(rank, _)| rank != self.rank)
                 .collect();
             next_to.sort_unstable();
             next_to.dedup();
-            halos.extend(next_to.into_iter().map(|(rank, index)| Halo {
+            halos.extend(next_to.into_iter().map(|(rank, at)| Halo {
                 rank,
                 axis,
-                index,
+                at,
                 ..Halo::default()
             }));
         }
@@ -236,8 +302,18 @@ impl Grid {
 /// The grid of `ranks` sub-boxes of a box with these edges that holds the fewest ghosts: the
 /// volume of the sub-box grown by `halo` on both sides of each cut axis, less its own. Every
 /// sub-box must be at least `halo` thick, and a sheared box keeps its flow axis (the first)
-/// whole. Ties go to fewer cut axes, then to the later axes (two ranks cut the last axis).
+/// whole where a grid allows it (cut, the rows at the sheared boundary hold the whole width of
+/// the row across as ghosts). Ties go to fewer cut axes, then to the later axes (two ranks cut
+/// the last axis).
 fn choose_grid(ranks: usize, edges: &[f64], halo: f64, sheared: bool) -> Option<[usize; 3]> {
+    let whole = sheared
+        .then(|| fewest_ghosts(ranks, edges, halo, true))
+        .flatten();
+    whole.or_else(|| fewest_ghosts(ranks, edges, halo, false))
+}
+
+/// [`choose_grid`] among the grids that keep the first axis whole, or among all.
+fn fewest_ghosts(ranks: usize, edges: &[f64], halo: f64, sheared: bool) -> Option<[usize; 3]> {
     let dim = edges.len();
     let divisors = |n: usize| (1..=n).filter(move |d| n.is_multiple_of(*d));
     let mut best: Option<(f64, usize, [usize; 3])> = None;
@@ -287,7 +363,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
     /// - [`DecompositionError::Unsupported`] for bodies whose constituents do not interact,
     ///   or an integrator that splits the thermostat off.
     /// - [`DecompositionError::TooManyRanks`] when every grid of `ranks` sub-boxes has one
-    ///   thinner than the cutoff plus the skin (a sheared box is not cut along its flow axis).
+    ///   thinner than the cutoff plus the skin.
     /// - [`DecompositionError::RanksDisagree`] on every rank when the ranks built different
     ///   simulations.
     pub fn decompose<C: Transport>(
@@ -298,13 +374,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
         let sheared = self.periodic_box.is_sheared();
         let edges: Vec<f64> = (0..S::DIM).map(|a| self.periodic_box.edges()[a]).collect();
         let Some(shape) = choose_grid(ranks, &edges, halo, sheared) else {
-            let cuts = |a: usize| {
-                if sheared && a == 0 {
-                    1
-                } else {
-                    ((edges[a] / halo) as usize).max(1)
-                }
-            };
+            let cuts = |a: usize| ((edges[a] / halo) as usize).max(1);
             return Err(Error::Decomposition(DecompositionError::TooManyRanks {
                 ranks,
                 most: (0..S::DIM).map(cuts).product(),
@@ -354,8 +424,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
     ///   each at least 1, whose product is the number of ranks.
     /// - [`DecompositionError::SubBoxTooThin`] when a cut axis's sub-boxes are thinner than the
     ///   cutoff plus the skin.
-    /// - [`DecompositionError::Unsupported`] for a grid that cuts a sheared box along its flow
-    ///   axis (the first), and as [`decompose`](Self::decompose).
+    /// - As [`decompose`](Self::decompose).
     pub fn decompose_on_grid<C: Transport>(
         self,
         mut transport: C,
@@ -374,9 +443,6 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
                 grid: grid.to_vec(),
                 ranks,
             }));
-        }
-        if self.periodic_box.is_sheared() && grid[0] > 1 {
-            return refuse("a grid that cuts a sheared box along its flow axis");
         }
         let halo = self.cutoff + self.neighbors.skin();
         let (mut shape, mut edges) = ([1; 3], [1.0; 3]);
@@ -402,7 +468,12 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
         if !agree {
             return Err(Error::Decomposition(DecompositionError::RanksDisagree));
         }
-        let grid = Grid::new(transport.rank(), shape, edges);
+        let grid = Grid::new(
+            transport.rank(),
+            shape,
+            edges,
+            self.periodic_box.is_sheared(),
+        );
         let neighbors = grid.halos(S::DIM);
         let mut stages: Vec<std::ops::Range<usize>> = Vec::new();
         for (k, h) in neighbors.iter().enumerate() {
@@ -789,8 +860,9 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
             }
             for label in 0..count {
                 let k = p.slot_of_id[label] as usize;
-                let away = axis.map(|a| (a, self.grid.index(a, p.positions[k][a])));
-                match away.filter(|&(a, index)| index != self.grid.at[a]) {
+                let r = p.positions[k];
+                let away = axis.filter(|&a| self.grid.index(a, r[a]) != self.grid.at[a]);
+                match away {
                     None => self.spare.push(
                         p.ids[k],
                         p.species[k],
@@ -799,13 +871,21 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
                         predicted.then(|| p.predicted_velocities[k]),
                     ),
                     // A particle moves less than a sub-box is thick between rebuilds, so its
-                    // new sub-box is next to the old one.
-                    Some((_, index)) => {
-                        if let Some(h) = self.neighbors[halos.clone()]
-                            .iter_mut()
-                            .find(|h| h.index == index)
-                        {
-                            pack_particle(&mut h.outgoing, p, k);
+                    // new sub-box is next to the old one along this axis; across a sheared
+                    // boundary whose flow axis is cut, its owner is a neighbor too.
+                    Some(a) => {
+                        let mut at = self.grid.at;
+                        at[a] = self.grid.index(a, r[a]);
+                        let along = self.grid.rank_at(at);
+                        at[0] = self.grid.index(0, r[0]);
+                        let owner = self.grid.rank_at(at);
+                        let stage = &mut self.neighbors[halos.clone()];
+                        let to = match stage.iter().position(|h| h.rank == owner) {
+                            Some(to) => Some(to),
+                            None => stage.iter().position(|h| h.rank == along),
+                        };
+                        if let Some(to) = to {
+                            pack_particle(&mut stage[to].outgoing, p, k);
                         }
                     }
                 }
@@ -835,7 +915,10 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
                 h.send_slots.clear();
                 h.outgoing.clear();
                 for k in 0..candidates {
-                    if self.grid.distance(h.axis, p.positions[k][h.axis], h.index) < self.halo {
+                    let r = p.positions[k];
+                    // Those received across a sheared boundary came to every rank of the row.
+                    let passed_on = h.axis != 0 || !self.grid.across_sheared::<S>(r, self.halo);
+                    if passed_on && self.grid.sends::<S>(h, r, self.halo) {
                         h.send_slots.push(k as u32);
                         pack_particle(&mut h.outgoing, p, k);
                     }
