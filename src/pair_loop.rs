@@ -76,12 +76,14 @@ pub(crate) struct Interactions<'a, F, T> {
 pub(crate) struct FixedTensor([i64; 9]);
 
 impl FixedTensor {
-    /// Adds `tensor`, rounded to the fixed-point grid.
+    /// Adds `tensor`, rounded to the nearest point of the fixed-point grid (half away from
+    /// zero: truncation would shrink every term, a bias that sums over the pairs).
     #[inline]
     pub(crate) fn add<S: Space>(&mut self, tensor: S::Tensor) {
         for r in 0..S::DIM {
             for c in 0..S::DIM {
-                let v = (S::tensor_element(tensor, r, c) * VIRIAL_SCALE) as i64;
+                let x = S::tensor_element(tensor, r, c) * VIRIAL_SCALE;
+                let v = (x + 0.5f64.copysign(x)) as i64;
                 self.0[3 * r + c] = self.0[3 * r + c].wrapping_add(v);
             }
         }
