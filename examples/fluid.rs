@@ -45,9 +45,10 @@
 //! terminal, and nothing otherwise. The `summary` line is the last line on stdout.
 //!
 //! Built with the feature `mpi` and started by `mpirun` on more than one rank, the run is
-//! shared by the ranks (`Simulation::decompose`: slabs of the box, the trajectory of one
-//! process bit for bit), and rank 0 prints the summary with `ranks=N`; its kT is that of the
-//! final state, and the flags that sample the run as it goes are refused.
+//! shared by the ranks (`Simulation::decompose`: a grid of sub-boxes, the trajectory of one
+//! process bit for bit), and rank 0 prints the summary with `ranks=N`; kT and the pressure are
+//! sampled as in one process (the same pressure at any rank count), and the flags that write
+//! files as the run goes are refused.
 
 use clap::Parser;
 use dpd::io::{LammpsDumpWriter, ThermoLog, XyzWriter};
@@ -346,14 +347,10 @@ fn run<S: Space>(args: &Args) -> Result<String, String> {
     bar.set_message("equilibration");
     sim.run_observed(equil, &mut progress()).map_err(text)?;
     bar.set_message("production");
-    let (mut temperature, mut pressure, mut samples) = (0.0, 0.0, 0u64);
+    let mut samples = Samples::default();
     let mut rdf_time = Duration::ZERO;
     let sampler = observe_fn(|sim, tensor: Option<&PressureTensor<S>>| {
-        pressure += tensor
-            .ok_or(Error::Observable("the sampler needs the pressure"))?
-            .pressure();
-        temperature += sim.kinetic_temperature();
-        samples += 1;
+        samples.add(sim, tensor)?;
         if let Some((rdf, _, _)) = &mut rdf {
             let rdf_start = Instant::now();
             rdf.sample(sim)?;
@@ -411,25 +408,60 @@ fn run<S: Space>(args: &Args) -> Result<String, String> {
             path.display()
         );
     }
-    let samples = samples.max(1) as f64;
+    Ok(summary(&sim, args.system.steps, &samples, seconds, None))
+}
+
+/// The sums of the kinetic temperature and the pressure, sampled every `SAMPLE_INTERVAL` steps.
+#[derive(Default)]
+struct Samples {
+    temperature: f64,
+    pressure: f64,
+    count: u64,
+}
+
+impl Samples {
+    fn add<S: Space>(
+        &mut self,
+        sim: &dyn View<S>,
+        tensor: Option<&PressureTensor<S>>,
+    ) -> Result<(), Error> {
+        self.pressure += tensor
+            .ok_or(Error::Observable("the sampler needs the pressure"))?
+            .pressure();
+        self.temperature += sim.kinetic_temperature();
+        self.count += 1;
+        Ok(())
+    }
+}
+
+/// The summary line of a run of `steps` timed steps that took `seconds` (on `ranks` ranks of
+/// an MPI job, when shared).
+fn summary<S: Space>(
+    sim: &dyn View<S>,
+    steps: u64,
+    samples: &Samples,
+    seconds: f64,
+    ranks: Option<usize>,
+) -> String {
+    let count = samples.count.max(1) as f64;
     let n = sim.particles().len();
-    Ok(format!(
-        "summary dim={} particles={} steps={} kT={:.4} pressure={:.4} katom_steps_per_s={:.1} \
-         state_hash={:016x}",
+    let ranks = ranks.map(|r| format!(" ranks={r}")).unwrap_or_default();
+    format!(
+        "summary dim={} particles={n} steps={steps}{ranks} kT={:.4} pressure={:.4} \
+         katom_steps_per_s={:.1} state_hash={:016x}",
         S::DIM,
-        n,
-        args.system.steps,
-        temperature / samples,
-        pressure / samples,
-        n as f64 * args.system.steps as f64 / seconds / 1e3,
+        samples.temperature / count,
+        samples.pressure / count,
+        n as f64 * steps as f64 / seconds / 1e3,
         sim.state_hash(),
-    ))
+    )
 }
 
 /// The run shared by the ranks of an MPI job (feature `mpi`, under `mpirun` with more than
-/// one rank): `--equil` and `--steps` decomposed, timed alike, then the state gathered for the
-/// summary (its kT that of the final state; the pressure, which needs a pair loop's virial, is
-/// left out), printed by rank 0 with `ranks=N`; `--save` writes the gathered checkpoint once.
+/// one rank): `--equil` and `--steps` decomposed, kT and the pressure sampled as in one
+/// process (on the state gathered every `SAMPLE_INTERVAL` steps, which the throughput counts),
+/// then the state gathered for the summary, printed by rank 0 with `ranks=N`; `--save` writes
+/// the gathered checkpoint once.
 #[cfg(feature = "mpi")]
 fn decomposed<S: Space>(
     args: &Args,
@@ -447,7 +479,7 @@ fn decomposed<S: Space>(
     ];
     if let Some((flag, _)) = sampled.iter().find(|(_, given)| *given) {
         return Err(format!(
-            "{flag} samples the run as it goes, which a run shared by {} ranks does not yet: run it in one process",
+            "{flag} is not yet written by a run shared by {} ranks: run it in one process",
             session.size()
         ));
     }
@@ -456,10 +488,18 @@ fn decomposed<S: Space>(
         .map_err(text)?;
     run.run(equil).map_err(text)?;
     let halo_words = run.halo_words_per_step();
-    let start = Instant::now();
-    run.run(args.system.steps).map_err(text)?;
-    let seconds = start.elapsed().as_secs_f64();
+    let mut samples = Samples::default();
+    let seconds = {
+        let sampler =
+            observe_fn(|sim, tensor: Option<&PressureTensor<S>>| samples.add(sim, tensor));
+        let mut sampler = every(SAMPLE_INTERVAL, sampler.with_pressure()).map_err(text)?;
+        let start = Instant::now();
+        run.run_observed(args.system.steps, &mut sampler)
+            .map_err(text)?;
+        start.elapsed().as_secs_f64()
+    };
     let ranks = run.ranks();
+    let grid = run.grid().to_vec();
     let sim = run.into_simulation().map_err(text)?;
     if session.rank() != 0 {
         // The summary is rank 0's; the others end quietly.
@@ -468,16 +508,12 @@ fn decomposed<S: Space>(
     if let Some(path) = &args.save {
         sim.save_checkpoint(path).map_err(text)?;
     }
-    eprintln!("rank 0 sends {halo_words} words (f64) of halo per step");
-    let n = sim.particles().len();
-    Ok(format!(
-        "summary dim={} particles={} steps={} ranks={ranks} kT={:.4} katom_steps_per_s={:.1} \
-         state_hash={:016x}",
-        S::DIM,
-        n,
+    eprintln!("grid {grid:?}; rank 0 sends {halo_words} words (f64) of halo per step");
+    Ok(summary(
+        &sim,
         args.system.steps,
-        sim.kinetic_temperature(),
-        n as f64 * args.system.steps as f64 / seconds / 1e3,
-        sim.state_hash(),
+        &samples,
+        seconds,
+        Some(ranks),
     ))
 }
