@@ -28,7 +28,17 @@ fn sheared_fluid<S: Space>(
     threads: usize,
     seed: u64,
 ) -> Result<DpdSimulation<S>, Error> {
-    let b = PeriodicBox::<S>::cubic(edge)?;
+    fluid_in(PeriodicBox::<S>::cubic(edge)?, lambda, rate, threads, seed)
+}
+
+/// [`sheared_fluid`] in the box `b`.
+fn fluid_in<S: Space>(
+    b: PeriodicBox<S>,
+    lambda: f64,
+    rate: f64,
+    threads: usize,
+    seed: u64,
+) -> Result<DpdSimulation<S>, Error> {
     let builder = Simulation::builder(b);
     let builder = if rate == 0.0 {
         builder
@@ -185,41 +195,38 @@ fn a_grid_of_ranks_is_the_one_process_run_bit_for_bit() {
     );
     let deep = || {
         let b = PeriodicBox::<D3>::new(dpd::glam::DVec3::new(12.0, 12.0, 6.0))?;
-        Simulation::builder(b)
-            .particles(ParticleSet::random_fluid(&b, 3.0, 1.5, 11)?)
-            .pair_force(SoftRepulsion::new(25.0, 1.0)?)
-            .thermostat(DpdThermostat::from_sigma_and_temperature(
-                3.0,
-                1.0,
-                1.0,
-                PowerLaw::new(0.5)?,
-            )?)
-            .time_step(0.03)
-            .seed(5)
-            .threads(1)
-            .build()
+        fluid_in(b, 0.5, 0.0, 1, 5)
     };
     check(deep, 8, &[2, 2, 2], true);
     // Sheared, with the flow axis cut: the rows at the sheared boundary hold the whole width of
     // the row across as ghosts (one row: the ghosts of the row itself), and a particle that
     // crosses the boundary moves to the rank the offset points to.
-    for grid in [[2, 1], [2, 2], [3, 2], [2, 3]] {
+    let grids: [&[usize]; 7] = [
+        &[2, 1],
+        &[2, 2],
+        &[3, 2],
+        &[2, 3],
+        &[2, 1, 1],
+        &[2, 2, 1],
+        &[2, 1, 2],
+    ];
+    for grid in grids {
         let ranks = grid.iter().product();
-        check(
-            || sheared_fluid::<D2>(12.0, 0.65, 0.6, 1, 5),
-            ranks,
-            &grid,
-            true,
-        );
-    }
-    for grid in [[2, 1, 1], [2, 2, 1], [2, 1, 2]] {
-        let ranks = grid.iter().product();
-        check(
-            || sheared_fluid::<D3>(6.0, 0.5, 0.6, 1, 5),
-            ranks,
-            &grid,
-            true,
-        );
+        if grid.len() == 2 {
+            check(
+                || sheared_fluid::<D2>(12.0, 0.65, 0.6, 1, 5),
+                ranks,
+                grid,
+                true,
+            );
+        } else {
+            check(
+                || sheared_fluid::<D3>(6.0, 0.5, 0.6, 1, 5),
+                ranks,
+                grid,
+                true,
+            );
+        }
     }
     use dpd::body::{BodyShape, Coupling};
     let disc = || BodyShape::filled_disc(3.0, 3.0);
