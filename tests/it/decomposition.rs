@@ -48,12 +48,7 @@ fn fluid_in<S: Space>(
     builder
         .particles(ParticleSet::random_fluid(&b, 3.0, 1.5, 11)?)
         .pair_force(SoftRepulsion::new(25.0, 1.0)?)
-        .thermostat(DpdThermostat::from_sigma_and_temperature(
-            3.0,
-            1.0,
-            1.0,
-            PowerLaw::new(0.5)?,
-        )?)
+        .thermostat(thermostat()?)
         .integrator(if lambda == 0.5 {
             VelocityVerlet::new()
         } else {
@@ -63,6 +58,11 @@ fn fluid_in<S: Space>(
         .seed(seed)
         .threads(threads)
         .build()
+}
+
+/// The paper's thermostat of these runs: sigma = 3, kT = 1, rc = 1, `w_D = (1 - r)^(1/2)`.
+fn thermostat() -> Result<DpdThermostat<PowerLaw>, Error> {
+    DpdThermostat::from_sigma_and_temperature(3.0, 1.0, 1.0, PowerLaw::new(0.5)?)
 }
 
 /// Runs `work` on each of `ranks` thread-ranks and returns their results in rank order.
@@ -332,12 +332,7 @@ fn suspension<S: Space>(
         .bodies(s.bodies)
         .coupling(coupling)
         .pair_force(SoftRepulsion::new(25.0, 1.0)?)
-        .thermostat(DpdThermostat::from_sigma_and_temperature(
-            3.0,
-            1.0,
-            1.0,
-            PowerLaw::new(0.5)?,
-        )?)
+        .thermostat(thermostat()?)
         .integrator(VelocityVerlet::groot_warren(0.65)?)
         .time_step(0.01)
         .seed(6)

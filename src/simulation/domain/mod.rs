@@ -152,7 +152,6 @@ struct Halo {
 #[derive(Debug, Clone, Copy)]
 struct Grid {
     rank: usize,
-    ranks: usize,
     shape: [usize; 3],
     at: [usize; 3],
     edges: [f64; 3],
@@ -171,12 +170,16 @@ impl Grid {
         ];
         Self {
             rank,
-            ranks: shape.iter().product(),
             shape,
             at,
             edges,
             sheared_cut: sheared && shape[0] > 1,
         }
+    }
+
+    /// The number of ranks (sub-boxes).
+    fn ranks(&self) -> usize {
+        self.shape.iter().product()
     }
 
     /// The rank of the sub-box at `at`.
@@ -202,13 +205,18 @@ impl Grid {
     /// How far the coordinate `x` along `axis` is from the sub-boxes at `index` along it,
     /// through the periodic boundary.
     fn distance(&self, axis: usize, x: f64, index: usize) -> f64 {
-        let (edge, cuts) = (self.edges[axis], self.shape[axis]);
-        let thickness = edge / cuts as f64;
-        let (low, high) = (index as f64 * thickness, (index + 1) as f64 * thickness);
+        let (low, high) = self.bounds(axis, index);
         if (low..high).contains(&x) {
             return 0.0;
         }
+        let edge = self.edges[axis];
         (low - x).rem_euclid(edge).min((x - high).rem_euclid(edge))
+    }
+
+    /// Where the sub-boxes at `index` along `axis` begin and end along it.
+    fn bounds(&self, axis: usize, index: usize) -> (f64, f64) {
+        let thickness = self.edges[axis] / self.shape[axis] as f64;
+        (index as f64 * thickness, (index + 1) as f64 * thickness)
     }
 
     /// Whether the rows (indices along the gradient axis, the second) `a` and `b` face each
@@ -247,8 +255,7 @@ impl Grid {
         let across =
             self.rows_across(self.at[1], h.at[1]) && self.near_sheared(r[1], self.at[1], halo);
         let column = h.at[0] == self.at[0] && h.at[1].abs_diff(self.at[1]) == 1;
-        let thickness = self.edges[1] / self.shape[1] as f64;
-        let (low, high) = (h.at[1] as f64 * thickness, (h.at[1] + 1) as f64 * thickness);
+        let (low, high) = self.bounds(1, h.at[1]);
         across || (column && (low - r[1]).max(r[1] - high) < halo)
     }
 
@@ -312,6 +319,13 @@ fn choose_grid(ranks: usize, edges: &[f64], halo: f64, sheared: bool) -> Option<
     whole.or_else(|| fewest_ghosts(ranks, edges, halo, false))
 }
 
+/// The first axis that `shape` cuts into sub-boxes thinner than `halo`, and their thickness.
+fn too_thin(shape: &[usize], edges: &[f64], halo: f64) -> Option<(usize, f64)> {
+    (0..shape.len())
+        .map(|axis| (axis, edges[axis] / shape[axis] as f64))
+        .find(|&(axis, thickness)| shape[axis] > 1 && thickness < halo)
+}
+
 /// [`choose_grid`] among the grids that keep the first axis whole, or among all.
 fn fewest_ghosts(ranks: usize, edges: &[f64], halo: f64, sheared: bool) -> Option<[usize; 3]> {
     let dim = edges.len();
@@ -323,8 +337,7 @@ fn fewest_ghosts(ranks: usize, edges: &[f64], halo: f64, sheared: bool) -> Optio
             if (dim == 2 && shape[2] > 1) || (sheared && x > 1) {
                 continue;
             }
-            let fits = (0..dim).all(|a| shape[a] == 1 || edges[a] / shape[a] as f64 >= halo);
-            if !fits {
+            if too_thin(&shape[..dim], edges, halo).is_some() {
                 continue;
             }
             let sub = |a: usize| edges[a] / shape[a] as f64;
@@ -448,14 +461,13 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
         let (mut shape, mut edges) = ([1; 3], [1.0; 3]);
         for axis in 0..S::DIM {
             (shape[axis], edges[axis]) = (grid[axis], self.periodic_box.edges()[axis]);
-            let thickness = edges[axis] / grid[axis] as f64;
-            if grid[axis] > 1 && thickness < halo {
-                return Err(Error::Decomposition(DecompositionError::SubBoxTooThin {
-                    axis,
-                    thickness,
-                    halo,
-                }));
-            }
+        }
+        if let Some((axis, thickness)) = too_thin(grid, &edges[..S::DIM], halo) {
+            return Err(Error::Decomposition(DecompositionError::SubBoxTooThin {
+                axis,
+                thickness,
+                halo,
+            }));
         }
         // The same input on every rank: its fingerprint's largest and smallest agree.
         let fingerprint = self.fingerprint();
@@ -562,7 +574,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
 
     /// The number of ranks (sub-boxes).
     pub fn ranks(&self) -> usize {
-        self.grid.ranks
+        self.grid.ranks()
     }
 
     /// The grid of sub-boxes: how many along each axis of the box (the example of
