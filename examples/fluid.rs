@@ -45,10 +45,11 @@
 //! terminal, and nothing otherwise. The `summary` line is the last line on stdout.
 //!
 //! Built with the feature `mpi` and started by `mpirun` on more than one rank, the run is
-//! shared by the ranks (`Simulation::decompose`: a grid of sub-boxes, the trajectory of one
-//! process bit for bit), and rank 0 prints the summary with `ranks=N`; kT and the pressure are
-//! sampled as in one process (the same pressure at any rank count), and the flags that write
-//! files as the run goes are refused.
+//! shared by the ranks (`SimulationBuilder::build_decomposed`: a grid of sub-boxes, each rank
+//! holding its own, the trajectory of one process bit for bit), and rank 0 prints the summary
+//! with `ranks=N`; kT and the pressure are sampled as in one process (the same pressure at any
+//! rank count), and rank 0 writes every file the flags ask for, with the one-process run's
+//! contents.
 
 use clap::Parser;
 use dpd::io::{LammpsDumpWriter, ThermoLog, XyzWriter};
@@ -56,7 +57,7 @@ use dpd::observe::{PressureTensor, RadialDistribution};
 use dpd::params;
 use dpd::prelude::*;
 use dpd::simulation::Checkpoint;
-use dpd::simulation::{every, observe_fn};
+use dpd::simulation::{Every, Observer, every, observe_fn};
 use runs::{Timed, finish, progress_bar, same_system};
 use std::io::BufWriter;
 use std::path::PathBuf;
@@ -286,55 +287,19 @@ fn run<S: Space>(args: &Args) -> Result<String, String> {
         Some(threads) => builder.threads(threads),
         None => builder,
     };
-    let mut sim = match args.skin {
+    let builder = match args.skin {
         Some(skin) => builder.neighbor_skin(skin),
         None => builder,
-    }
-    .build()
-    .map_err(text)?;
+    };
     #[cfg(feature = "mpi")]
     {
         let session = dpd::ensemble::MpiSession::start().map_err(text)?;
         if session.size() > 1 {
-            return decomposed(args, sim, equil, &session);
+            return decomposed(args, builder, equil, a, &session);
         }
     }
-    // Open the output files before running, so that a bad path fails at once.
-    let mut rdf = match &args.rdf_out {
-        Some(path) => {
-            let file = std::fs::File::create(path)
-                .map_err(|e| format!("cannot create RDF file {}: {e}", path.display()))?;
-            let q_max = (3.0 * args.system.rc).min(0.5 * args.system.edge);
-            let rdf =
-                RadialDistribution::new(sim.periodic_box(), q_max, RDF_BIN_WIDTH).map_err(text)?;
-            Some((rdf, BufWriter::new(file), path))
-        }
-        None => None,
-    };
-    let note = format!(
-        "a={a} rc={} sigma={} s={} density={}",
-        args.system.rc, args.system.sigma, args.system.s, args.system.density
-    );
-    let thermo = args
-        .thermo_out
-        .as_ref()
-        .map(|path| {
-            ThermoLog::create(path, &sim, &note).and_then(|log| every(SAMPLE_INTERVAL, log))
-        })
-        .transpose()
-        .map_err(text)?;
-    let xyz = args
-        .xyz_out
-        .as_ref()
-        .map(|path| XyzWriter::create(path).and_then(|w| every(args.every, w)))
-        .transpose()
-        .map_err(text)?;
-    let dump = args
-        .dump_out
-        .as_ref()
-        .map(|path| LammpsDumpWriter::create(path).and_then(|w| every(args.every, w)))
-        .transpose()
-        .map_err(text)?;
+    let mut sim = builder.build().map_err(text)?;
+    let mut outputs = Outputs::open(args, &sim, a)?;
     let bar = progress_bar(equil + args.system.steps);
     // A resumed run starts at the checkpoint's step; the bar counts this run's steps.
     let first_step = sim.current_step();
@@ -348,43 +313,131 @@ fn run<S: Space>(args: &Args) -> Result<String, String> {
     sim.run_observed(equil, &mut progress()).map_err(text)?;
     bar.set_message("production");
     let mut samples = Samples::default();
-    let mut rdf_time = Duration::ZERO;
-    let sampler = observe_fn(|sim, tensor: Option<&PressureTensor<S>>| {
-        samples.add(sim, tensor)?;
-        if let Some((rdf, _, _)) = &mut rdf {
-            let rdf_start = Instant::now();
-            rdf.sample(sim)?;
-            rdf_time += rdf_start.elapsed();
-        }
-        Ok(())
-    })
-    .with_pressure();
-    let mut observers = (
-        every(SAMPLE_INTERVAL, sampler).map_err(text)?,
-        Timed::new((thermo, xyz, dump)),
-        progress(),
-    );
     let start = Instant::now();
-    // Periodic checkpoints count in the throughput: the run pauses for them.
-    match (args.save_every, &args.save) {
-        (Some(interval), Some(path)) => {
-            sim.run_checkpointed(args.system.steps, interval, path, &mut observers)
+    {
+        let mut observers = (outputs.observers(&mut samples)?, progress());
+        // Periodic checkpoints count in the throughput: the run pauses for them.
+        match (args.save_every, &args.save) {
+            (Some(interval), Some(path)) => {
+                sim.run_checkpointed(args.system.steps, interval, path, &mut observers)
+            }
+            _ => sim.run_observed(args.system.steps, &mut observers),
         }
-        _ => sim.run_observed(args.system.steps, &mut observers),
+        .map_err(text)?;
     }
-    .map_err(text)?;
-    let elapsed = start.elapsed();
-    let files_time = observers.1.elapsed;
-    drop(observers);
-    bar.finish_and_clear();
     // The throughput is that of the simulation alone.
-    let seconds = (elapsed - rdf_time - files_time).as_secs_f64();
+    let seconds = (start.elapsed() - outputs.time_outside()).as_secs_f64();
+    bar.finish_and_clear();
     eprintln!(
         "neighbor skin {:.3}, list builds {}",
         sim.neighbor_skin(),
         sim.neighbor_builds()
     );
-    if let Some((rdf, mut file, path)) = rdf {
+    outputs.write_rdf()?;
+    if let Some(path) = &args.save {
+        sim.save_checkpoint(path).map_err(text)?;
+        eprintln!(
+            "checkpoint of step {} written to {}",
+            sim.current_step(),
+            path.display()
+        );
+    }
+    Ok(summary(&sim, args.system.steps, &samples, seconds, None))
+}
+
+/// What the flags ask to write, opened before the run so that a bad path fails at once: the
+/// RDF sampled every `SAMPLE_INTERVAL` steps and written at the end, the thermo log and the
+/// trajectories written as the run goes; and the time spent on them, which the throughput
+/// leaves out.
+struct Outputs<'a, S: Space> {
+    rdf: Option<(RadialDistribution<S>, BufWriter<std::fs::File>, &'a PathBuf)>,
+    rdf_time: Duration,
+    files: Timed<Files>,
+}
+
+type Files = (
+    Option<Every<ThermoLog>>,
+    Option<Every<XyzWriter>>,
+    Option<Every<LammpsDumpWriter>>,
+);
+
+impl<'a, S: Space> Outputs<'a, S> {
+    /// The outputs of `args` for the run of `sim` (with the repulsion `a`).
+    fn open(args: &'a Args, sim: &dyn View<S>, a: f64) -> Result<Self, String> {
+        let text = |e: Error| e.to_string();
+        let rdf = match &args.rdf_out {
+            Some(path) => {
+                let file = std::fs::File::create(path)
+                    .map_err(|e| format!("cannot create RDF file {}: {e}", path.display()))?;
+                let q_max = (3.0 * args.system.rc).min(0.5 * args.system.edge);
+                let rdf = RadialDistribution::new(sim.periodic_box(), q_max, RDF_BIN_WIDTH)
+                    .map_err(text)?;
+                Some((rdf, BufWriter::new(file), path))
+            }
+            None => None,
+        };
+        let note = format!(
+            "a={a} rc={} sigma={} s={} density={}",
+            args.system.rc, args.system.sigma, args.system.s, args.system.density
+        );
+        let thermo = args
+            .thermo_out
+            .as_ref()
+            .map(|path| {
+                ThermoLog::create(path, sim, &note).and_then(|log| every(SAMPLE_INTERVAL, log))
+            })
+            .transpose()
+            .map_err(text)?;
+        let xyz = args
+            .xyz_out
+            .as_ref()
+            .map(|path| XyzWriter::create(path).and_then(|w| every(args.every, w)))
+            .transpose()
+            .map_err(text)?;
+        let dump = args
+            .dump_out
+            .as_ref()
+            .map(|path| LammpsDumpWriter::create(path).and_then(|w| every(args.every, w)))
+            .transpose()
+            .map_err(text)?;
+        Ok(Self {
+            rdf,
+            rdf_time: Duration::ZERO,
+            files: Timed::new((thermo, xyz, dump)),
+        })
+    }
+
+    /// The observers of the timed steps: `samples` and the RDF every `SAMPLE_INTERVAL`
+    /// steps, and the files.
+    fn observers<'b>(
+        &'b mut self,
+        samples: &'b mut Samples,
+    ) -> Result<impl Observer<S> + 'b, String> {
+        let (rdf, rdf_time) = (&mut self.rdf, &mut self.rdf_time);
+        let sampler = observe_fn(move |sim, tensor: Option<&PressureTensor<S>>| {
+            samples.add(sim, tensor)?;
+            if let Some((rdf, _, _)) = rdf {
+                let rdf_start = Instant::now();
+                rdf.sample(sim)?;
+                *rdf_time += rdf_start.elapsed();
+            }
+            Ok(())
+        })
+        .with_pressure();
+        let sampler = every(SAMPLE_INTERVAL, sampler).map_err(|e| e.to_string())?;
+        Ok((sampler, &mut self.files))
+    }
+
+    /// The time spent sampling the RDF and writing the files.
+    fn time_outside(&self) -> Duration {
+        self.rdf_time + self.files.elapsed
+    }
+
+    /// Writes the RDF, if asked for.
+    fn write_rdf(self) -> Result<(), String> {
+        let Some((rdf, mut file, path)) = self.rdf else {
+            return Ok(());
+        };
         if rdf.samples() == 0 {
             return Err("no RDF samples: --rdf-out needs --steps of at least 10".to_string());
         }
@@ -396,19 +449,11 @@ fn run<S: Space>(args: &Args) -> Result<String, String> {
             rdf.samples(),
             rdf.bin_count(),
             rdf.q_range(),
-            rdf_time.as_secs_f64(),
+            self.rdf_time.as_secs_f64(),
             path.display()
         );
+        Ok(())
     }
-    if let Some(path) = &args.save {
-        sim.save_checkpoint(path).map_err(text)?;
-        eprintln!(
-            "checkpoint of step {} written to {}",
-            sim.current_step(),
-            path.display()
-        );
-    }
-    Ok(summary(&sim, args.system.steps, &samples, seconds, None))
 }
 
 /// The sums of the kinetic temperature and the pressure, sampled every `SAMPLE_INTERVAL` steps.
@@ -458,56 +503,63 @@ fn summary<S: Space>(
 }
 
 /// The run shared by the ranks of an MPI job (feature `mpi`, under `mpirun` with more than
-/// one rank): `--equil` and `--steps` decomposed, kT and the pressure sampled as in one
-/// process (on the state gathered every `SAMPLE_INTERVAL` steps, which the throughput counts),
-/// then the state gathered for the summary, printed by rank 0 with `ranks=N`; `--save` writes
-/// the gathered checkpoint once.
+/// one rank): built decomposed (`SimulationBuilder::build_decomposed`, each rank keeping its
+/// share), `--equil` and `--steps` run so, sampled and written as in one process by rank 0 on
+/// the state gathered to it when an output asks for it (the throughput counts the gathers),
+/// rank 0 writing every file (`--save-every` checkpoints too) and printing the summary with
+/// `ranks=N`.
 #[cfg(feature = "mpi")]
 fn decomposed<S: Space>(
     args: &Args,
-    sim: DpdSimulation<S>,
+    builder: Fluid<S>,
     equil: u64,
+    a: f64,
     session: &dpd::ensemble::MpiSession,
 ) -> Result<String, String> {
     let text = |e: Error| e.to_string();
-    let sampled = [
-        ("--rdf-out", args.rdf_out.is_some()),
-        ("--xyz-out", args.xyz_out.is_some()),
-        ("--dump-out", args.dump_out.is_some()),
-        ("--thermo-out", args.thermo_out.is_some()),
-        ("--save-every", args.save_every.is_some()),
-    ];
-    if let Some((flag, _)) = sampled.iter().find(|(_, given)| *given) {
-        return Err(format!(
-            "{flag} is not yet written by a run shared by {} ranks: run it in one process",
-            session.size()
-        ));
-    }
-    let mut run = sim
-        .decompose(dpd::simulation::MpiTransport::new(session).map_err(text)?)
+    let mut run = builder
+        .build_decomposed(dpd::simulation::MpiTransport::new(session).map_err(text)?)
         .map_err(text)?;
     run.run(equil).map_err(text)?;
+    // Rank 0 samples and writes, on the state gathered to it alone; it opens the files on
+    // the gathered state (the thermo log's header reads it), and a failure there stops every
+    // rank.
+    let opened = match run.snapshot(0).map_err(text)? {
+        Some(whole) => Outputs::open(args, &whole, a)
+            .map(Some)
+            .map_err(Error::external),
+        None => Ok(None),
+    };
+    let mut outputs = run.agree_on(opened).map_err(text)?;
     let halo_words = run.halo_words_per_step();
     let mut samples = Samples::default();
-    let seconds = {
-        let sampler =
-            observe_fn(|sim, tensor: Option<&PressureTensor<S>>| samples.add(sim, tensor));
-        let mut sampler = every(SAMPLE_INTERVAL, sampler.with_pressure()).map_err(text)?;
-        let start = Instant::now();
-        run.run_observed(args.system.steps, &mut sampler)
-            .map_err(text)?;
-        start.elapsed().as_secs_f64()
-    };
-    let ranks = run.ranks();
-    let grid = run.grid().to_vec();
-    let sim = run.into_simulation().map_err(text)?;
-    if session.rank() != 0 {
+    let start = Instant::now();
+    {
+        let mut observers = match &mut outputs {
+            Some(outputs) => Some(outputs.observers(&mut samples)?),
+            None => None,
+        };
+        match (args.save_every, &args.save) {
+            (Some(interval), Some(path)) => {
+                run.run_checkpointed(args.system.steps, interval, path, &mut observers)
+            }
+            _ => run.run_observed(args.system.steps, &mut observers),
+        }
+        .map_err(text)?;
+    }
+    let outside = outputs
+        .as_ref()
+        .map_or(Duration::ZERO, Outputs::time_outside);
+    let seconds = (start.elapsed() - outside).as_secs_f64();
+    if let Some(path) = &args.save {
+        run.save_checkpoint(path).map_err(text)?;
+    }
+    let (ranks, grid) = (run.ranks(), run.grid().to_vec());
+    let (Some(sim), Some(outputs)) = (run.snapshot(0).map_err(text)?, outputs) else {
         // The summary is rank 0's; the others end quietly.
         return Ok(String::new());
-    }
-    if let Some(path) = &args.save {
-        sim.save_checkpoint(path).map_err(text)?;
-    }
+    };
+    outputs.write_rdf()?;
     eprintln!("grid {grid:?}; rank 0 sends {halo_words} words (f64) of halo per step");
     Ok(summary(
         &sim,

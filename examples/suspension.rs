@@ -57,8 +57,8 @@
 //! stderr is a terminal. Errors are one `error: ...` line on stderr and exit code 1.
 //!
 //! Built with the feature `mpi` and started by `mpirun` on more than one rank, the run is
-//! shared by the ranks (`Simulation::decompose`: slabs of the box, the trajectory of one
-//! process bit for bit). The samples are taken on the state gathered every 10 steps, as in one
+//! shared by the ranks (`SimulationBuilder::build_decomposed`: a grid of sub-boxes, each rank
+//! holding its own, the trajectory of one process bit for bit). The samples are taken on the state gathered every 10 steps, as in one
 //! process; rank 0 writes `--xyz-out` and `--save` and prints the summary with `ranks=N`, and no
 //! progress bar is drawn (it would gather the state every step).
 
@@ -331,19 +331,18 @@ fn run<S: Space>(args: &Args, shape: BodyShape<S>) -> Result<String, String> {
         .map_err(text)?,
     };
     let (builder, equil) = starting_point::<S>(args, a, shape)?;
-    let mut sim = match args.threads {
+    let builder = match args.threads {
         Some(threads) => builder.threads(threads),
         None => builder,
-    }
-    .build()
-    .map_err(text)?;
+    };
     #[cfg(feature = "mpi")]
     {
         let session = dpd::ensemble::MpiSession::start().map_err(text)?;
         if session.size() > 1 {
-            return decomposed(args, sim, equil, &session);
+            return decomposed(args, builder, equil, &session);
         }
     }
+    let mut sim = builder.build().map_err(text)?;
     // Open the trajectory before running, so that a bad path fails at once.
     let xyz = trajectory(args)?;
     let bar = progress_bar(equil + args.steps);
@@ -384,43 +383,44 @@ fn run<S: Space>(args: &Args, shape: BodyShape<S>) -> Result<String, String> {
 }
 
 /// The run shared by the ranks of an MPI job (feature `mpi`, under `mpirun` with more than
-/// one rank): `--equil` and `--steps` decomposed (`Simulation::decompose`, the trajectory of
-/// one process bit for bit), sampled on the gathered state as in one process, then gathered
-/// for the summary, which rank 0 prints with `ranks=N` and writes `--save` and `--xyz-out`
-/// (no progress bar: it would gather the state every step). The throughput counts the
-/// gathers of the samples.
+/// one rank): built decomposed, each rank keeping its share
+/// (`SimulationBuilder::build_decomposed`, the trajectory of one process bit for bit),
+/// `--equil` and `--steps` run so, sampled on the gathered state as in one process, then
+/// gathered for the summary, which rank 0 prints with `ranks=N` and writes `--save` and
+/// `--xyz-out` (no progress bar: it would gather the state every step). The throughput counts
+/// the gathers of the samples.
 #[cfg(feature = "mpi")]
 fn decomposed<S: Space>(
     args: &Args,
-    sim: Suspended<S>,
+    builder: Colloids<S>,
     equil: u64,
     session: &dpd::ensemble::MpiSession,
 ) -> Result<String, String> {
     let text = |e: Error| e.to_string();
-    let xyz = if session.rank() == 0 {
-        trajectory(args)?
-    } else {
-        None
-    };
-    let mut run = sim
-        .decompose(dpd::simulation::MpiTransport::new(session).map_err(text)?)
+    let mut run = builder
+        .build_decomposed(dpd::simulation::MpiTransport::new(session).map_err(text)?)
         .map_err(text)?;
+    // Rank 0 samples and writes the trajectory, on the state gathered to it alone; a failure
+    // to open it stops every rank.
+    let opened = match session.rank() {
+        0 => trajectory(args).map_err(Error::external),
+        _ => Ok(None),
+    };
+    let xyz = run.agree_on(opened).map_err(text)?;
     run.run(equil).map_err(text)?;
     let mut samples = Samples::default();
-    let mut observers = (
-        every(SAMPLE_INTERVAL, samples.sampler()).map_err(text)?,
-        xyz,
-    );
-    let start = Instant::now();
-    run.run_observed(args.steps, &mut observers).map_err(text)?;
-    let seconds = start.elapsed().as_secs_f64();
-    drop(observers);
+    let seconds = {
+        let sampler = every(SAMPLE_INTERVAL, samples.sampler()).map_err(text)?;
+        let mut observers = (session.rank() == 0).then_some((sampler, xyz));
+        let start = Instant::now();
+        run.run_observed(args.steps, &mut observers).map_err(text)?;
+        start.elapsed().as_secs_f64()
+    };
     let ranks = run.ranks();
-    let sim = run.into_simulation().map_err(text)?;
-    if session.rank() != 0 {
+    let Some(sim) = run.snapshot(0).map_err(text)? else {
         // The summary is rank 0's; the others end quietly.
         return Ok(String::new());
-    }
+    };
     save(args, &sim)?;
     Ok(summary(&sim, &samples, args.steps, seconds, Some(ranks)))
 }

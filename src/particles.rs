@@ -233,6 +233,27 @@ impl<S: Space> Particles<S> {
         self.species.push(species);
     }
 
+    /// Makes room for `additional` more particles in every array (the predicted velocities'
+    /// too, where `predicted`).
+    pub(crate) fn reserve(&mut self, additional: usize, predicted: bool) {
+        self.positions.reserve(additional);
+        self.velocities.reserve(additional);
+        self.forces.reserve(additional);
+        if predicted {
+            self.predicted_velocities.reserve(additional);
+        }
+        self.ids.reserve(additional);
+        self.slot_of_id.reserve(additional);
+        self.species.reserve(additional);
+    }
+
+    /// Puts `forces`, indexed by particle id, into the slots of the particles held.
+    pub(crate) fn set_forces_by_id(&mut self, forces: &[S::Vector]) {
+        for (force, &id) in self.forces.iter_mut().zip(&self.ids) {
+            *force = forces[id as usize];
+        }
+    }
+
     /// The number of particles.
     pub fn len(&self) -> usize {
         self.positions.len()

@@ -380,8 +380,15 @@ const DOMAIN: &str = "DPD_MPI_DOMAIN";
 /// A hot 2D or 3D fluid (particles cross the slabs between rebuilds) with Groot and Warren's
 /// predicted velocities, sheared by Lees-Edwards boundaries, on `threads` threads.
 fn domain_fluid<S: Space>(threads: usize) -> Result<DpdSimulation<S>, Error> {
+    domain_fluid_builder(threads)?.build()
+}
+
+/// The builder of [`domain_fluid`].
+fn domain_fluid_builder<S: Space>(
+    threads: usize,
+) -> Result<SimulationBuilder<S, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet>, Error> {
     let b = PeriodicBox::<S>::cubic(if S::DIM == 2 { 12.0 } else { 7.0 })?;
-    Simulation::builder(b)
+    Ok(Simulation::builder(b)
         .particles(ParticleSet::random_fluid(&b, 3.0, 1.5, 3)?)
         .pair_force(SoftRepulsion::new(25.0, 1.0)?)
         .thermostat(common::groot_warren_thermostat(0.5))
@@ -389,8 +396,7 @@ fn domain_fluid<S: Space>(threads: usize) -> Result<DpdSimulation<S>, Error> {
         .time_step(0.03)
         .seed(8)
         .shear_rate(0.3)
-        .threads(threads)
-        .build()
+        .threads(threads))
 }
 
 /// Paper discs (4 constituents) in the 2D fluid of [`domain_fluid`], sheared alike.
@@ -419,9 +425,9 @@ const DOMAIN_STEPS: u64 = 100;
 const DOMAIN_ABORT: &str = "DPD_MPI_DOMAIN_ABORT";
 
 /// One rank of a decomposed run started by the test below (a no-op in a plain test run): the
-/// 2D and the 3D fluid, the 2D suspension (its last step with the pressure) and the 3D fluid on
-/// a grid that cuts its flow axis at even rank counts, on the ranks of the MPI world, two
-/// threads each, and their hashes.
+/// 2D fluid (built decomposed, a checkpoint written every 30 steps), the 3D fluid, the 2D
+/// suspension (its last step with the pressure) and the 3D fluid on a grid that cuts its flow
+/// axis at even rank counts, on the ranks of the MPI world, two threads each, and their hashes.
 #[test]
 fn mpi_domain_rank() {
     let Some(folder) = std::env::var_os(DOMAIN).map(PathBuf::from) else {
@@ -429,15 +435,18 @@ fn mpi_domain_rank() {
     };
     let session = dpd::ensemble::MpiSession::start().expect("MPI");
     let transport = || dpd::simulation::MpiTransport::new(&session).expect("transport");
-    let mut flat = domain_fluid::<D2>(2)
-        .and_then(|sim| sim.decompose(transport()))
+    let mut flat = domain_fluid_builder::<D2>(2)
+        .and_then(|builder| builder.build_decomposed(transport()))
         .expect("2D");
+    let mut nothing = observe_fn(|_, _| Ok(()));
     if std::env::var_os(DOMAIN_ABORT).is_some() && session.rank() == 1 {
-        flat.run(20).expect("2D run");
+        // The calls of the others' run, for 20 steps.
+        flat.run_observed(20, &mut nothing).expect("2D run");
         // A rank that dies mid-run, as under a node's failure.
         std::process::abort();
     }
-    flat.run(DOMAIN_STEPS).expect("2D run");
+    flat.run_checkpointed(DOMAIN_STEPS, 30, &folder.join("flat.chk"), &mut nothing)
+        .expect("2D run");
     let mut deep = domain_fluid::<D3>(2)
         .and_then(|sim| sim.decompose(transport()))
         .expect("3D");
@@ -497,6 +506,24 @@ fn mpirun_program(ranks: usize, program: &str, folder_variable: &str, folder: &P
     command
 }
 
+/// The exit status of `command`, which must end within five minutes: a job whose ranks wait
+/// for each other forever is killed and fails the test instead of hanging it.
+fn finished(command: &mut Command) -> std::process::ExitStatus {
+    let mut child = command.spawn().expect("mpirun");
+    let started = Instant::now();
+    while started.elapsed() < Duration::from_secs(300) {
+        if let Some(status) = child.try_wait().expect("mpirun") {
+            return status;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    // SIGTERM, which mpirun passes on to its ranks.
+    let pid = child.id().to_string();
+    let _ = Command::new("kill").args(["-TERM", &pid]).status();
+    let _ = child.wait();
+    panic!("mpirun did not finish in 300 s: its ranks wait for each other");
+}
+
 /// `mpirun` starting [`mpi_domain_rank`] on `ranks` ranks with its files in `folder`.
 fn mpirun_domain(ranks: usize, folder: &Path) -> Command {
     mpirun_program(ranks, "mpi_domain_rank", DOMAIN, folder)
@@ -509,20 +536,25 @@ fn a_decomposed_run_stops_when_a_rank_dies() {
     assert_mpirun_works();
     let folder = tempfile::tempdir().expect("folder");
     let started = Instant::now();
-    let status = mpirun_domain(2, folder.path())
-        .env(DOMAIN_ABORT, "1")
-        .status()
-        .expect("mpirun");
+    let status = finished(mpirun_domain(2, folder.path()).env(DOMAIN_ABORT, "1"));
     assert!(!status.success(), "the job went on without its rank 1");
     assert!(started.elapsed() < Duration::from_secs(60));
     assert!(!folder.path().join("hash.0").exists());
 }
 
+/// Under `mpirun -n 1` to `4`, every rank ends with the one-process run's hashes, the
+/// pressure has the same bits at every rank count, and the checkpoints written as the 2D run
+/// goes are the one-process run's file.
 #[test]
 fn a_decomposed_run_under_mpirun_is_the_one_process_run_bit_for_bit() {
     assert_mpirun_works();
     let mut flat = domain_fluid::<D2>(1).expect("2D");
-    flat.run(DOMAIN_STEPS).expect("2D run");
+    let alone = tempfile::tempdir().expect("folder");
+    let checkpoint = alone.path().join("flat.chk");
+    let mut nothing = observe_fn(|_, _| Ok(()));
+    flat.run_checkpointed(DOMAIN_STEPS, 30, &checkpoint, &mut nothing)
+        .expect("2D run");
+    let checkpoint = fs::read(checkpoint).expect("checkpoint");
     let mut deep = domain_fluid::<D3>(1).expect("3D");
     deep.run(DOMAIN_STEPS).expect("3D run");
     let mut colloids = domain_suspension(1).expect("suspension");
@@ -537,10 +569,11 @@ fn a_decomposed_run_under_mpirun_is_the_one_process_run_bit_for_bit() {
     let mut pressures = Vec::new();
     for ranks in [1, 2, 3, 4] {
         let folder = tempfile::tempdir().expect("folder");
-        let status = mpirun_domain(ranks, folder.path())
-            .status()
-            .expect("mpirun");
+        let status = finished(&mut mpirun_domain(ranks, folder.path()));
         assert!(status.success(), "mpirun -n {ranks}: {status}");
+        // Written once, by rank 0: the one-process run's file, byte for byte.
+        let written = fs::read(folder.path().join("flat.chk")).expect("checkpoint");
+        assert!(written == checkpoint, "the checkpoint of {ranks} ranks");
         for rank in 0..ranks {
             let hashes =
                 fs::read_to_string(folder.path().join(format!("hash.{rank}"))).expect("hash file");

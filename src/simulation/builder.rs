@@ -57,7 +57,18 @@ fn automatic_skin(
 }
 
 /// The forces and torques on the bodies, in body order.
-type BodyForces<S> = (Vec<<S as Space>::Vector>, Vec<<S as Space>::Angular>);
+pub(super) type BodyForces<S> = (Vec<<S as Space>::Vector>, Vec<<S as Space>::Angular>);
+
+/// What an assembled simulation starts from ([`SimulationBuilder::assemble`]): its particles
+/// (checked, in the imposed flow) and what a checkpoint carries into the first step.
+pub(super) struct Start<S: Space> {
+    pub(super) particles: ParticleSet<S>,
+    /// The forces in particle-id order.
+    pub(super) forces: Option<Vec<S::Vector>>,
+    pub(super) body_forces: Option<BodyForces<S>>,
+    /// The positions (in id order) and shear offset of the last neighbor build.
+    pub(super) neighbor_reference: Option<(Vec<S::Vector>, f64)>,
+}
 
 /// Builds a [`Simulation`]; every setting is checked in [`build`](Self::build).
 ///
@@ -458,6 +469,38 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
     /// With [`shear_rate`](Self::shear_rate): [`Error::NotFinite`] for a rate that is not
     /// finite; [`Error::Shear`] on a builder that resumes a checkpoint.
     pub fn build(self) -> Result<Simulation<S, F, T, I, B>, Error> {
+        let (mut sim, start) = self.assemble()?;
+        let Start {
+            particles,
+            forces,
+            body_forces,
+            neighbor_reference,
+        } = start;
+        let n = particles.len();
+        sim.particles = Particles::from_set(particles);
+        if sim.integrator.uses_predicted_velocities() {
+            sim.particles.predicted_velocities = sim.particles.velocities.clone();
+        }
+        match neighbor_reference {
+            Some((reference, offset)) if sim.integrator.splits_thermostat() => {
+                sim.rebuild_neighbors_at(&reference, offset)?;
+            }
+            _ => sim.rebuild_neighbors(),
+        }
+        if !sim.restore_forces(forces.as_deref(), body_forces.as_ref(), n)? {
+            sim.pair_forces::<false>(false, &[])?;
+            sim.couple_bodies::<false>();
+        }
+        Ok(sim)
+    }
+
+    /// Every check of [`build`](Self::build) and the simulation it assembles, but without its
+    /// particles (empty) and forces: what a built simulation starts from is returned beside it.
+    #[expect(
+        clippy::type_complexity,
+        reason = "the simulation and its start, which build and build_decomposed take apart"
+    )]
+    pub(super) fn assemble(self) -> Result<(Simulation<S, F, T, I, B>, Start<S>), Error> {
         let Settings {
             periodic_box,
             particles,
@@ -548,11 +591,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
             interactions_within_bodies,
         )?;
         check_spring_time_step(&bodies, &self.tether, &masses, &species_of_id, dt)?;
-        let mut particles = Particles::from_set(set);
-        if self.integrator.uses_predicted_velocities() {
-            particles.predicted_velocities = particles.velocities.clone();
-        }
-        let mut sim = Simulation {
+        let sim = Simulation {
             periodic_box,
             force: self.force,
             thermostat: self.thermostat,
@@ -562,7 +601,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
             dt,
             step,
             noise: NoiseStream::new(seed),
-            particles,
+            particles: Particles::empty(),
             masses,
             inverse_masses,
             neighbors,
@@ -573,25 +612,13 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
             force_work: ForceWork::default(),
             pairwise: Default::default(),
         };
-        match neighbor_reference {
-            Some((reference, offset)) if sim.integrator.splits_thermostat() => {
-                sim.rebuild_neighbors_at(&reference, offset)?;
-            }
-            _ => sim.rebuild_neighbors(),
-        }
-        // A checkpoint's forces resume it; new particles or new bodies need new forces.
-        match (forces, body_forces) {
-            (Some(forces), Some((body_forces, torques))) => {
-                sim.restore_forces(&forces)?;
-                sim.bodies.restore_forces(&body_forces, &torques)?;
-            }
-            (Some(forces), None) if sim.bodies.is_empty() => sim.restore_forces(&forces)?,
-            _ => {
-                sim.pair_forces::<false>(false, &[])?;
-                sim.couple_bodies::<false>();
-            }
-        }
-        Ok(sim)
+        let start = Start {
+            particles: set,
+            forces,
+            body_forces,
+            neighbor_reference,
+        };
+        Ok((sim, start))
     }
 }
 

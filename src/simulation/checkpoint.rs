@@ -75,7 +75,7 @@ use std::path::Path;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
-use super::builder::Settings;
+use super::builder::{BodyForces, Settings};
 use super::{Observer, Simulation, SimulationBuilder};
 use crate::body::{BodySet, Coupling, HarmonicTether, Tether};
 use crate::boundary::PeriodicBox;
@@ -515,17 +515,9 @@ where
     where
         O: Observer<S> + Send + ?Sized,
     {
-        if interval == 0 {
-            return Err(Error::NotPositive {
-                name: "checkpoint interval (steps)",
-                value: 0.0,
-            });
-        }
-        let end = self.step.saturating_add(steps);
-        while self.step < end {
-            let next = (self.step / interval + 1).saturating_mul(interval).min(end);
-            self.run_observed(next - self.step, observer)?;
-            if self.step.is_multiple_of(interval) {
+        for (leg, save) in checkpoint_legs(self.step, steps, interval)? {
+            self.run_observed(leg, observer)?;
+            if save {
                 self.save_checkpoint(path)?;
             }
         }
@@ -533,15 +525,53 @@ where
     }
 }
 
+/// The legs of a run of `steps` steps from step `start` that saves a checkpoint after every
+/// multiple of `interval`: the steps of each leg, and whether a checkpoint follows it.
+pub(super) fn checkpoint_legs(
+    start: u64,
+    steps: u64,
+    interval: u64,
+) -> Result<impl Iterator<Item = (u64, bool)>, Error> {
+    if interval == 0 {
+        return Err(Error::NotPositive {
+            name: "checkpoint interval (steps)",
+            value: 0.0,
+        });
+    }
+    let end = start.saturating_add(steps);
+    let mut step = start;
+    Ok(std::iter::from_fn(move || {
+        let next = (step / interval + 1).saturating_mul(interval).min(end);
+        let leg = (step < end).then(|| (next - step, next.is_multiple_of(interval)));
+        step = next;
+        leg
+    }))
+}
+
 impl<S: Space, F, T, I, B> Simulation<S, F, T, I, B> {
-    /// Puts the forces of a checkpoint, in id order, into the particles' current slots.
-    pub(super) fn restore_forces(&mut self, forces: &[S::Vector]) -> Result<(), Error> {
-        let p = &mut self.particles;
-        if forces.len() != p.len() {
+    /// Puts the forces of a checkpoint (`forces` in id order, of `particles` particles, and
+    /// the bodies' forces and torques) into the particles' current slots and the bodies, and
+    /// says whether it did: without them, or with the particles' alone for a run with bodies,
+    /// the forces are to be computed.
+    pub(super) fn restore_forces(
+        &mut self,
+        forces: Option<&[S::Vector]>,
+        body_forces: Option<&BodyForces<S>>,
+        particles: usize,
+    ) -> Result<bool, Error> {
+        let forces = match (forces, body_forces) {
+            (Some(forces), Some((body_forces, torques))) => {
+                self.bodies.restore_forces(body_forces, torques)?;
+                forces
+            }
+            (Some(forces), None) if self.bodies.is_empty() => forces,
+            _ => return Ok(false),
+        };
+        if forces.len() != particles {
             return Err(Error::LengthMismatch {
                 name: "forces",
                 got: forces.len(),
-                expected: p.len(),
+                expected: particles,
             });
         }
         if let Some(&bad) = forces.iter().find(|&&f| !S::is_finite(f)) {
@@ -551,10 +581,8 @@ impl<S: Space, F, T, I, B> Simulation<S, F, T, I, B> {
                 value: bad[axis],
             });
         }
-        for (force, &id) in p.forces.iter_mut().zip(&p.ids) {
-            *force = forces[id as usize];
-        }
-        Ok(())
+        self.particles.set_forces_by_id(forces);
+        Ok(true)
     }
 }
 

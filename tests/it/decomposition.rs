@@ -39,13 +39,24 @@ fn fluid_in<S: Space>(
     threads: usize,
     seed: u64,
 ) -> Result<DpdSimulation<S>, Error> {
+    fluid_builder(b, lambda, rate, threads, seed)?.build()
+}
+
+/// The builder of [`fluid_in`].
+fn fluid_builder<S: Space>(
+    b: PeriodicBox<S>,
+    lambda: f64,
+    rate: f64,
+    threads: usize,
+    seed: u64,
+) -> Result<Builder<S>, Error> {
     let builder = Simulation::builder(b);
     let builder = if rate == 0.0 {
         builder
     } else {
         builder.shear_rate(rate)
     };
-    builder
+    Ok(builder
         .particles(ParticleSet::random_fluid(&b, 3.0, 1.5, 11)?)
         .pair_force(SoftRepulsion::new(25.0, 1.0)?)
         .thermostat(thermostat()?)
@@ -56,8 +67,7 @@ fn fluid_in<S: Space>(
         })
         .time_step(0.03)
         .seed(seed)
-        .threads(threads)
-        .build()
+        .threads(threads))
 }
 
 /// The paper's thermostat of these runs: sigma = 3, kT = 1, rc = 1, `w_D = (1 - r)^(1/2)`.
@@ -75,6 +85,14 @@ fn on_ranks<R: Send>(ranks: usize, work: impl Fn(ThreadRanks) -> R + Sync) -> Ve
         runs.into_iter().map(|r| r.join().expect("rank")).collect()
     })
 }
+
+type Builder<S> = SimulationBuilder<
+    S,
+    SoftRepulsion,
+    DpdThermostat<PowerLaw>,
+    VelocityVerlet,
+    dpd::body::HarmonicTether,
+>;
 
 type Run<S> = Decomposed<
     S,
@@ -312,6 +330,62 @@ fn a_checkpoint_of_two_ranks_restarts_on_three_bit_for_bit() {
     assert_eq!(hashes, [alone.state_hash(); 3]);
 }
 
+/// Built decomposed, each rank taking only its share of the input, a run is the one-process
+/// run bit for bit, initial forces included: the 2D sheared fluid with predicted velocities,
+/// the 3D fluid, a sheared suspension of discs and one of 3D cubes, at 1 to 4 ranks; and a
+/// checkpoint of it resumes so on three ranks. Every particle is held once as owned, and a
+/// rank of several holds fewer than all particles.
+#[test]
+fn a_run_built_decomposed_is_the_one_process_run_bit_for_bit() {
+    use dpd::body::{BodyShape, Coupling};
+    fn check<S: Space>(builder: impl Fn() -> Result<Builder<S>, Error> + Sync) {
+        let steps = 60;
+        let mut alone = builder().and_then(|b| b.build()).expect("simulation");
+        alone.run(steps).expect("run");
+        let n = alone.particles().len();
+        for ranks in 1..=4 {
+            let runs = on_ranks(ranks, |rank| {
+                let mut run: Run<S> = builder()
+                    .and_then(|b| b.build_decomposed(rank))
+                    .expect("decomposed");
+                let held = run.owned_particles() + run.ghost_particles();
+                run.run(steps).expect("run");
+                let owned = run.owned_particles();
+                (run.state_hash().expect("hash"), owned, held)
+            });
+            let label = format!("{}D, {ranks} ranks", S::DIM);
+            assert!(runs.iter().all(|r| r.0 == alone.state_hash()), "{label}");
+            assert_eq!(runs.iter().map(|r| r.1).sum::<usize>(), n, "{label}");
+            assert!(ranks == 1 || runs.iter().all(|r| r.2 < n), "{label}");
+        }
+    }
+    check(|| fluid_builder::<D2>(PeriodicBox::cubic(12.0)?, 0.65, 0.3, 1, 4));
+    check(|| fluid_builder::<D3>(PeriodicBox::cubic(6.0)?, 0.5, 0.0, 2, 4));
+    check(|| {
+        let disc = BodyShape::paper_disc(4, 3.0)?;
+        suspension_builder::<D2>(12.0, disc, 12, Coupling::Reaction, 0.3)
+    });
+    check(|| suspension_builder::<D3>(6.0, BodyShape::cube(0.3, false)?, 6, Coupling::Paper, 0.0));
+
+    let mut alone = sheared_fluid::<D2>(12.0, 0.65, 0.3, 1, 4).expect("simulation");
+    alone.run(80).expect("run");
+    let checkpoints = on_ranks(2, |rank| {
+        let mut run: Run<D2> = fluid_builder::<D2>(PeriodicBox::cubic(12.0)?, 0.65, 0.3, 1, 4)
+            .and_then(|b| b.build_decomposed(rank))?;
+        run.run(40)?;
+        Ok::<_, Error>(run.into_simulation()?.checkpoint())
+    });
+    let checkpoint = checkpoints[0].as_ref().expect("checkpoint");
+    let hashes = on_ranks(3, |rank| {
+        let mut run: Run<D2> = SimulationBuilder::from_checkpoint(checkpoint.clone())
+            .build_decomposed(rank)
+            .expect("resumed");
+        run.run(40).expect("run");
+        run.state_hash().expect("hash")
+    });
+    assert_eq!(hashes, [alone.state_hash(); 3]);
+}
+
 /// A suspension of `colloids` bodies of `shape` at density 3 (2D) in a box of edge `edge`,
 /// coupled by `coupling`, sheared at `rate`.
 fn suspension<S: Space>(
@@ -321,6 +395,17 @@ fn suspension<S: Space>(
     coupling: dpd::body::Coupling,
     rate: f64,
 ) -> Result<DpdSimulation<S>, Error> {
+    suspension_builder(edge, shape, colloids, coupling, rate)?.build()
+}
+
+/// The builder of [`suspension`].
+fn suspension_builder<S: Space>(
+    edge: f64,
+    shape: dpd::body::BodyShape<S>,
+    colloids: usize,
+    coupling: dpd::body::Coupling,
+    rate: f64,
+) -> Result<Builder<S>, Error> {
     let b = PeriodicBox::<S>::cubic(edge)?;
     let s = dpd::body::Suspension::builder(b, shape, 3.0)
         .colloids(colloids)
@@ -337,11 +422,11 @@ fn suspension<S: Space>(
         .time_step(0.01)
         .seed(6)
         .threads(1);
-    if rate == 0.0 {
-        builder.build()
+    Ok(if rate == 0.0 {
+        builder
     } else {
-        builder.shear_rate(rate).build()
-    }
+        builder.shear_rate(rate)
+    })
 }
 
 fn check_suspension<S: Space>(build: impl Fn() -> Result<DpdSimulation<S>, Error> + Sync) {
@@ -638,6 +723,60 @@ fn what_cannot_be_decomposed_is_refused_on_every_rank() {
             matches!(
                 e,
                 Some(Error::Decomposition(DecompositionError::RanksDisagree))
+            ),
+            "{e:?}"
+        );
+    }
+    // Built decomposed: the same refusals, and a checkpoint whose force is not finite fails
+    // every rank (checked before any rank waits for another).
+    let builder = || fluid_builder::<D2>(PeriodicBox::cubic(12.0)?, 0.5, 0.0, 1, 1);
+    let grid = |rank| builder().and_then(|b| b.build_decomposed_on_grid(rank, &[2, 2]));
+    for e in on_ranks(3, |rank| grid(rank).err()) {
+        assert!(
+            matches!(
+                e,
+                Some(Error::Decomposition(
+                    DecompositionError::GridMismatch { .. }
+                ))
+            ),
+            "{e:?}"
+        );
+    }
+    let refusals = on_ranks(3, |rank| {
+        let seed = if dpd::simulation::Transport::rank(&rank) == 1 {
+            2
+        } else {
+            1
+        };
+        PeriodicBox::cubic(12.0)
+            .and_then(|b| fluid_builder::<D2>(b, 0.5, 0.0, 1, seed))
+            .and_then(|b| b.build_decomposed(rank))
+            .err()
+    });
+    for e in refusals {
+        assert!(
+            matches!(
+                e,
+                Some(Error::Decomposition(DecompositionError::RanksDisagree))
+            ),
+            "{e:?}"
+        );
+    }
+    let mut checkpoint = fluid::<D2>(12.0, 0.5, 1, 1).unwrap().checkpoint();
+    checkpoint.forces[7][1] = f64::NAN;
+    let refusals = on_ranks(3, |rank| {
+        SimulationBuilder::from_checkpoint(checkpoint.clone())
+            .build_decomposed(rank)
+            .err()
+    });
+    for e in refusals {
+        assert!(
+            matches!(
+                e,
+                Some(Error::NotFinite {
+                    name: "checkpoint force",
+                    ..
+                })
             ),
             "{e:?}"
         );

@@ -1,6 +1,7 @@
 //! Domain decomposition: one simulation shared by several ranks, each owning the particles of
 //! one sub-box of the box ([`Decomposed`], which says how).
 
+mod grid;
 mod transport;
 pub use transport::{ThreadRanks, Transport};
 
@@ -9,8 +10,10 @@ mod mpi;
 #[cfg(feature = "mpi")]
 pub use mpi::MpiTransport;
 
+use super::builder::Start;
+use super::checkpoint::checkpoint_legs;
 use super::view::{hash_bodies, hash_particles};
-use super::{INSTABILITIES, Needs, Observer, Simulation, View};
+use super::{INSTABILITIES, Needs, Observer, Simulation, SimulationBuilder, View};
 use crate::body::Tether;
 use crate::error::{DecompositionError, Error};
 use crate::force::PairForce;
@@ -19,6 +22,9 @@ use crate::pair_loop::{FixedTensor, FixedVirial, PairVirial};
 use crate::particles::Particles;
 use crate::space::Space;
 use crate::thermostat::PairThermostat;
+use grid::{Grid, choose_grid, too_thin};
+use serde::Serialize;
+use std::path::Path;
 
 /// A [`Simulation`] shared by the ranks of a [`Transport`] (MPI processes, or threads as
 /// ranks), this rank holding the particles of its sub-box of the box and the ghosts next to it,
@@ -60,7 +66,7 @@ use crate::thermostat::PairThermostat;
 /// Not yet decomposed (refused with [`DecompositionError::Unsupported`]): bodies whose
 /// constituents do not interact with each other, and integrators that split the thermostat
 /// off (Shardlow's). Measures are taken on the gathered state ([`Decomposed::run_observed`],
-/// [`Decomposed::into_simulation`]), but for the pressure tensor's pair virial, which each rank
+/// [`Decomposed::snapshot`], [`Decomposed::into_simulation`]), but for the pressure tensor's pair virial, which each rank
 /// sums over the pairs whose smaller id it owns and the ranks add up exactly (fixed point), so
 /// that the pressure has the same bits at any rank count.
 ///
@@ -146,223 +152,6 @@ struct Halo {
     incoming: Vec<f64>,
 }
 
-/// The ranks' grid over the box: `shape[a]` sub-boxes along axis `a` (1 along an axis that is
-/// not cut, and along the axes a space does not have), the ranks numbered with the first axis
-/// fastest, this rank's sub-box at `at`.
-#[derive(Debug, Clone, Copy)]
-struct Grid {
-    rank: usize,
-    shape: [usize; 3],
-    at: [usize; 3],
-    edges: [f64; 3],
-    /// Whether the grid cuts the flow axis (the first) of a sheared box: the images across the
-    /// sheared boundary (normal to the second axis) then lie in sub-boxes that the offset
-    /// chooses, and change every step.
-    sheared_cut: bool,
-}
-
-impl Grid {
-    fn new(rank: usize, shape: [usize; 3], edges: [f64; 3], sheared: bool) -> Self {
-        let at = [
-            rank % shape[0],
-            rank / shape[0] % shape[1],
-            rank / (shape[0] * shape[1]),
-        ];
-        Self {
-            rank,
-            shape,
-            at,
-            edges,
-            sheared_cut: sheared && shape[0] > 1,
-        }
-    }
-
-    /// The number of ranks (sub-boxes).
-    fn ranks(&self) -> usize {
-        self.shape.iter().product()
-    }
-
-    /// The rank of the sub-box at `at`.
-    fn rank_at(&self, at: [usize; 3]) -> usize {
-        at[0] + self.shape[0] * (at[1] + self.shape[1] * at[2])
-    }
-
-    /// The index along `axis` of the sub-box that holds the coordinate `x` (`0 <= x < edge`).
-    fn index(&self, axis: usize, x: f64) -> usize {
-        let cuts = self.shape[axis];
-        ((x / self.edges[axis] * cuts as f64) as usize).min(cuts - 1)
-    }
-
-    /// The rank whose sub-box holds `r`.
-    fn owner<S: Space>(&self, r: S::Vector) -> usize {
-        let mut at = [0; 3];
-        for (axis, a) in at.iter_mut().enumerate().take(S::DIM) {
-            *a = self.index(axis, r[axis]);
-        }
-        self.rank_at(at)
-    }
-
-    /// How far the coordinate `x` along `axis` is from the sub-boxes at `index` along it,
-    /// through the periodic boundary.
-    fn distance(&self, axis: usize, x: f64, index: usize) -> f64 {
-        let (low, high) = self.bounds(axis, index);
-        if (low..high).contains(&x) {
-            return 0.0;
-        }
-        let edge = self.edges[axis];
-        (low - x).rem_euclid(edge).min((x - high).rem_euclid(edge))
-    }
-
-    /// Where the sub-boxes at `index` along `axis` begin and end along it.
-    fn bounds(&self, axis: usize, index: usize) -> (f64, f64) {
-        let thickness = self.edges[axis] / self.shape[axis] as f64;
-        (index as f64 * thickness, (index + 1) as f64 * thickness)
-    }
-
-    /// Whether the rows (indices along the gradient axis, the second) `a` and `b` face each
-    /// other across the sheared boundary.
-    fn rows_across(&self, a: usize, b: usize) -> bool {
-        let last = self.shape[1] - 1;
-        (a == 0 && b == last) || (a == last && b == 0)
-    }
-
-    /// Whether a particle at `y` on the gradient axis, in row `row`, is within `halo` of the
-    /// sheared boundary on its row's side.
-    fn near_sheared(&self, y: f64, row: usize, halo: f64) -> bool {
-        (row == 0 && y < halo) || (row == self.shape[1] - 1 && self.edges[1] - y < halo)
-    }
-
-    /// Whether every rank of a cut flow axis receives the particle at `r` straight from its
-    /// owner's row across the sheared boundary ([`Self::sends`]), so that no stage after that
-    /// boundary's passes it on.
-    fn across_sheared<S: Space>(&self, r: S::Vector, halo: f64) -> bool {
-        let row = self.index(1, r[1]);
-        self.sheared_cut && self.rows_across(row, self.at[1]) && self.near_sheared(r[1], row, halo)
-    }
-
-    /// Whether this rank sends a particle at `r` (owned, or a ghost of an earlier stage) to
-    /// the neighbor of `h`. Within `halo` of the neighbor's sub-boxes along the halo's axis,
-    /// through the periodic boundary; but where the grid cuts a sheared box's flow axis, along
-    /// the gradient axis a neighbor in this column gets what is within `halo` of its face, and
-    /// every rank of the row across the sheared boundary the particles within `halo` of it,
-    /// whatever their place along the flow: the offset that decides which of them are close
-    /// changes every step, and the ghosts stay fixed between rebuilds.
-    fn sends<S: Space>(&self, h: &Halo, r: S::Vector, halo: f64) -> bool {
-        let axis = h.axis;
-        if !(self.sheared_cut && axis == 1) {
-            return self.distance(axis, r[axis], h.at[axis]) < halo;
-        }
-        let across =
-            self.rows_across(self.at[1], h.at[1]) && self.near_sheared(r[1], self.at[1], halo);
-        let column = h.at[0] == self.at[0] && h.at[1].abs_diff(self.at[1]) == 1;
-        let (low, high) = self.bounds(1, h.at[1]);
-        across || (column && (low - r[1]).max(r[1] - high) < halo)
-    }
-
-    /// The exchanges of this rank, stage by stage: the cut axes from the last to the first,
-    /// along each the one or two neighbors in increasing rank order (across a sheared boundary
-    /// whose flow axis is cut, every rank of the row across). Every rank then takes the
-    /// exchanges (the pairs of ranks) in one global order, so that none waits for a rank that
-    /// waits for another; a ghost received in one stage is passed on in the next ones, which
-    /// brings the sub-boxes across an edge or a corner their ghosts.
-    fn halos(&self, dim: usize) -> Vec<Halo> {
-        let mut halos = Vec::new();
-        for axis in (0..dim).rev() {
-            let cuts = self.shape[axis];
-            let mut next_to: Vec<[usize; 3]> = [self.at[axis] + cuts - 1, self.at[axis] + 1]
-                .into_iter()
-                .map(|index| {
-                    let mut at = self.at;
-                    at[axis] = index % cuts;
-                    at
-                })
-                .collect();
-            if self.sheared_cut && axis == 1 {
-                for row in 0..cuts {
-                    if self.rows_across(self.at[1], row) {
-                        next_to.extend((0..self.shape[0]).map(|column| {
-                            let mut at = self.at;
-                            (at[0], at[1]) = (column, row);
-                            at
-                        }));
-                    }
-                }
-            }
-            let mut next_to: Vec<(usize, [usize; 3])> = next_to
-                .into_iter()
-                .map(|at| (self.rank_at(at), at))
-                .filter(|&(rank, _)| rank != self.rank)
-                .collect();
-            next_to.sort_unstable();
-            next_to.dedup();
-            halos.extend(next_to.into_iter().map(|(rank, at)| Halo {
-                rank,
-                axis,
-                at,
-                ..Halo::default()
-            }));
-        }
-        halos
-    }
-}
-
-/// The grid of `ranks` sub-boxes of a box with these edges that holds the fewest ghosts: the
-/// volume of the sub-box grown by `halo` on both sides of each cut axis, less its own. Every
-/// sub-box must be at least `halo` thick, and a sheared box keeps its flow axis (the first)
-/// whole where a grid allows it (cut, the rows at the sheared boundary hold the whole width of
-/// the row across as ghosts). Ties go to fewer cut axes, then to the later axes (two ranks cut
-/// the last axis).
-fn choose_grid(ranks: usize, edges: &[f64], halo: f64, sheared: bool) -> Option<[usize; 3]> {
-    let whole = sheared
-        .then(|| fewest_ghosts(ranks, edges, halo, true))
-        .flatten();
-    whole.or_else(|| fewest_ghosts(ranks, edges, halo, false))
-}
-
-/// The first axis that `shape` cuts into sub-boxes thinner than `halo`, and their thickness.
-fn too_thin(shape: &[usize], edges: &[f64], halo: f64) -> Option<(usize, f64)> {
-    (0..shape.len())
-        .map(|axis| (axis, edges[axis] / shape[axis] as f64))
-        .find(|&(axis, thickness)| shape[axis] > 1 && thickness < halo)
-}
-
-/// [`choose_grid`] among the grids that keep the first axis whole, or among all.
-fn fewest_ghosts(ranks: usize, edges: &[f64], halo: f64, sheared: bool) -> Option<[usize; 3]> {
-    let dim = edges.len();
-    let divisors = |n: usize| (1..=n).filter(move |d| n.is_multiple_of(*d));
-    let mut best: Option<(f64, usize, [usize; 3])> = None;
-    for x in divisors(ranks) {
-        for y in divisors(ranks / x) {
-            let shape = [x, y, ranks / (x * y)];
-            if (dim == 2 && shape[2] > 1) || (sheared && x > 1) {
-                continue;
-            }
-            if too_thin(&shape[..dim], edges, halo).is_some() {
-                continue;
-            }
-            let sub = |a: usize| edges[a] / shape[a] as f64;
-            let grown: f64 = (0..dim)
-                .map(|a| sub(a) + if shape[a] > 1 { 2.0 * halo } else { 0.0 })
-                .product();
-            let ghosts = grown - (0..dim).map(sub).product::<f64>();
-            let cut = shape.iter().filter(|&&c| c > 1).count();
-            let better = match best {
-                None => true,
-                Some((g, c, b)) => {
-                    let tie = (ghosts - g).abs() <= 1e-9 * g.max(1.0);
-                    // Later axes first: compare the shapes from the last axis.
-                    let later = shape.iter().rev().cmp(b.iter().rev()).is_gt();
-                    (!tie && ghosts < g) || (tie && (cut < c || (cut == c && later)))
-                }
-            };
-            if better {
-                best = Some((ghosts, cut, shape));
-            }
-        }
-    }
-    best.map(|(_, _, shape)| shape)
-}
-
 impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
     Simulation<S, F, T, I, B>
 {
@@ -383,19 +172,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
         self,
         transport: C,
     ) -> Result<Decomposed<S, F, T, I, B, C>, Error> {
-        let (ranks, halo) = (transport.ranks(), self.cutoff + self.neighbors.skin());
-        let sheared = self.periodic_box.is_sheared();
-        let edges: Vec<f64> = (0..S::DIM).map(|a| self.periodic_box.edges()[a]).collect();
-        let Some(shape) = choose_grid(ranks, &edges, halo, sheared) else {
-            let cuts = |a: usize| ((edges[a] / halo) as usize).max(1);
-            return Err(Error::Decomposition(DecompositionError::TooManyRanks {
-                ranks,
-                most: (0..S::DIM).map(cuts).product(),
-                edges,
-                halo,
-            }));
-        };
-        self.decompose_on_grid(transport, &shape[..S::DIM])
+        self.decompose_with(transport, None)
     }
 
     /// [`decompose`](Self::decompose) on a given grid: `grid[a]` sub-boxes along axis `a`,
@@ -440,60 +217,19 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
     /// - As [`decompose`](Self::decompose).
     pub fn decompose_on_grid<C: Transport>(
         self,
-        mut transport: C,
+        transport: C,
         grid: &[usize],
     ) -> Result<Decomposed<S, F, T, I, B, C>, Error> {
-        let refuse = |what| Err(Error::Decomposition(DecompositionError::Unsupported(what)));
-        if !self.bodies.interact_within() {
-            return refuse("bodies whose constituents do not interact with each other");
-        }
-        if self.integrator.splits_thermostat() {
-            return refuse("an integrator that splits the thermostat off (Shardlow)");
-        }
-        let ranks = transport.ranks();
-        if grid.len() != S::DIM || grid.contains(&0) || grid.iter().product::<usize>() != ranks {
-            return Err(Error::Decomposition(DecompositionError::GridMismatch {
-                grid: grid.to_vec(),
-                ranks,
-            }));
-        }
-        let halo = self.cutoff + self.neighbors.skin();
-        let (mut shape, mut edges) = ([1; 3], [1.0; 3]);
-        for axis in 0..S::DIM {
-            (shape[axis], edges[axis]) = (grid[axis], self.periodic_box.edges()[axis]);
-        }
-        if let Some((axis, thickness)) = too_thin(grid, &edges[..S::DIM], halo) {
-            return Err(Error::Decomposition(DecompositionError::SubBoxTooThin {
-                axis,
-                thickness,
-                halo,
-            }));
-        }
-        // The same input on every rank: its fingerprint's largest and smallest agree.
-        let fingerprint = self.fingerprint();
-        let agree = [fingerprint >> 32, fingerprint & 0xffff_ffff]
-            .into_iter()
-            .all(|half| {
-                let x = half as f64;
-                transport.max(x) == -transport.max(-x)
-            });
-        if !agree {
-            return Err(Error::Decomposition(DecompositionError::RanksDisagree));
-        }
-        let grid = Grid::new(
-            transport.rank(),
-            shape,
-            edges,
-            self.periodic_box.is_sheared(),
-        );
-        let neighbors = grid.halos(S::DIM);
-        let mut stages: Vec<std::ops::Range<usize>> = Vec::new();
-        for (k, h) in neighbors.iter().enumerate() {
-            match stages.last_mut() {
-                Some(stage) if neighbors[stage.start].axis == h.axis => stage.end = k + 1,
-                _ => stages.push(k..k + 1),
-            }
-        }
+        self.decompose_with(transport, Some(grid))
+    }
+
+    fn decompose_with<C: Transport>(
+        self,
+        mut transport: C,
+        grid: Option<&[usize]>,
+    ) -> Result<Decomposed<S, F, T, I, B, C>, Error> {
+        let fingerprint = fingerprint(&self, self.state_hash(), self.particles.len());
+        let grid = grid_for(&self, &mut transport, grid, fingerprint)?;
         let mut local = self;
         let all = std::mem::replace(&mut local.particles, Particles::empty());
         let predicted = !all.predicted_velocities.is_empty();
@@ -509,8 +245,256 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
                 );
             }
         }
-        let owned = local.particles.len();
-        let spare = Particles::empty();
+        // The owned particles keep the forces of the simulation they came from.
+        let forces: Vec<S::Vector> = (0..all.len())
+            .map(|id| all.forces[all.slot_of(id)])
+            .collect();
+        drop(all);
+        let mut run = Decomposed::new(local, transport, grid);
+        run.local.particles.set_forces_by_id(&forces);
+        Ok(run)
+    }
+}
+
+impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
+    SimulationBuilder<S, F, T, I, B>
+{
+    /// [`build`](Self::build) straight into a run shared by the ranks of `transport`, as
+    /// [`Simulation::decompose`] shares a built one, with the same trajectory; but each rank
+    /// keeps only the particles of its sub-box (and then its ghosts), so that no rank holds the
+    /// whole system beyond the builder's input. This is the way in for a system too large for
+    /// one machine's memory, and for a restart from a checkpoint at any rank count
+    /// ([`SimulationBuilder::from_checkpoint`]).
+    ///
+    /// ```
+    /// use dpd::prelude::*;
+    /// use dpd::simulation::ThreadRanks;
+    /// let b = PeriodicBox::<D3>::cubic(8.0)?;
+    /// let builder = || {
+    ///     Simulation::builder(b)
+    ///         .particles(ParticleSet::random_fluid(&b, 3.0, 1.0, 7).unwrap())
+    ///         .pair_force(SoftRepulsion::new(25.0, 1.0).unwrap())
+    ///         .thermostat(DpdThermostat::from_sigma_and_temperature(3.0, 1.0, 1.0, Linear).unwrap())
+    ///         .time_step(0.02)
+    ///         .threads(1)
+    /// };
+    /// let mut alone = builder().build()?;
+    /// alone.run(20)?;
+    /// let runs = std::thread::scope(|scope| {
+    ///     let ranks: Vec<_> = ThreadRanks::new(2)
+    ///         .into_iter()
+    ///         .map(|rank| {
+    ///             scope.spawn(move || -> Result<(usize, u64), Error> {
+    ///                 let mut run = builder().build_decomposed(rank)?;
+    ///                 let owned = run.owned_particles();
+    ///                 run.run(20)?;
+    ///                 Ok((owned, run.state_hash()?))
+    ///             })
+    ///         })
+    ///         .collect();
+    ///     ranks.into_iter().map(|r| r.join().unwrap()).collect::<Result<Vec<_>, _>>()
+    /// })?;
+    /// // Each rank held its half of the particles, and the run is the one-process run.
+    /// assert_eq!(runs[0].0 + runs[1].0, alone.particles().len());
+    /// assert!(runs.iter().all(|&(_, hash)| hash == alone.state_hash()));
+    /// # Ok::<(), dpd::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// As [`build`](Self::build) and [`Simulation::decompose`], on every rank alike for an input
+    /// that every rank shares.
+    pub fn build_decomposed<C: Transport>(
+        self,
+        transport: C,
+    ) -> Result<Decomposed<S, F, T, I, B, C>, Error> {
+        self.build_decomposed_with(transport, None)
+    }
+
+    /// [`build_decomposed`](Self::build_decomposed) on a given grid, as
+    /// [`Simulation::decompose_on_grid`].
+    ///
+    /// # Errors
+    /// As [`build`](Self::build) and [`Simulation::decompose_on_grid`].
+    pub fn build_decomposed_on_grid<C: Transport>(
+        self,
+        transport: C,
+        grid: &[usize],
+    ) -> Result<Decomposed<S, F, T, I, B, C>, Error> {
+        self.build_decomposed_with(transport, Some(grid))
+    }
+
+    fn build_decomposed_with<C: Transport>(
+        self,
+        mut transport: C,
+        grid: Option<&[usize]>,
+    ) -> Result<Decomposed<S, F, T, I, B, C>, Error> {
+        let (mut local, start) = self.assemble()?;
+        let Start {
+            particles: set,
+            forces,
+            body_forces,
+            ..
+        } = start;
+        // Checked before the first collective call, so that a bad checkpoint fails every rank
+        // alike; the particles' forces are put in once they are placed.
+        let restored = local.restore_forces(forces.as_deref(), body_forces.as_ref(), set.len())?;
+        let states = set
+            .positions
+            .iter()
+            .copied()
+            .zip(set.velocities.iter().copied());
+        let hash = hash_bodies(hash_particles::<S>(states), &local.bodies);
+        let grid = grid_for(
+            &local,
+            &mut transport,
+            grid,
+            fingerprint(&local, hash, set.len()),
+        )?;
+        let predicted = local.integrator.uses_predicted_velocities();
+        // Room for the owned particles and their ghosts (the sub-box grown by the halo on each
+        // cut axis), so that the arrays do not grow by doubling past them.
+        let owned = set
+            .positions
+            .iter()
+            .filter(|&&r| grid.owner::<S>(r) == grid.rank)
+            .count();
+        local.particles.reserve(
+            (owned as f64 * grid.grown_volume::<S>(local.cutoff + local.neighbors.skin())) as usize,
+            predicted,
+        );
+        for id in 0..set.len() {
+            let (r, v) = (set.positions[id], set.velocities[id]);
+            if grid.owner::<S>(r) == grid.rank {
+                let p = &mut local.particles;
+                p.push(id as u32, set.species[id], r, v, predicted.then_some(v));
+            }
+        }
+        drop(set);
+        let mut run = Decomposed::new(local, transport, grid);
+        if let (true, Some(forces)) = (restored, &forces) {
+            run.local.particles.set_forces_by_id(forces);
+        } else {
+            // The initial forces as `build` computes them, each owned particle's with the bits
+            // of one process.
+            let step = run.local.step;
+            let forces = run.local.pair_forces::<false>(false, &run.owns);
+            run.agree(step, forces.err())?;
+            run.couple_bodies::<false>();
+        }
+        Ok(run)
+    }
+}
+
+/// The grid of `transport`'s ranks for `sim` (whose particles are not needed): `grid`, or the
+/// one with the fewest ghosts; after the checks that both ways into a decomposed run share,
+/// `fingerprint` being the input's ([`fingerprint`]).
+fn grid_for<S, F, T, I, B, C>(
+    sim: &Simulation<S, F, T, I, B>,
+    transport: &mut C,
+    grid: Option<&[usize]>,
+    fingerprint: u64,
+) -> Result<Grid, Error>
+where
+    S: Space,
+    F: PairForce,
+    T: PairThermostat,
+    I: Integrator,
+    B: Tether,
+    C: Transport,
+{
+    let fail = |why| Err(Error::Decomposition(why));
+    if !sim.bodies.interact_within() {
+        return fail(DecompositionError::Unsupported(
+            "bodies whose constituents do not interact with each other",
+        ));
+    }
+    if sim.integrator.splits_thermostat() {
+        return fail(DecompositionError::Unsupported(
+            "an integrator that splits the thermostat off (Shardlow)",
+        ));
+    }
+    let (ranks, halo) = (transport.ranks(), sim.cutoff + sim.neighbors.skin());
+    let sheared = sim.periodic_box.is_sheared();
+    let (mut shape, mut edges) = ([1; 3], [1.0; 3]);
+    for (axis, edge) in edges.iter_mut().enumerate().take(S::DIM) {
+        *edge = sim.periodic_box.edges()[axis];
+    }
+    match grid {
+        None => {
+            let Some(chosen) = choose_grid(ranks, &edges[..S::DIM], halo, sheared) else {
+                let cuts = |a: usize| ((edges[a] / halo) as usize).max(1);
+                return fail(DecompositionError::TooManyRanks {
+                    ranks,
+                    most: (0..S::DIM).map(cuts).product(),
+                    edges: edges[..S::DIM].to_vec(),
+                    halo,
+                });
+            };
+            shape = chosen;
+        }
+        Some(grid) => {
+            if grid.len() != S::DIM || grid.contains(&0) || grid.iter().product::<usize>() != ranks
+            {
+                return fail(DecompositionError::GridMismatch {
+                    grid: grid.to_vec(),
+                    ranks,
+                });
+            }
+            if let Some((axis, thickness)) = too_thin(grid, &edges[..S::DIM], halo) {
+                return fail(DecompositionError::SubBoxTooThin {
+                    axis,
+                    thickness,
+                    halo,
+                });
+            }
+            shape[..S::DIM].copy_from_slice(grid);
+        }
+    }
+    // The same input on every rank: its fingerprint's largest and smallest agree.
+    let agree = [fingerprint >> 32, fingerprint & 0xffff_ffff]
+        .into_iter()
+        .all(|half| {
+            let x = half as f64;
+            transport.max(x) == -transport.max(-x)
+        });
+    if !agree {
+        return fail(DecompositionError::RanksDisagree);
+    }
+    Ok(Grid::new(transport.rank(), shape, edges, sheared))
+}
+
+/// A hash of the input of a run, which ranks compare: `state_hash` of its particles and
+/// bodies, and its step, time step, seed and particle count.
+fn fingerprint<S, F, T, I, B>(sim: &Simulation<S, F, T, I, B>, state_hash: u64, n: usize) -> u64
+where
+    S: Space,
+    F: PairForce,
+    T: PairThermostat,
+    I: Integrator,
+    B: Tether,
+{
+    let mut hash = state_hash;
+    for word in [sim.step, sim.dt.to_bits(), sim.seed(), n as u64] {
+        hash = (hash ^ word).wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    hash
+}
+
+impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Transport>
+    Decomposed<S, F, T, I, B, C>
+{
+    /// The run of `local`, which holds this rank's owned particles (labelled in the order
+    /// pushed), on `grid`: its ghosts attached, the particles sorted (their forces are then
+    /// to be put in).
+    fn new(local: Simulation<S, F, T, I, B>, transport: C, grid: Grid) -> Self {
+        let neighbors = grid.halos(S::DIM);
+        let mut stages: Vec<std::ops::Range<usize>> = Vec::new();
+        for (k, h) in neighbors.iter().enumerate() {
+            match stages.last_mut() {
+                Some(stage) if neighbors[stage.start].axis == h.axis => stage.end = k + 1,
+                _ => stages.push(k..k + 1),
+            }
+        }
         let constituents = (0..local.bodies.len()).flat_map(|k| local.bodies.constituents(k));
         let mut constituent_of = Vec::new();
         let mut count = 0;
@@ -521,6 +505,8 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
             constituent_of[id as usize] = count as u32;
             count += 1;
         }
+        let halo = local.cutoff + local.neighbors.skin();
+        let owned = local.particles.len();
         let mut run = Decomposed {
             local,
             transport,
@@ -535,38 +521,15 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
             owned_constituents: Vec::new(),
             constituent_positions: vec![S::zero(); count],
             constituent_forces: vec![S::zero(); count],
-            spare,
+            spare: Particles::empty(),
             received: Vec::new(),
             spare_words: Vec::new(),
         };
+        // The labels of the owned particles are their push order until the first rebuild.
         run.attach_ghosts();
-        // The owned particles keep the forces of the simulation they came from.
-        let p = &mut run.local.particles;
-        for label in 0..owned {
-            let slot = p.slot_of_id[label] as usize;
-            p.forces[slot] = all.forces[all.slot_of(p.ids[slot] as usize)];
-        }
-        Ok(run)
+        run
     }
 
-    /// A hash of the state, step, time step and seed, which ranks compare.
-    fn fingerprint(&self) -> u64 {
-        let mut hash = self.state_hash();
-        for word in [
-            self.step,
-            self.dt.to_bits(),
-            self.seed(),
-            self.particles.len() as u64,
-        ] {
-            hash = (hash ^ word).wrapping_mul(0x0000_0100_0000_01b3);
-        }
-        hash
-    }
-}
-
-impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Transport>
-    Decomposed<S, F, T, I, B, C>
-{
     /// This rank, in `0..ranks()`.
     pub fn rank(&self) -> usize {
         self.grid.rank
@@ -625,13 +588,21 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
     /// # Errors
     /// None yet; the `Result` leaves room for a transport that can fail.
     pub fn state_hash(&mut self) -> Result<u64, Error> {
+        // Hashed on rank 0, which alone holds the whole state, and sent to the others as two
+        // exact 32-bit halves (the largest of theirs, which send nothing larger).
         let mut all = Vec::new();
-        self.gather(&mut all);
+        self.gather(&mut all, Some(0));
         let rows = rows_by_id::<S>(&all);
         let states = rows
             .iter()
             .map(|w| (vector::<S>(&w[2..]), vector::<S>(&w[2 + S::DIM..])));
-        Ok(hash_bodies(hash_particles::<S>(states), &self.local.bodies))
+        let hash = hash_bodies(hash_particles::<S>(states), &self.local.bodies);
+        drop(all);
+        let mut half = |x: u64| {
+            let own = if self.rank() == 0 { x as f64 } else { -1.0 };
+            self.transport.max(own) as u64
+        };
+        Ok(half(hash >> 32) << 32 | half(hash & 0xffff_ffff))
     }
 
     /// The whole simulation, gathered on every rank: the one-process simulation this run
@@ -641,19 +612,20 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
     /// None yet; the `Result` leaves room for a transport that can fail.
     pub fn into_simulation(mut self) -> Result<Simulation<S, F, T, I, B>, Error> {
         let mut all = Vec::new();
-        self.gather(&mut all);
+        self.gather(&mut all, None);
         let mut sim = self.local;
         fill_from_gathered(&mut sim, &all);
         Ok(sim)
     }
 
     /// Every owned particle's id, species, position, velocity, force and predicted velocity
-    /// (zero where not kept), from every rank, into `all` on every rank (read by
-    /// `rows_by_id`).
-    fn gather(&mut self, all: &mut Vec<f64>) {
+    /// (zero where not kept), from every rank, into `all` on rank `root`, or on every rank
+    /// without one (read by `rows_by_id`).
+    fn gather(&mut self, all: &mut Vec<f64>, root: Option<usize>) {
         let p = &self.local.particles;
-        let mut words = std::mem::take(&mut self.received);
-        words.clear();
+        // A buffer of its own, freed after: this rank's whole part, not to be kept between
+        // the gathers.
+        let mut words = Vec::with_capacity(self.owned * (2 + 4 * S::DIM));
         for label in 0..self.owned {
             let slot = p.slot_of_id[label] as usize;
             words.extend([f64::from(p.ids[slot]), f64::from(p.species[slot])]);
@@ -663,8 +635,10 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
             let predicted = p.predicted_velocities.get(slot).copied();
             push_vector::<S>(&mut words, predicted.unwrap_or(S::zero()));
         }
-        self.transport.all_gather(&words, all);
-        self.received = words;
+        match root {
+            Some(root) => self.transport.gather(root, &words, all),
+            None => self.transport.all_gather(&words, all),
+        }
     }
 
     /// One time step: the stages of `Simulation::advance` (but Shardlow's), with the
@@ -792,6 +766,46 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
             local.particles.forces[slot as usize] = self.constituent_forces[c as usize];
         }
         virial
+    }
+
+    /// `outcome`, which this rank reached alone (an observer's, a file written by one rank),
+    /// made every rank's: `Ok` on every rank when it is `Ok` on all; otherwise this rank's
+    /// error where it failed, and on the others [`Error::Remote`] with the first failed rank
+    /// and its error's text. Collective: call it after a rank's own step that may fail and
+    /// before the next collective call, so that no rank waits for one that has stopped.
+    ///
+    /// # Errors
+    /// As above.
+    pub fn agree_on<R>(&mut self, outcome: Result<R, Error>) -> Result<R, Error> {
+        let rank = self.rank();
+        let failed = if outcome.is_err() {
+            -(rank as f64)
+        } else {
+            f64::NEG_INFINITY
+        };
+        let first = -self.transport.max(failed);
+        if !first.is_finite() {
+            return outcome;
+        }
+        let first = first as usize;
+        let mut words = std::mem::take(&mut self.received);
+        words.clear();
+        if let (true, Err(e)) = (rank == first, &outcome) {
+            words.extend(e.to_string().bytes().map(f64::from));
+        }
+        let mut text = Vec::new();
+        self.transport.all_gather(&words, &mut text);
+        self.received = words;
+        match outcome {
+            Err(e) => Err(e),
+            Ok(_) => Err(Error::Remote {
+                rank: first,
+                message: String::from_utf8_lossy(
+                    &text.iter().map(|&b| b as u8).collect::<Vec<_>>(),
+                )
+                .into_owned(),
+            }),
+        }
     }
 
     /// The error of `step` every rank returns when some rank has `own`: the one of the
@@ -986,9 +1000,11 @@ where
     /// count, so what it measures does not depend on the ranks), and its
     /// [`flush`](Observer::flush) at the end. Each rank calls its own observer; the state is
     /// gathered on the steps that any rank's observer asks for, so a rank's observer may ask
-    /// for nothing (`None`, e.g. the trajectory writer on the ranks other than 0). A gather
-    /// costs about one step's worth of the whole system's particles on every rank: observe
-    /// every so many steps.
+    /// for nothing (`None`, e.g. the trajectory writer on the ranks other than 0). Where only
+    /// rank 0's observer asks, the state is gathered on rank 0 alone, and the other ranks
+    /// never hold the whole system: observe on rank 0 for a system too large for one rank's
+    /// share of memory. A gather costs about one step's worth of the whole system's
+    /// particles: observe every so many steps.
     ///
     /// The pressure tensor, on the steps an observer asks for it, is the same on every rank and
     /// at any rank count: its pair virial is summed pair by pair in fixed point (multiples of
@@ -1004,7 +1020,6 @@ where
         O: Observer<S> + ?Sized,
     {
         let mut snapshot: Option<Simulation<S, F, T, I, B>> = None;
-        let mut all = Vec::new();
         let run = (0..steps).try_for_each(|_| {
             let needs = observer.needs(self.local.step + 1);
             // Every rank takes the step with the virial when any observer asks for the
@@ -1023,36 +1038,113 @@ where
             if asked == 0.0 {
                 return Ok(());
             }
-            self.gather(&mut all);
-            let local = &self.local;
+            // Gathered on rank 0 alone unless another rank's observer asks too.
+            let elsewhere = needs != Needs::Nothing && self.rank() != 0;
+            let root = (self.transport.max(f64::from(u8::from(elsewhere))) == 0.0).then_some(0);
+            let Some(sim) = self.gather_into(&mut snapshot, root) else {
+                return self.agree_on(Ok(()));
+            };
+            let pressure = virial.map(|virial| sim.pressure_tensor_from(virial));
+            let observed = match needs {
+                Needs::Nothing => Ok(()),
+                _ => observer.observe(sim, pressure.as_ref()),
+            };
+            self.agree_on(observed)
+        });
+        let flushed = observer.flush();
+        run.and(flushed)
+    }
+
+    /// The whole simulation gathered on rank `rank` (`None` on the others) while the run goes
+    /// on: to measure, or to open files with. Collective. Only that rank holds the whole
+    /// state; [`into_simulation`](Self::into_simulation) gives it to every rank.
+    ///
+    /// # Errors
+    /// None yet; the `Result` leaves room for a transport that can fail.
+    #[expect(
+        clippy::type_complexity,
+        reason = "the simulation on one rank, none on the others, and room for a failing transport"
+    )]
+    pub fn snapshot(&mut self, rank: usize) -> Result<Option<Simulation<S, F, T, I, B>>, Error> {
+        let mut snapshot = None;
+        self.gather_into(&mut snapshot, Some(rank));
+        Ok(snapshot)
+    }
+
+    /// The whole simulation gathered into `snapshot` on rank `root` (on every rank without
+    /// one), made from this rank's on the first call and refilled after (its buffers kept);
+    /// `None` on the other ranks.
+    fn gather_into<'a>(
+        &mut self,
+        snapshot: &'a mut Option<Simulation<S, F, T, I, B>>,
+        root: Option<usize>,
+    ) -> Option<&'a Simulation<S, F, T, I, B>> {
+        let mut all = std::mem::take(&mut self.spare_words);
+        self.gather(&mut all, root);
+        let here = root.is_none_or(|root| root == self.rank());
+        let local = &self.local;
+        let sim = here.then(|| {
             let sim = snapshot.get_or_insert_with(|| local.clone());
             sim.step = local.step;
             sim.periodic_box = local.periodic_box;
             sim.bodies.clone_from(&local.bodies);
             fill_from_gathered(sim, &all);
-            let pressure = virial.map(|virial| sim.pressure_tensor_from(virial));
-            let observed = match needs {
-                Needs::Nothing => Ok(()),
-                _ => observer.observe(&*sim, pressure.as_ref()),
-            };
-            // The ranks stop together: the first rank whose observer failed, on every rank.
-            let failed = if observed.is_err() {
-                -(self.rank() as f64)
-            } else {
-                f64::NEG_INFINITY
-            };
-            let first = -self.transport.max(failed);
-            match observed {
-                Err(e) => Err(e),
-                Ok(()) if first.is_finite() => Err(Error::Remote {
-                    rank: first as usize,
-                    message: "the observer failed".into(),
-                }),
-                Ok(()) => Ok(()),
-            }
+            &*sim
         });
-        let flushed = observer.flush();
-        run.and(flushed)
+        self.spare_words = all;
+        sim
+    }
+}
+
+impl<S, F, T, I, B, C> Decomposed<S, F, T, I, B, C>
+where
+    S: Space,
+    F: PairForce + Clone + Serialize,
+    T: PairThermostat + Clone + Serialize,
+    I: Integrator + Clone + Serialize,
+    B: Tether + Clone + Serialize,
+    C: Transport,
+{
+    /// Saves the checkpoint of the whole run to `path`, written once, by rank 0, atomically:
+    /// the one-process run's checkpoint ([`Simulation::save_checkpoint`]), which resumes at any
+    /// rank count ([`SimulationBuilder::build_decomposed`]) or in one process. Collective.
+    ///
+    /// # Errors
+    /// As [`Checkpoint::save`](super::Checkpoint::save) on rank 0, and [`Error::Remote`]
+    /// naming rank 0 on the others.
+    pub fn save_checkpoint(&mut self, path: &Path) -> Result<(), Error> {
+        let saved = match self.snapshot(0)? {
+            Some(whole) => whole.save_checkpoint(path),
+            None => Ok(()),
+        };
+        self.agree_on(saved)
+    }
+
+    /// As [`run_observed`](Self::run_observed), saving a checkpoint to `path`
+    /// ([`save_checkpoint`](Self::save_checkpoint)) after every step that is a multiple of
+    /// `interval`, as [`Simulation::run_checkpointed`] does: a job that stops (a rank killed,
+    /// a blow-up) leaves the checkpoint of the last multiple, from which it resumes bit for bit
+    /// at any rank count.
+    ///
+    /// # Errors
+    /// As [`Simulation::run_checkpointed`], on every rank alike.
+    pub fn run_checkpointed<O>(
+        &mut self,
+        steps: u64,
+        interval: u64,
+        path: &Path,
+        observer: &mut O,
+    ) -> Result<(), Error>
+    where
+        O: Observer<S> + ?Sized,
+    {
+        for (leg, save) in checkpoint_legs(self.local.step, steps, interval)? {
+            self.run_observed(leg, observer)?;
+            if save {
+                self.save_checkpoint(path)?;
+            }
+        }
+        Ok(())
     }
 }
 

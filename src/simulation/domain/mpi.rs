@@ -7,7 +7,7 @@ use crate::error::{DecompositionError, Error};
 use mpi::collective::SystemOperation;
 use mpi::datatype::PartitionMut;
 use mpi::topology::SimpleCommunicator;
-use mpi::traits::{Communicator, CommunicatorCollectives, Destination, Source};
+use mpi::traits::{Communicator, CommunicatorCollectives, Destination, Root, Source};
 use std::marker::PhantomData;
 use std::sync::atomic::Ordering;
 
@@ -121,5 +121,27 @@ impl Transport for MpiTransport<'_> {
         into.resize(at as usize, 0.0);
         let mut partition = PartitionMut::new(&mut into[..], &self.counts[..], &self.starts[..]);
         self.comm.all_gather_varcount_into(data, &mut partition);
+    }
+
+    fn gather(&mut self, root: usize, data: &[f64], into: &mut Vec<f64>) {
+        let count = data.len() as i32;
+        let process = self.comm.process_at_rank(root as i32);
+        into.clear();
+        if self.rank() != root {
+            process.gather_into(&count);
+            process.gather_varcount_into(data);
+            return;
+        }
+        self.counts.resize(self.ranks(), 0);
+        process.gather_into_root(&count, &mut self.counts[..]);
+        self.starts.clear();
+        let mut at = 0;
+        for &c in &self.counts {
+            self.starts.push(at);
+            at += c;
+        }
+        into.resize(at as usize, 0.0);
+        let mut partition = PartitionMut::new(&mut into[..], &self.counts[..], &self.starts[..]);
+        process.gather_varcount_into_root(data, &mut partition);
     }
 }

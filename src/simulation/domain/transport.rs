@@ -28,6 +28,14 @@ pub trait Transport {
     fn max(&mut self, value: f64) -> f64;
     /// Every rank's `data`, concatenated in rank order, into `into` on every rank.
     fn all_gather(&mut self, data: &[f64], into: &mut Vec<f64>);
+    /// As [`all_gather`](Self::all_gather), into `into` on rank `root` only (emptied on the
+    /// others), so that only `root` needs the memory of the whole.
+    fn gather(&mut self, root: usize, data: &[f64], into: &mut Vec<f64>) {
+        self.all_gather(data, into);
+        if self.rank() != root {
+            into.clear();
+        }
+    }
 }
 
 /// One rank of a set of ranks that are threads of this process, connected by channels:
@@ -156,6 +164,22 @@ impl Transport for ThreadRanks {
         into.clear();
         for part in self.gather_all(data.to_vec()) {
             into.extend_from_slice(&part);
+        }
+    }
+
+    fn gather(&mut self, root: usize, data: &[f64], into: &mut Vec<f64>) {
+        into.clear();
+        if self.rank != root {
+            self.send(root, data.to_vec());
+            return;
+        }
+        for from in 0..self.ranks() {
+            if from == root {
+                into.extend_from_slice(data);
+            } else {
+                let part = self.receive(from);
+                into.extend_from_slice(&part);
+            }
         }
     }
 }
