@@ -20,7 +20,7 @@ use std::time::{Duration, Instant};
 use dpd::ensemble::{Sweep, SweepResults};
 use dpd::error::SweepError;
 use dpd::prelude::*;
-use dpd::simulation::observe_fn;
+use dpd::simulation::{every, observe_fn};
 use serde::{Deserialize, Serialize};
 
 /// Set in the MPI programs: the folder of the sweep's files.
@@ -421,8 +421,9 @@ fn domain_suspension(threads: usize) -> Result<DpdSimulation<D2>, Error> {
 }
 
 const DOMAIN_STEPS: u64 = 100;
-/// Set: rank 1 of the decomposed run aborts after 20 steps.
+/// Set: rank 1 of the decomposed run aborts at step `DOMAIN_DEATH`.
 const DOMAIN_ABORT: &str = "DPD_MPI_DOMAIN_ABORT";
+const DOMAIN_DEATH: u64 = 50;
 
 /// One rank of a decomposed run started by the test below (a no-op in a plain test run): the
 /// 2D fluid (built decomposed, a checkpoint written every 30 steps), the 3D fluid, the 2D
@@ -438,14 +439,17 @@ fn mpi_domain_rank() {
     let mut flat = domain_fluid_builder::<D2>(2)
         .and_then(|builder| builder.build_decomposed(transport()))
         .expect("2D");
-    let mut nothing = observe_fn(|_, _| Ok(()));
-    if std::env::var_os(DOMAIN_ABORT).is_some() && session.rank() == 1 {
-        // The calls of the others' run, for 20 steps.
-        flat.run_observed(20, &mut nothing).expect("2D run");
-        // A rank that dies mid-run, as under a node's failure.
-        std::process::abort();
-    }
-    flat.run_checkpointed(DOMAIN_STEPS, 30, &folder.join("flat.chk"), &mut nothing)
+    // Asked to, rank 1 dies at step 50, as under a node's failure: after the checkpoint of
+    // step 30.
+    let abort = std::env::var_os(DOMAIN_ABORT).is_some() && session.rank() == 1;
+    let dies = observe_fn(|sim: &dyn View<D2>, _| {
+        if sim.current_step() == DOMAIN_DEATH {
+            std::process::abort();
+        }
+        Ok(())
+    });
+    let mut dies = abort.then(|| every(10, dies).expect("interval"));
+    flat.run_checkpointed(DOMAIN_STEPS, 30, &folder.join("flat.chk"), &mut dies)
         .expect("2D run");
     let mut deep = domain_fluid::<D3>(2)
         .and_then(|sim| sim.decompose(transport()))
@@ -530,9 +534,10 @@ fn mpirun_domain(ranks: usize, folder: &Path) -> Command {
 }
 
 /// A rank that dies mid-run stops the job: the others do not hang waiting for it, and none
-/// reports a result.
+/// reports a result. The checkpoint written before the death resumes on three ranks (threads
+/// here) and ends where the one-process run does.
 #[test]
-fn a_decomposed_run_stops_when_a_rank_dies() {
+fn a_decomposed_run_stops_when_a_rank_dies_and_resumes_from_its_checkpoint() {
     assert_mpirun_works();
     let folder = tempfile::tempdir().expect("folder");
     let started = Instant::now();
@@ -540,6 +545,30 @@ fn a_decomposed_run_stops_when_a_rank_dies() {
     assert!(!status.success(), "the job went on without its rank 1");
     assert!(started.elapsed() < Duration::from_secs(60));
     assert!(!folder.path().join("hash.0").exists());
+    type Flat =
+        dpd::simulation::Checkpoint<D2, SoftRepulsion, DpdThermostat<PowerLaw>, VelocityVerlet>;
+    let checkpoint = Flat::load(&folder.path().join("flat.chk")).expect("the last checkpoint");
+    assert_eq!(checkpoint.step, 30);
+    let mut alone = domain_fluid::<D2>(1).expect("2D");
+    alone.run(DOMAIN_STEPS).expect("2D run");
+    let hashes: Vec<u64> = std::thread::scope(|scope| {
+        let ranks: Vec<_> = dpd::simulation::ThreadRanks::new(3)
+            .into_iter()
+            .map(|rank| {
+                let checkpoint = checkpoint.clone();
+                scope.spawn(move || {
+                    let mut run = SimulationBuilder::from_checkpoint(checkpoint)
+                        .threads(1)
+                        .build_decomposed(rank)
+                        .expect("resumed");
+                    run.run(DOMAIN_STEPS - 30).expect("run");
+                    run.state_hash().expect("hash")
+                })
+            })
+            .collect();
+        ranks.into_iter().map(|r| r.join().expect("rank")).collect()
+    });
+    assert_eq!(hashes, [alone.state_hash(); 3]);
 }
 
 /// Under `mpirun -n 1` to `4`, every rank ends with the one-process run's hashes, the
