@@ -706,26 +706,30 @@ fn what_cannot_be_decomposed_is_refused_on_every_rank() {
             "{e:?}"
         );
     }
-    // Rank 1 was given another seed.
-    let refusals = on_ranks(3, |rank| {
-        let seed = if dpd::simulation::Transport::rank(&rank) == 1 {
-            2
-        } else {
-            1
-        };
-        fluid::<D2>(12.0, 0.5, 1, seed)
-            .unwrap()
-            .decompose(rank)
-            .err()
-    });
-    for e in refusals {
-        assert!(
-            matches!(
-                e,
-                Some(Error::Decomposition(DecompositionError::RanksDisagree))
-            ),
-            "{e:?}"
-        );
+    // Rank 1 was given another seed: refused built then decomposed, and built decomposed.
+    for built in [false, true] {
+        let refusals = on_ranks(3, |rank| {
+            let seed = if dpd::simulation::Transport::rank(&rank) == 1 {
+                2
+            } else {
+                1
+            };
+            let builder = PeriodicBox::cubic(12.0)?;
+            let builder = fluid_builder::<D2>(builder, 0.5, 0.0, 1, seed)?;
+            match built {
+                false => builder.build()?.decompose(rank).map(|_| ()),
+                true => builder.build_decomposed(rank).map(|_| ()),
+            }
+        });
+        for e in refusals {
+            assert!(
+                matches!(
+                    e,
+                    Err(Error::Decomposition(DecompositionError::RanksDisagree))
+                ),
+                "{e:?}"
+            );
+        }
     }
     // Built decomposed: the same refusals, and a checkpoint whose force is not finite fails
     // every rank (checked before any rank waits for another).
@@ -738,26 +742,6 @@ fn what_cannot_be_decomposed_is_refused_on_every_rank() {
                 Some(Error::Decomposition(
                     DecompositionError::GridMismatch { .. }
                 ))
-            ),
-            "{e:?}"
-        );
-    }
-    let refusals = on_ranks(3, |rank| {
-        let seed = if dpd::simulation::Transport::rank(&rank) == 1 {
-            2
-        } else {
-            1
-        };
-        PeriodicBox::cubic(12.0)
-            .and_then(|b| fluid_builder::<D2>(b, 0.5, 0.0, 1, seed))
-            .and_then(|b| b.build_decomposed(rank))
-            .err()
-    });
-    for e in refusals {
-        assert!(
-            matches!(
-                e,
-                Some(Error::Decomposition(DecompositionError::RanksDisagree))
             ),
             "{e:?}"
         );

@@ -62,6 +62,17 @@ impl Drop for MpiTransport<'_> {
     }
 }
 
+/// The start of each rank's part in a gather of `counts` words, into `starts`, and their total.
+fn offsets(counts: &[i32], starts: &mut Vec<i32>) -> usize {
+    starts.clear();
+    let mut at = 0;
+    for &c in counts {
+        starts.push(at);
+        at += c;
+    }
+    at as usize
+}
+
 impl Transport for MpiTransport<'_> {
     fn rank(&self) -> usize {
         usize::try_from(self.comm.rank()).unwrap_or(0)
@@ -112,13 +123,7 @@ impl Transport for MpiTransport<'_> {
         let count = data.len() as i32;
         self.counts.resize(self.ranks(), 0);
         self.comm.all_gather_into(&count, &mut self.counts[..]);
-        self.starts.clear();
-        let mut at = 0;
-        for &c in &self.counts {
-            self.starts.push(at);
-            at += c;
-        }
-        into.resize(at as usize, 0.0);
+        into.resize(offsets(&self.counts, &mut self.starts), 0.0);
         let mut partition = PartitionMut::new(&mut into[..], &self.counts[..], &self.starts[..]);
         self.comm.all_gather_varcount_into(data, &mut partition);
     }
@@ -134,13 +139,7 @@ impl Transport for MpiTransport<'_> {
         }
         self.counts.resize(self.ranks(), 0);
         process.gather_into_root(&count, &mut self.counts[..]);
-        self.starts.clear();
-        let mut at = 0;
-        for &c in &self.counts {
-            self.starts.push(at);
-            at += c;
-        }
-        into.resize(at as usize, 0.0);
+        into.resize(offsets(&self.counts, &mut self.starts), 0.0);
         let mut partition = PartitionMut::new(&mut into[..], &self.counts[..], &self.starts[..]);
         process.gather_varcount_into_root(data, &mut partition);
     }
