@@ -561,6 +561,59 @@ fn observers_of_a_decomposed_run_see_the_one_process_run() {
     }
 }
 
+/// A rank whose observer fails stops every rank at that step: the failing rank with its own
+/// error, the others with `Error::Remote` naming it and carrying its text; a failed flush
+/// (rank 0's files at the end) alike.
+#[test]
+fn an_observer_failing_on_one_rank_stops_every_rank_with_its_error() {
+    use dpd::simulation::{Needs, Observer, View};
+    /// Fails in `observe` at step `at` on rank `rank`, or in `flush` there when `at` is 0.
+    struct Fails {
+        here: bool,
+        at: u64,
+    }
+    impl Observer<D2> for Fails {
+        fn needs(&self, _: u64) -> Needs {
+            Needs::State
+        }
+        fn observe(
+            &mut self,
+            sim: &dyn View<D2>,
+            _: Option<&dpd::observe::PressureTensor<D2>>,
+        ) -> Result<(), Error> {
+            match self.here && sim.current_step() == self.at {
+                true => Err(Error::external("disk full")),
+                false => Ok(()),
+            }
+        }
+        fn flush(&mut self) -> Result<(), Error> {
+            match self.here && self.at == 0 {
+                true => Err(Error::external("cannot flush")),
+                false => Ok(()),
+            }
+        }
+    }
+    for (failing, at, text) in [(1, 20, "disk full"), (0, 0, "cannot flush")] {
+        let ends = on_ranks(3, |rank| {
+            let here = dpd::simulation::Transport::rank(&rank) == failing;
+            let mut run: Run<D2> = fluid::<D2>(12.0, 0.5, 1, 1)?.decompose(rank)?;
+            let failed = run.run_observed(30, &mut Fails { here, at });
+            Ok::<_, Error>((failed, run.current_step()))
+        });
+        for (rank, end) in ends.into_iter().enumerate() {
+            let (failed, step) = end.expect("built");
+            assert_eq!(step, if at == 0 { 30 } else { at }, "rank {rank}");
+            match failed {
+                Err(Error::Remote { rank: r, message }) if rank != failing => {
+                    assert_eq!((r, message.as_str()), (failing, text));
+                }
+                Err(e) if rank == failing => assert_eq!(e.to_string(), text),
+                other => panic!("rank {rank}: {other:?}"),
+            }
+        }
+    }
+}
+
 /// The pressure tensor sampled every 10 of 60 steps, with the pairs within the cutoff
 /// counted on the same state.
 fn sampled_pressures<S: Space>(

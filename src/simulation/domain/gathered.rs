@@ -104,8 +104,8 @@ where
     /// cell in floating point first).
     ///
     /// # Errors
-    /// As [`run`](Self::run); an observer's error on its rank, and [`Error::Remote`] naming
-    /// that rank on the others.
+    /// As [`run`](Self::run); an observer's error (in `observe` or `flush`) on its rank, and
+    /// [`Error::Remote`] naming that rank on the others.
     pub fn run_observed<O>(&mut self, steps: u64, observer: &mut O) -> Result<(), Error>
     where
         O: Observer<S> + ?Sized,
@@ -142,7 +142,10 @@ where
             };
             self.agree_on(observed)
         });
+        // The ranks stop together whatever failed: every rank gets here, and a rank whose
+        // files could not be flushed is not left alone in the next collective call.
         let flushed = observer.flush();
+        let flushed = self.agree_on(flushed);
         run.and(flushed)
     }
 
