@@ -799,6 +799,38 @@ fn what_cannot_be_decomposed_is_refused_on_every_rank() {
             "{e:?}"
         );
     }
+    // An input that only rank 1's checks refuse (a negative time step), and grids that
+    // differ between the ranks: no rank is left waiting.
+    let ends = on_ranks(3, |rank| {
+        let one = dpd::simulation::Transport::rank(&rank) == 1;
+        let b = builder()?.time_step(if one { -0.01 } else { 0.03 });
+        Ok::<_, Error>((one, b.build_decomposed(rank).err()))
+    });
+    for end in ends {
+        match end.expect("builder") {
+            (true, Some(Error::NotPositive { .. })) => {}
+            (false, Some(Error::Decomposition(DecompositionError::RanksDisagree))) => {}
+            other => panic!("{other:?}"),
+        }
+    }
+    let ends = on_ranks(2, |rank| {
+        let grid: &[usize] = match dpd::simulation::Transport::rank(&rank) {
+            0 => &[1, 2],
+            _ => &[2, 1],
+        };
+        builder()
+            .and_then(|b| b.build_decomposed_on_grid(rank, grid))
+            .err()
+    });
+    for e in ends {
+        assert!(
+            matches!(
+                e,
+                Some(Error::Decomposition(DecompositionError::RanksDisagree))
+            ),
+            "{e:?}"
+        );
+    }
     let mut checkpoint = fluid::<D2>(12.0, 0.5, 1, 1).unwrap().checkpoint();
     checkpoint.forces[7][1] = f64::NAN;
     let refusals = on_ranks(3, |rank| {

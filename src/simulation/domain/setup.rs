@@ -166,8 +166,9 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
     /// ```
     ///
     /// # Errors
-    /// As [`build`](Self::build) and [`Simulation::decompose`], on every rank alike for an input
-    /// that every rank shares.
+    /// As [`build`](Self::build) and [`Simulation::decompose`], on every rank alike; where
+    /// the input fails a check on some ranks only (the ranks were given different inputs),
+    /// [`DecompositionError::RanksDisagree`] on the others.
     pub fn build_decomposed<C: Transport>(
         self,
         transport: C,
@@ -193,16 +194,25 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
         mut transport: C,
         grid: Option<&[usize]>,
     ) -> Result<Decomposed<S, F, T, I, B, C>, Error> {
-        let (mut local, start) = self.assemble()?;
+        // The input's checks, a checkpoint's forces included (put in once the particles are
+        // placed); a rank whose input fails them fails every rank, none left waiting.
+        let assembled = self.assemble().and_then(|(mut local, start)| {
+            let (forces, bodies) = (start.forces.as_deref(), start.body_forces.as_ref());
+            let restored = local.restore_forces(forces, bodies, start.particles.len())?;
+            Ok((local, start, restored))
+        });
+        let failed = transport.max(f64::from(u8::from(assembled.is_err())));
+        let (mut local, start, restored) = match assembled {
+            Ok(_) if failed > 0.0 => {
+                return Err(Error::Decomposition(DecompositionError::RanksDisagree));
+            }
+            assembled => assembled?,
+        };
         let Start {
             particles: set,
             forces,
-            body_forces,
             ..
         } = start;
-        // Checked before the first collective call, so that a bad checkpoint fails every rank
-        // alike; the particles' forces are put in once they are placed.
-        let restored = local.restore_forces(forces.as_deref(), body_forces.as_ref(), set.len())?;
         let states = set
             .positions
             .iter()
@@ -243,7 +253,8 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
             // of one process.
             let step = run.local.step;
             let forces = run.local.pair_forces::<false>(false, &run.owns);
-            run.agree(step, forces.err())?;
+            run.agree(step, forces.as_ref().err().cloned())?;
+            forces?;
             run.couple_bodies::<false>();
         }
         Ok(run)
@@ -268,6 +279,21 @@ where
     C: Transport,
 {
     let fail = |why| Err(Error::Decomposition(why));
+    // The same input (and grid) on every rank, first: its fingerprint's largest and smallest
+    // agree. Every check below then gives every rank the same outcome.
+    let given = grid.unwrap_or(&[]).iter().map(|&cuts| cuts as u64);
+    let fingerprint = given.fold(fingerprint, |hash, cuts| {
+        (hash ^ cuts).wrapping_mul(0x0000_0100_0000_01b3)
+    });
+    let agree = [fingerprint >> 32, fingerprint & 0xffff_ffff]
+        .into_iter()
+        .all(|half| {
+            let x = half as f64;
+            transport.max(x) == -transport.max(-x)
+        });
+    if !agree {
+        return fail(DecompositionError::RanksDisagree);
+    }
     if !sim.bodies.interact_within() {
         return fail(DecompositionError::Unsupported(
             "bodies whose constituents do not interact with each other",
@@ -314,16 +340,6 @@ where
             }
             shape[..S::DIM].copy_from_slice(grid);
         }
-    }
-    // The same input on every rank: its fingerprint's largest and smallest agree.
-    let agree = [fingerprint >> 32, fingerprint & 0xffff_ffff]
-        .into_iter()
-        .all(|half| {
-            let x = half as f64;
-            transport.max(x) == -transport.max(-x)
-        });
-    if !agree {
-        return fail(DecompositionError::RanksDisagree);
     }
     Ok(Grid::new(transport.rank(), shape, edges, sheared))
 }
