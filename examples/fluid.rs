@@ -48,8 +48,9 @@
 //! shared by the ranks (`SimulationBuilder::build_decomposed`: a grid of sub-boxes, each rank
 //! holding its own, the trajectory of one process bit for bit), and rank 0 prints the summary
 //! with `ranks=N`; kT and the pressure are sampled as in one process (the same pressure at any
-//! rank count), and rank 0 writes every file the flags ask for, with the one-process run's
-//! contents.
+//! rank count), and rank 0 writes every file the flags ask for: the one-process run's files,
+//! but for the thermo log's pressure, which differs from it in the last digits (the pair
+//! virial of a decomposed run is summed in fixed point).
 
 use clap::Parser;
 use dpd::io::{LammpsDumpWriter, ThermoLog, XyzWriter};
@@ -520,10 +521,9 @@ fn decomposed<S: Space>(
     let mut run = builder
         .build_decomposed(dpd::simulation::MpiTransport::new(session).map_err(text)?)
         .map_err(text)?;
-    run.run(equil).map_err(text)?;
-    // Rank 0 samples and writes, on the state gathered to it alone; it opens the files on
-    // the gathered state (the thermo log's header reads it), and a failure there stops every
-    // rank.
+    // Rank 0 samples and writes, on the state gathered to it alone. It opens the files before
+    // running, on the gathered state (the thermo log's header reads it), and a failure there
+    // stops every rank.
     let opened = match run.snapshot(0).map_err(text)? {
         Some(whole) => Outputs::open(args, &whole, a)
             .map(Some)
@@ -531,14 +531,18 @@ fn decomposed<S: Space>(
         None => Ok(None),
     };
     let mut outputs = run.agree_on(opened).map_err(text)?;
+    run.run(equil).map_err(text)?;
     let halo_words = run.halo_words_per_step();
     let mut samples = Samples::default();
     let start = Instant::now();
     {
-        let mut observers = match &mut outputs {
-            Some(outputs) => Some(outputs.observers(&mut samples)?),
-            None => None,
-        };
+        // Made on rank 0 alone, they cannot fail (the interval is a constant): no rank may
+        // stop here while the others go on.
+        let mut observers = outputs.as_mut().map(|outputs| {
+            outputs
+                .observers(&mut samples)
+                .expect("a positive interval")
+        });
         match (args.save_every, &args.save) {
             (Some(interval), Some(path)) => {
                 run.run_checkpointed(args.system.steps, interval, path, &mut observers)

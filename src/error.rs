@@ -585,6 +585,14 @@ pub enum DecompositionError {
         /// The interaction cutoff plus the neighbor skin.
         halo: f64,
     },
+    /// A rank asked for that the run does not have.
+    #[error("rank {rank} asked for, but the run has {ranks} ranks (0 to {ranks} - 1)")]
+    NoSuchRank {
+        /// The rank asked for.
+        rank: usize,
+        /// The run's rank count.
+        ranks: usize,
+    },
     /// A decomposed run over MPI ranks asked for inside a job of a sweep over them: the sweep
     /// gives each rank other jobs, so the ranks would never meet in one run.
     #[error(

@@ -386,6 +386,84 @@ fn a_run_built_decomposed_is_the_one_process_run_bit_for_bit() {
     assert_eq!(hashes, [alone.state_hash(); 3]);
 }
 
+/// A rank that starts with no particle at all (every particle in the lower half of the box,
+/// two slabs along y) holds ghosts and then the particles that move in, under Groot and
+/// Warren's predicted velocities, bit for bit the one-process run; and a run checkpointed as
+/// it goes, observed on rank 0 alone (gathered there only), writes the one-process checkpoint
+/// and samples the one-process temperatures.
+#[test]
+fn an_empty_rank_and_a_checkpointed_run_observed_on_rank_0_are_the_one_process_run() {
+    use dpd::simulation::{every, observe_fn};
+    let b = PeriodicBox::<D2>::cubic(12.0).expect("box");
+    let builder = || -> Result<Builder<D2>, Error> {
+        let mut set = ParticleSet::random_fluid(&b, 3.0, 1.5, 11)?;
+        for r in &mut set.positions {
+            r.y *= 0.5;
+        }
+        Ok(fluid_builder(b, 0.65, 0.0, 1, 3)?.particles(set))
+    };
+    let folder = tempfile::tempdir().expect("folder");
+    let alone_path = folder.path().join("alone.chk");
+    let mut alone = builder().and_then(|b| b.build()).expect("simulation");
+    let mut temperatures = Vec::new();
+    let mut sampler = every(
+        10,
+        observe_fn(|sim: &dyn View<D2>, _| {
+            temperatures.push(sim.kinetic_temperature());
+            Ok(())
+        }),
+    )
+    .expect("interval");
+    alone
+        .run_checkpointed(60, 25, &alone_path, &mut sampler)
+        .expect("run");
+    let runs = on_ranks(2, |rank| {
+        let path = folder.path().join("ranks.chk");
+        let mut run: Run<D2> = builder()
+            .and_then(|b| b.build_decomposed(rank))
+            .expect("built");
+        let empty_at_start = run.owned_particles() == 0;
+        let mut sampled = Vec::new();
+        let sampler = observe_fn(|sim: &dyn View<D2>, _| {
+            sampled.push(sim.kinetic_temperature());
+            Ok(())
+        });
+        let mut sampler = (run.rank() == 0).then(|| every(10, sampler).expect("interval"));
+        run.run_checkpointed(60, 25, &path, &mut sampler)
+            .expect("run");
+        let no_such = run.snapshot(2).err();
+        (
+            run.state_hash().expect("hash"),
+            empty_at_start,
+            sampled,
+            no_such,
+        )
+    });
+    assert!(runs[1].1, "rank 1 starts empty");
+    for (hash, _, _, no_such) in &runs {
+        assert_eq!(*hash, alone.state_hash());
+        assert!(
+            matches!(
+                no_such,
+                Some(Error::Decomposition(DecompositionError::NoSuchRank {
+                    rank: 2,
+                    ranks: 2
+                }))
+            ),
+            "{no_such:?}"
+        );
+    }
+    // Gathered in id order and rebuilt, the state's sums run in another order than the
+    // one-process run's own: the temperatures agree to rounding.
+    assert_eq!(runs[0].2.len(), temperatures.len());
+    for (a, b) in runs[0].2.iter().zip(&temperatures) {
+        assert!((a - b).abs() <= 1e-12 * b, "{a} {b}");
+    }
+    assert!(runs[1].2.is_empty(), "rank 1 observes nothing");
+    let written = std::fs::read(folder.path().join("ranks.chk")).expect("checkpoint");
+    assert!(written == std::fs::read(&alone_path).expect("checkpoint"));
+}
+
 /// A suspension of `colloids` bodies of `shape` at density 3 (2D) in a box of edge `edge`,
 /// coupled by `coupling`, sheared at `rate`.
 fn suspension<S: Space>(

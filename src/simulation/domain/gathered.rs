@@ -3,7 +3,7 @@
 
 use super::{Decomposed, Transport, push_vector, vector};
 use crate::body::Tether;
-use crate::error::Error;
+use crate::error::{DecompositionError, Error};
 use crate::force::PairForce;
 use crate::integrate::Integrator;
 use crate::simulation::checkpoint::checkpoint_legs;
@@ -154,12 +154,19 @@ where
     /// state; [`into_simulation`](Self::into_simulation) gives it to every rank.
     ///
     /// # Errors
-    /// None yet; the `Result` leaves room for a transport that can fail.
+    /// [`DecompositionError::NoSuchRank`] on every rank for a `rank` not in `0..ranks()`.
     #[expect(
         clippy::type_complexity,
         reason = "the simulation on one rank, none on the others, and room for a failing transport"
     )]
     pub fn snapshot(&mut self, rank: usize) -> Result<Option<Simulation<S, F, T, I, B>>, Error> {
+        let ranks = self.ranks();
+        if rank >= ranks {
+            return Err(Error::Decomposition(DecompositionError::NoSuchRank {
+                rank,
+                ranks,
+            }));
+        }
         let mut snapshot = None;
         self.gather_into(&mut snapshot, Some(rank));
         Ok(snapshot)
@@ -260,7 +267,7 @@ where
     I: Integrator,
     B: Tether,
 {
-    let predicted = !sim.particles.predicted_velocities.is_empty();
+    let predicted = sim.integrator.uses_predicted_velocities();
     let rows = rows_by_id::<S>(all);
     sim.particles.clear();
     for w in &rows {

@@ -25,7 +25,9 @@ use grid::Grid;
 
 /// A [`Simulation`] shared by the ranks of a [`Transport`] (MPI processes, or threads as
 /// ranks), this rank holding the particles of its sub-box of the box and the ghosts next to it,
-/// with the trajectory of one process bit for bit; made by [`Simulation::decompose`]. Every
+/// with the trajectory of one process bit for bit; made by
+/// [`SimulationBuilder::build_decomposed`](crate::SimulationBuilder::build_decomposed) or
+/// [`Simulation::decompose`]. Every
 /// method is collective: each rank calls it, in the same order.
 ///
 /// The box is cut by a grid into as many sub-boxes as there are ranks (slabs along the last
@@ -399,15 +401,15 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
     /// The words of one ghost's refresh: position, velocity and, where kept, the predicted
     /// velocity.
     fn words_per_ghost(&self) -> usize {
-        let predicted = !self.local.particles.predicted_velocities.is_empty();
+        let predicted = self.local.integrator.uses_predicted_velocities();
         S::DIM * if predicted { 3 } else { 2 }
     }
 
     /// Copies the owners' positions and velocities into their ghosts.
     fn refresh_ghosts(&mut self) {
         let words_per_ghost = self.words_per_ghost();
+        let predicted = self.local.integrator.uses_predicted_velocities();
         let p = &mut self.local.particles;
-        let predicted = !p.predicted_velocities.is_empty();
         for h in &mut self.neighbors {
             h.outgoing.clear();
             for &slot in &h.send_slots {
@@ -436,7 +438,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
     /// one, stage by stage (a particle that crossed an edge or a corner is passed on), and the
     /// ghosts are chosen anew.
     fn redistribute(&mut self) {
-        let predicted = !self.local.particles.predicted_velocities.is_empty();
+        let predicted = self.local.integrator.uses_predicted_velocities();
         // The candidates are labels `0..count`: at first the owned particles (the ghosts are
         // left behind), then those kept and received by the last stage.
         let mut count = self.owned;
@@ -497,7 +499,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
     /// stage (the ghosts of a stage are candidates for the next ones), sorts the particles by
     /// cell and rebuilds the neighbor structure, and records the slots of the exchanges.
     fn attach_ghosts(&mut self) {
-        let predicted = !self.local.particles.predicted_velocities.is_empty();
+        let predicted = self.local.integrator.uses_predicted_velocities();
         for stage in 0..self.stages.len() {
             let halos = self.stages[stage].clone();
             let p = &mut self.local.particles;

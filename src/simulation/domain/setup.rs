@@ -97,7 +97,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
         let grid = grid_for(&self, &mut transport, grid, fingerprint)?;
         let mut local = self;
         let all = std::mem::replace(&mut local.particles, Particles::empty());
-        let predicted = !all.predicted_velocities.is_empty();
+        let predicted = local.integrator.uses_predicted_velocities();
         for id in 0..all.len() {
             let k = all.slot_of(id);
             if grid.owner::<S>(all.positions[k]) == grid.rank {
@@ -227,7 +227,9 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
         )?;
         let predicted = local.integrator.uses_predicted_velocities();
         // Room for the owned particles and their ghosts (the sub-box grown by the halo on each
-        // cut axis), so that the arrays do not grow by doubling past them.
+        // cut axis), so that the first placement does not grow the arrays by doubling past
+        // them; a hint for the setup only (the cell sort swaps in scratch arrays, and the
+        // rows of a cut sheared boundary hold more).
         let owned = set
             .positions
             .iter()
@@ -345,7 +347,9 @@ where
 }
 
 /// A hash of the input of a run, which ranks compare: `state_hash` of its particles and
-/// bodies, and its step, time step, seed and particle count.
+/// bodies, its step, time step, seed and particle count, its cutoff and skin, and what decides
+/// the decomposition's refusals and messages (a split thermostat, bodies' inner pairs, the
+/// predicted velocities).
 fn fingerprint<S, F, T, I, B>(sim: &Simulation<S, F, T, I, B>, state_hash: u64, n: usize) -> u64
 where
     S: Space,
@@ -355,7 +359,23 @@ where
     B: Tether,
 {
     let mut hash = state_hash;
-    for word in [sim.step, sim.dt.to_bits(), sim.seed(), n as u64] {
+    let flags = [
+        sim.integrator.splits_thermostat(),
+        sim.bodies.interact_within(),
+        sim.integrator.uses_predicted_velocities(),
+    ]
+    .iter()
+    .fold(0, |bits, &flag| bits << 1 | u64::from(flag));
+    let words = [
+        sim.step,
+        sim.dt.to_bits(),
+        sim.seed(),
+        n as u64,
+        sim.cutoff.to_bits(),
+        sim.neighbors.skin().to_bits(),
+        flags,
+    ];
+    for word in words {
         hash = (hash ^ word).wrapping_mul(0x0000_0100_0000_01b3);
     }
     hash
