@@ -301,40 +301,44 @@ fn a_gathered_run_goes_on_alone_as_if_never_shared() {
 }
 
 /// A checkpoint of a run on two ranks (gathered, so written once) restarts on three, and the
-/// run ends where the one-process run does.
+/// run ends where the one-process run does; both ways in (a built simulation decomposed, and
+/// built decomposed), for the run and for the restart.
 #[test]
 fn a_checkpoint_of_two_ranks_restarts_on_three_bit_for_bit() {
     let mut alone = sheared_fluid::<D2>(12.0, 0.65, 0.3, 1, 4).expect("simulation");
     alone.run(80).expect("run");
-    let checkpoints = on_ranks(2, |rank| {
-        let mut run: Run<D2> = sheared_fluid::<D2>(12.0, 0.65, 0.3, 1, 4)
-            .expect("simulation")
-            .decompose(rank)
-            .expect("decomposed");
-        run.run(40).expect("run");
-        run.into_simulation().expect("gathered").checkpoint()
-    });
-    assert_eq!(checkpoints[0], checkpoints[1]);
-    let text = serde_json::to_string(&checkpoints[0]).expect("saved");
-    let hashes = on_ranks(3, |rank| {
-        let checkpoint = serde_json::from_str(&text).expect("read back");
-        let mut run: Run<D2> = SimulationBuilder::from_checkpoint(checkpoint)
-            .threads(2)
-            .build()
-            .expect("resumed")
-            .decompose(rank)
-            .expect("decomposed");
-        run.run(40).expect("run");
-        run.state_hash().expect("hash")
-    });
-    assert_eq!(hashes, [alone.state_hash(); 3]);
+    for built in [false, true] {
+        let share = |builder: Builder<D2>, rank| -> Result<Run<D2>, Error> {
+            match built {
+                false => builder.build()?.decompose(rank),
+                true => builder.build_decomposed(rank),
+            }
+        };
+        let checkpoints = on_ranks(2, |rank| {
+            let builder = fluid_builder::<D2>(PeriodicBox::cubic(12.0)?, 0.65, 0.3, 1, 4)?;
+            let mut run = share(builder, rank)?;
+            run.run(40)?;
+            Ok::<_, Error>(run.into_simulation()?.checkpoint())
+        });
+        let checkpoints: Vec<_> = checkpoints.into_iter().map(|c| c.expect("run")).collect();
+        assert_eq!(checkpoints[0], checkpoints[1]);
+        let text = serde_json::to_string(&checkpoints[0]).expect("saved");
+        let hashes = on_ranks(3, |rank| {
+            let checkpoint = serde_json::from_str(&text).expect("read back");
+            let builder = SimulationBuilder::from_checkpoint(checkpoint).threads(2);
+            let mut run = share(builder, rank).expect("resumed");
+            run.run(40).expect("run");
+            run.state_hash().expect("hash")
+        });
+        assert_eq!(hashes, [alone.state_hash(); 3], "built decomposed: {built}");
+    }
 }
 
 /// Built decomposed, each rank taking only its share of the input, a run is the one-process
 /// run bit for bit, initial forces included: the 2D sheared fluid with predicted velocities,
-/// the 3D fluid, a sheared suspension of discs and one of 3D cubes, at 1 to 4 ranks; and a
-/// checkpoint of it resumes so on three ranks. Every particle is held once as owned, and a
-/// rank of several holds fewer than all particles.
+/// the 3D fluid, a sheared suspension of discs and one of 3D cubes, at 1 to 4 ranks (its
+/// checkpoints: `a_checkpoint_of_two_ranks_restarts_on_three_bit_for_bit`). Every particle is
+/// held once as owned, and a rank of several holds fewer than all particles.
 #[test]
 fn a_run_built_decomposed_is_the_one_process_run_bit_for_bit() {
     use dpd::body::{BodyShape, Coupling};
@@ -366,24 +370,6 @@ fn a_run_built_decomposed_is_the_one_process_run_bit_for_bit() {
         suspension_builder::<D2>(12.0, disc, 12, Coupling::Reaction, 0.3)
     });
     check(|| suspension_builder::<D3>(6.0, BodyShape::cube(0.3, false)?, 6, Coupling::Paper, 0.0));
-
-    let mut alone = sheared_fluid::<D2>(12.0, 0.65, 0.3, 1, 4).expect("simulation");
-    alone.run(80).expect("run");
-    let checkpoints = on_ranks(2, |rank| {
-        let mut run: Run<D2> = fluid_builder::<D2>(PeriodicBox::cubic(12.0)?, 0.65, 0.3, 1, 4)
-            .and_then(|b| b.build_decomposed(rank))?;
-        run.run(40)?;
-        Ok::<_, Error>(run.into_simulation()?.checkpoint())
-    });
-    let checkpoint = checkpoints[0].as_ref().expect("checkpoint");
-    let hashes = on_ranks(3, |rank| {
-        let mut run: Run<D2> = SimulationBuilder::from_checkpoint(checkpoint.clone())
-            .build_decomposed(rank)
-            .expect("resumed");
-        run.run(40).expect("run");
-        run.state_hash().expect("hash")
-    });
-    assert_eq!(hashes, [alone.state_hash(); 3]);
 }
 
 /// A rank that starts with no particle at all (every particle in the lower half of the box,
