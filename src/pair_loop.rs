@@ -73,7 +73,7 @@ pub(crate) struct Interactions<'a, F, T> {
 /// at `3 * row + column`: integer sums are exact and associative, so a total over cells has
 /// the same bits however the cells were shared among threads.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub(crate) struct FixedTensor([i64; 9]);
+pub(crate) struct FixedTensor(pub(crate) [i64; 9]);
 
 impl FixedTensor {
     /// Adds `tensor`, rounded to the nearest point of the fixed-point grid (half away from
@@ -99,26 +99,6 @@ impl FixedTensor {
     /// The sum as a tensor.
     pub(crate) fn tensor<S: Space>(&self) -> S::Tensor {
         S::tensor_from_fn(|r, c| self.0[3 * r + c] as f64 / VIRIAL_SCALE)
-    }
-
-    /// The words of [`push_words`](Self::push_words).
-    pub(crate) const WORDS: usize = 18;
-
-    /// Appends the sum as `f64` words that any transport carries exactly: each element as
-    /// its upper and lower 32 bits, integers.
-    pub(crate) fn push_words(&self, words: &mut Vec<f64>) {
-        for &x in &self.0 {
-            words.extend([f64::from((x >> 32) as i32), f64::from(x as u32)]);
-        }
-    }
-
-    /// The sum from the [`WORDS`](Self::WORDS) words of [`push_words`](Self::push_words).
-    pub(crate) fn from_words(words: &[f64]) -> Self {
-        let mut sum = Self::default();
-        for (x, w) in sum.0.iter_mut().zip(words.chunks_exact(2)) {
-            *x = (i64::from(w[0] as i32) << 32) | i64::from(w[1] as u32);
-        }
-        sum
     }
 }
 

@@ -193,6 +193,9 @@ pub trait Space:
     fn rotation_components(q: Self::Rotation) -> impl IntoIterator<Item = f64>;
     /// The components of an angular quantity.
     fn angular_components(a: Self::Angular) -> impl IntoIterator<Item = f64>;
+    /// The angular quantity of [`ROTATIONAL_DIM`](Self::ROTATIONAL_DIM) components (the inverse
+    /// of [`angular_components`](Self::angular_components)).
+    fn angular_from_components(components: &[f64]) -> Self::Angular;
 }
 
 /// Two dimensions.
@@ -335,6 +338,9 @@ impl Space for D2 {
     }
     fn angular_components(a: f64) -> impl IntoIterator<Item = f64> {
         [a]
+    }
+    fn angular_from_components(components: &[f64]) -> f64 {
+        components[0]
     }
 }
 
@@ -512,6 +518,9 @@ impl Space for D3 {
     }
     fn angular_components(a: DVec3) -> impl IntoIterator<Item = f64> {
         a.to_array()
+    }
+    fn angular_from_components(components: &[f64]) -> DVec3 {
+        DVec3::from_slice(components)
     }
 }
 

@@ -3,6 +3,8 @@
 use crate::body::{BodyShape, Tether};
 use crate::boundary::PeriodicBox;
 use crate::error::{BodiesError, Error};
+use crate::force::FORCE_RESOLUTION;
+use crate::pair_loop::FixedTensor;
 use crate::parallel::Threads;
 use crate::space::Space;
 use serde::{Deserialize, Serialize};
@@ -31,6 +33,68 @@ pub(crate) const NO_BODY: u32 = u32::MAX;
 const LEAST_CONSTITUENTS: usize = 256;
 /// The fewest bodies a thread is given in the coupling's sums over the bodies.
 const LEAST_BODIES: usize = 16;
+/// The fixed-point scale of the bodies' forces: the pair forces', so that the paper's
+/// coupling sums them exactly.
+const FORCE_SCALE: f64 = 1.0 / FORCE_RESOLUTION;
+/// The fixed-point scale of the bodies' torques: `2^30` (9e-10 DPD units), coarser than the
+/// forces', so that a sum of a thousand arms of a few `r_c` on pair forces near their limit of
+/// `2^16` still fits (8e9).
+const TORQUE_SCALE: f64 = (1u64 << 30) as f64;
+/// A body's force and torque in fixed point: three words each (two and one used in 2D).
+const WRENCH_WORDS: usize = 6;
+
+/// Adds `components` to `sums` in fixed point of `scale`.
+#[inline]
+fn add_fixed(sums: &mut [i64], components: impl IntoIterator<Item = f64>, scale: f64) {
+    for (sum, x) in sums.iter_mut().zip(components) {
+        *sum = sum.wrapping_add(round_half_away(x * scale));
+    }
+}
+
+/// `x` rounded to the nearest integer, halfway cases away from zero (saturating, as `as`).
+#[inline]
+fn round_half_away(x: f64) -> i64 {
+    (x + 0.5f64.copysign(x)) as i64
+}
+
+/// The constituents whose tethers a coupling takes, by their index in the order of all
+/// bodies' constituents (body by body, site by site).
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Taken<'a> {
+    /// Every constituent (one process): their slots by particle id.
+    All { slot_of: &'a [u32] },
+    /// A decomposed run's rank's own: `(slot, index)` pairs in the order of the indices.
+    Some(&'a [(u32, u32)]),
+}
+
+impl Taken<'_> {
+    fn len<S: Space>(&self, bodies: &Bodies<S>) -> usize {
+        match self {
+            Self::All { .. } => bodies.constituents.len(),
+            Self::Some(pairs) => pairs.len(),
+        }
+    }
+
+    /// The slot and the index of the `i`th constituent taken.
+    #[inline]
+    fn get<S: Space>(&self, bodies: &Bodies<S>, i: usize) -> (usize, usize) {
+        match self {
+            Self::All { slot_of } => (slot_of[bodies.constituents[i] as usize] as usize, i),
+            Self::Some(pairs) => (pairs[i].0 as usize, pairs[i].1 as usize),
+        }
+    }
+
+    /// Which of the constituents taken are body `k`'s.
+    fn range_of<S: Space>(&self, bodies: &Bodies<S>, k: usize) -> std::ops::Range<usize> {
+        let (first, last) = (bodies.first[k], bodies.first[k + 1]);
+        match self {
+            Self::All { .. } => first as usize..last as usize,
+            Self::Some(pairs) => {
+                pairs.partition_point(|p| p.1 < first)..pairs.partition_point(|p| p.1 < last)
+            }
+        }
+    }
+}
 
 /// One constituent's tether at the last coupling (box frame).
 #[derive(Debug, Clone, Copy)]
@@ -141,8 +205,9 @@ pub struct Bodies<S: Space> {
     owner: Vec<u32>,
     /// Each constituent's tether in the last coupling, in the order of `constituents`.
     links: Vec<Link<S>>,
-    /// Each body's force and torque in the last coupling, before they are stored.
-    wrenches: Vec<(S::Vector, S::Angular)>,
+    /// Each body's force and torque in the last coupling, in fixed point: the force's
+    /// components, then the torque's, each padded to three.
+    wrenches: Vec<[i64; WRENCH_WORDS]>,
     coupling: Coupling,
     mass_scale: f64,
     /// Whether the constituents of one body interact with each other.
@@ -178,7 +243,7 @@ impl<S: Space> Bodies<S> {
             body_of: vec![NO_BODY; if n == 0 { 0 } else { particle_count }],
             owner: Vec::with_capacity(set.constituent_count()),
             links: Vec::new(),
-            wrenches: vec![(S::zero(), S::Angular::default()); n],
+            wrenches: vec![[0; WRENCH_WORDS]; n],
             coupling,
             mass_scale,
             interact_within,
@@ -485,60 +550,43 @@ impl<S: Space> Bodies<S> {
         }
     }
 
-    /// Computes each body's force and torque from the forces on its constituents (`forces`,
-    /// the pair forces of this evaluation, by slot) and adds each constituent's tether force
-    /// to them. Returns the tethers' virial when `VIRIAL`, in two parts, `(springs, links)`: the
-    /// springs, `sum d (x) F_S` with `d = r_i - r_site`, and, with the reaction coupling only,
-    /// the rigid body's own links from its sites to its centre, `sum (r_site - R) (x) F_S`
+    /// Sums each body's force and torque from its constituents in `taken` (`forces`, the pair
+    /// forces of this evaluation, by slot) and adds each taken constituent's tether force to
+    /// its force. Returns the tethers' virial when `VIRIAL`, in two parts, `[springs, links]`:
+    /// the springs, `sum d (x) F_S` with `d = r_i - r_site`, and, with the reaction coupling
+    /// only, the rigid body's own links from its sites to its centre, `sum (r_site - R) (x) F_S`
     /// (which carry the springs' forces to the body, and with them momentum across the colloid;
     /// with the paper's coupling the body carries no momentum of its own and the links are zero).
     ///
-    /// In three passes, so that the threads share the work and every sum keeps its order: the
-    /// tethers one by one (in parallel over the constituents), each body's force and torque
-    /// summed over its constituents in the order of its sites (in parallel over the bodies),
-    /// and the tether forces added to the particles' with the virial summed in constituent
-    /// order (on the calling thread: a scatter by slot, one addition per constituent). The
-    /// bits are those of one loop over bodies and constituents, at any thread count.
+    /// The bodies' sums are in fixed point (the forces on the pair forces' grid, the torques on
+    /// a grid of `2^-30`, the virial on the pair virial's), and each tether force is rounded to
+    /// the force grid before it is applied: integer sums are exact in any order, so the parts
+    /// that several sets of constituents (a decomposed run's ranks) contribute add up to the bits
+    /// of one process ([`wrench_sums_mut`](Self::wrench_sums_mut), then
+    /// [`store_wrenches`](Self::store_wrenches)), and the reaction coupling's exchange of
+    /// momentum between a body and its constituents is exact.
+    ///
+    /// In three passes, so that the threads share the work: the tethers one by one (in parallel
+    /// over the constituents), each body's sums (in parallel over the bodies), and the tether
+    /// forces added to the particles' with the virial (on the calling thread: a scatter by
+    /// slot, one addition per constituent).
     pub(crate) fn couple<B: Tether, const VIRIAL: bool>(
         &mut self,
         threads: &Threads,
         periodic_box: &PeriodicBox<S>,
         tether: &B,
+        taken: Taken<'_>,
         positions: &[S::Vector],
         forces: &mut [S::Vector],
-        slot_of: &[u32],
-    ) -> (S::Tensor, S::Tensor) {
-        if self.is_empty() {
-            return (S::zero_tensor(), S::zero_tensor());
-        }
+    ) -> [FixedTensor; 2] {
+        let n = taken.len(self);
         // Out of `self` while they are written, so that the rest of it can be read.
         let mut links = std::mem::take(&mut self.links);
         let this = &*self;
-        threads.chunks_for_each_of(&mut links, LEAST_CONSTITUENTS, |start, links| {
-            let end = start + links.len();
-            // Body by body, so that each body's rotation is set up once for its sites.
-            let mut k = this.owner[start] as usize;
-            while k < this.len() && (this.first[k] as usize) < end {
-                let (first, last) = (this.first[k] as usize, this.first[k + 1] as usize);
-                let (centre, q) = (this.positions[k], this.orientations[k]);
-                let (from, to) = (first.max(start), last.min(end));
-                let sites = &this.shape(k).sites()[from - first..to - first];
-                for ((link, &site), &id) in links[from - start..to - start]
-                    .iter_mut()
-                    .zip(sites)
-                    .zip(&this.constituents[from..to])
-                {
-                    let arm = S::rotate(q, site);
-                    let r = positions[slot_of[id as usize] as usize];
-                    let extension = periodic_box.minimum_image(r - (centre + arm));
-                    let spring = extension * -tether.stiffness(S::dot(extension, extension));
-                    *link = Link {
-                        arm,
-                        extension,
-                        spring,
-                    };
-                }
-                k += 1;
+        threads.chunks_for_each_of(&mut links[..n], LEAST_CONSTITUENTS, |start, links| {
+            for (i, link) in (start..).zip(links) {
+                let (slot, c) = taken.get(this, i);
+                *link = this.link(c, positions[slot], periodic_box, tether);
             }
         });
         self.links = links;
@@ -547,46 +595,82 @@ impl<S: Space> Bodies<S> {
         let pair_forces = &*forces;
         threads.chunks_for_each_of(&mut wrenches, LEAST_BODIES, |first, wrenches| {
             for (k, wrench) in (first..).zip(wrenches) {
-                let range = this.first[k] as usize..this.first[k + 1] as usize;
-                let mut force = S::zero();
-                let mut torque = S::Angular::default();
-                for (link, &id) in this.links[range.clone()]
-                    .iter()
-                    .zip(&this.constituents[range])
-                {
-                    match this.coupling {
+                *wrench = [0; WRENCH_WORDS];
+                let (force, torque) = wrench.split_at_mut(3);
+                for i in taken.range_of(this, k) {
+                    let link = &this.links[i];
+                    let (f, t) = match this.coupling {
                         Coupling::Paper => {
-                            let r = positions[slot_of[id as usize] as usize];
-                            let f = pair_forces[slot_of[id as usize] as usize];
-                            force += f;
-                            torque +=
-                                S::cross(periodic_box.minimum_image(r - this.positions[k]), f);
+                            let (slot, _) = taken.get(this, i);
+                            let f = pair_forces[slot];
+                            let arm =
+                                periodic_box.minimum_image(positions[slot] - this.positions[k]);
+                            (f, S::cross(arm, f))
                         }
-                        Coupling::Reaction => {
-                            force -= link.spring;
-                            torque -= S::cross(link.arm, link.spring);
-                        }
-                    }
+                        Coupling::Reaction => (-link.spring, -S::cross(link.arm, link.spring)),
+                    };
+                    add_fixed(force, (0..S::DIM).map(|d| f[d]), FORCE_SCALE);
+                    add_fixed(torque, S::angular_components(t), TORQUE_SCALE);
                 }
-                *wrench = (force, torque);
             }
         });
         self.wrenches = wrenches;
-        for (k, &(force, torque)) in self.wrenches.iter().enumerate() {
-            self.forces[k] = force;
-            self.torques[k] = torque;
-        }
-        let (mut springs, mut links) = (S::zero_tensor(), S::zero_tensor());
-        for (link, &id) in self.links.iter().zip(&self.constituents) {
-            forces[slot_of[id as usize] as usize] += link.spring;
+        let mut virial = [FixedTensor::default(); 2];
+        for (i, link) in self.links[..n].iter().enumerate() {
+            forces[taken.get(self, i).0] += link.spring;
             if VIRIAL {
-                springs += S::outer(link.extension, link.spring);
+                virial[0].add::<S>(S::outer(link.extension, link.spring));
                 if self.coupling == Coupling::Reaction {
-                    links += S::outer(link.arm, link.spring);
+                    virial[1].add::<S>(S::outer(link.arm, link.spring));
                 }
             }
         }
-        (springs, links)
+        virial
+    }
+
+    /// The tether of constituent `c` (in the order of all constituents) at `r`, its spring
+    /// force rounded to the force grid (unless it is not finite, which the step's checks then
+    /// report).
+    #[inline]
+    fn link<B: Tether>(
+        &self,
+        c: usize,
+        r: S::Vector,
+        periodic_box: &PeriodicBox<S>,
+        tether: &B,
+    ) -> Link<S> {
+        let k = self.owner[c] as usize;
+        let site = self.shape(k).sites()[c - self.first[k] as usize];
+        let arm = S::rotate(self.orientations[k], site);
+        let extension = periodic_box.minimum_image(r - (self.positions[k] + arm));
+        let mut spring = extension * -tether.stiffness(S::dot(extension, extension));
+        if S::is_finite(spring) {
+            for d in 0..S::DIM {
+                spring[d] = round_half_away(spring[d] * FORCE_SCALE) as f64 / FORCE_SCALE;
+            }
+        }
+        Link {
+            arm,
+            extension,
+            spring,
+        }
+    }
+
+    /// Each body's force and torque in fixed point, from the last [`couple`](Self::couple),
+    /// as integers: the parts to add up over the sets of constituents that make a body.
+    pub(crate) fn wrench_sums_mut(&mut self) -> &mut [i64] {
+        self.wrenches.as_flattened_mut()
+    }
+
+    /// Stores the bodies' forces and torques from their fixed-point sums.
+    pub(crate) fn store_wrenches(&mut self) {
+        for (k, w) in self.wrenches.iter().enumerate() {
+            let unscale = |words: &[i64], scale: f64| -> [f64; 3] {
+                std::array::from_fn(|d| words[d] as f64 / scale)
+            };
+            self.forces[k] = S::from_components(&unscale(&w[..3], FORCE_SCALE));
+            self.torques[k] = S::angular_from_components(&unscale(&w[3..], TORQUE_SCALE));
+        }
     }
 
     /// The tether energy `sum U(|r_i - r_site|^2)`.

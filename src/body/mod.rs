@@ -74,6 +74,7 @@ mod shape;
 mod suspension;
 mod tether;
 
+pub(crate) use bodies::Taken;
 pub use bodies::{Bodies, BodySet, BodyState, Coupling};
 pub use checks::check_overlaps;
 pub(crate) use checks::{check_colloid_size, check_spring_time_step};

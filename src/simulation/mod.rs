@@ -18,7 +18,7 @@
 //! # Ok::<(), dpd::Error>(())
 //! ```
 
-use crate::body::{Bodies, Coupling, HarmonicTether, Tether};
+use crate::body::{Bodies, Coupling, HarmonicTether, Taken, Tether};
 
 use crate::boundary::PeriodicBox;
 use crate::error::Error;
@@ -311,15 +311,22 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
     /// The bodies' forces and torques from the pair forces just evaluated, and the tether
     /// forces added to the constituents'; the tether virial when `VIRIAL`.
     fn couple_bodies<const VIRIAL: bool>(&mut self) -> (S::Tensor, S::Tensor) {
+        if self.bodies.is_empty() {
+            return (S::zero_tensor(), S::zero_tensor());
+        }
         let p = &mut self.particles;
-        self.bodies.couple::<B, VIRIAL>(
+        let [springs, links] = self.bodies.couple::<B, VIRIAL>(
             &self.threads,
             &self.periodic_box,
             &self.tether,
+            Taken::All {
+                slot_of: &p.slot_of_id,
+            },
             &p.positions,
             &mut p.forces,
-            &p.slot_of_id,
-        )
+        );
+        self.bodies.store_wrenches();
+        (springs.tensor::<S>(), links.tensor::<S>())
     }
 
     /// The error of `step` if a body's state is no longer finite.

@@ -511,8 +511,9 @@ fn check_suspension<S: Space>(build: impl Fn() -> Result<DpdSimulation<S>, Error
 }
 
 /// Rigid bodies: the paper's discs (both couplings, periodic and sheared), a resolved disc
-/// of radius 3 (85 constituents at n = 3) whose sites span two or more slabs, and 3D cubes; bit for
-/// bit the one-process run on 2 to 4 ranks.
+/// of radius 3 (85 constituents at n = 3) whose sites span two or more slabs, 3D cubes, and a
+/// resolved sheared sphere (both couplings) that every sub-box cuts; bit for bit the
+/// one-process run on 2 to 4 ranks.
 #[test]
 fn a_decomposed_suspension_is_the_one_process_run_bit_for_bit() {
     use dpd::body::{BodyShape, Coupling};
@@ -548,6 +549,14 @@ fn a_decomposed_suspension_is_the_one_process_run_bit_for_bit() {
             0.0,
         )
     });
+    // A resolved sphere (about two hundred constituents) that every sub-box cuts, sheared.
+    for coupling in [Coupling::Reaction, Coupling::Paper] {
+        check_suspension(|| {
+            let sphere = BodyShape::filled_sphere(2.5, 3.0)?;
+            assert!(sphere.len() > 150, "{}", sphere.len());
+            suspension::<D3>(12.0, sphere, 1, coupling, 0.2)
+        });
+    }
 }
 
 /// `sim` is refused as not decomposed yet.

@@ -249,12 +249,13 @@ fn force_field_grows_with_constituents() {
 /// The exclusion radius of the solvent around colloid centres (the first `q` where the
 /// centre-solvent `g` reaches 1/2, as in the figure examples) for the paper's 4- to
 /// 6-constituent discs at number density `n` (rc = 1, kT = 1), in a small box: (mean, standard
-/// error of 8 block values).
+/// error of 16 block values).
 ///
 /// A 6 x 6 box at phi ~ 0.05 (3 to 5 discs; 3 at n = 3), random solvent, `dt = 0.01`,
-/// equilibration of 2 time units, then 8 blocks of 25 samples 10 steps apart, each block with
+/// equilibration of 2 time units, then 16 blocks of 25 samples 10 steps apart, each block with
 /// its own RDF (`dq = 0.02`, `q_max = 1.5`).
 fn colloid_exclusion_radius(density: f64, constituents: usize, seed: u64) -> (f64, f64) {
+    const BLOCKS: usize = 16;
     use dpd::body::{BodyShape, Suspension};
     use dpd::observe::ColloidPair;
     let b = PeriodicBox::<D2>::cubic(EDGE).unwrap();
@@ -285,21 +286,32 @@ fn colloid_exclusion_radius(density: f64, constituents: usize, seed: u64) -> (f6
         .around_colloids(ColloidPair::CentreSolvent);
     let q = rdf.q();
     let mut radii = TimeSeries::new();
-    for _ in 0..8 {
+    for _ in 0..BLOCKS {
         rdf.clear();
         for _ in 0..25 {
             sim.run(10).unwrap();
             rdf.sample(&sim).unwrap();
         }
         let g = rdf.g().unwrap();
-        // The first crossing of 1/2, linear between bin centres (figure examples' definition).
-        let k = g.iter().position(|&x| x >= 0.5).unwrap();
+        // The first crossing of 1/2, linear between bin centres, with the bins closer than
+        // 0.05 pooled first, as the figure examples do: a solvent particle caught at the centre
+        // of a ring (wider than rc / 2, its centre is a minimum of the constituents' repulsion)
+        // makes a spike in the smallest bins, whose shells are tiny.
+        let small = q.iter().take_while(|&&q| q < 0.05).count();
+        let area = |k: usize| (2 * k + 1) as f64;
+        let pooled =
+            (0..small).map(|k| g[k] * area(k)).sum::<f64>() / (0..small).map(area).sum::<f64>();
+        assert!(
+            pooled < 0.5,
+            "solvent within 0.05 of the centres: g = {pooled}"
+        );
+        let k = small + g[small..].iter().position(|&x| x >= 0.5).unwrap();
         let r = q[k - 1] + (q[k] - q[k - 1]) * (0.5 - g[k - 1]) / (g[k] - g[k - 1]);
         radii.push(r);
     }
     let (mean, error) = (
         radii.mean().unwrap(),
-        (radii.variance().unwrap() / 8.0).sqrt(),
+        (radii.variance().unwrap() / BLOCKS as f64).sqrt(),
     );
     eprintln!(
         "n={density} constituents={constituents} seed={seed}: exclusion radius {mean:.4} +- {error:.4}"
@@ -310,9 +322,9 @@ fn colloid_exclusion_radius(density: f64, constituents: usize, seed: u64) -> (f6
 /// Figure 9: the colloid's exclusion zone shrinks as n grows (4 constituents).
 #[test]
 fn colloid_exclusion_zone_shrinks_with_density() {
-    // Measured with seed 1: 0.629, 0.470, 0.325, each +- 0.011-0.015 (the 20 x 20 default
-    // run of fig09 gives 0.669, 0.476, 0.371), so successive differences are 10 and 8 combined
-    // standard errors. The errors have 7 degrees of freedom; asserting 4 still fails if the
+    // Measured with seed 1: 0.644, 0.459, 0.362, each +- 0.011-0.013 (the 20 x 20 default
+    // run of fig09 gives 0.669, 0.476, 0.371), so successive differences are 11 and 6 combined
+    // standard errors. The errors have 15 degrees of freedom; asserting 4 still fails if the
     // trend were half as strong.
     let r: Vec<_> = [3.0, 6.0, 9.0]
         .map(|n| colloid_exclusion_radius(n, 4, 1))
@@ -329,7 +341,7 @@ fn colloid_exclusion_zone_shrinks_with_density() {
 /// Figure 13: the exclusion zone grows with the number of constituents (n = 9).
 #[test]
 fn colloid_exclusion_zone_grows_with_constituents() {
-    // Measured with seed 1: 0.325 +- 0.015 with 4 constituents, 0.455 +- 0.012 with 6, 6.8
+    // Measured with seed 1: 0.362 +- 0.013 with 4 constituents, 0.466 +- 0.007 with 6, 7.2
     // combined standard errors apart; asserting 4 as above.
     let r: Vec<_> = [4, 6].map(|p| colloid_exclusion_radius(9.0, p, 1)).into();
     let z = separation(r[0], r[1]);

@@ -13,11 +13,11 @@ mod mpi;
 pub use mpi::MpiTransport;
 
 use super::{INSTABILITIES, Simulation};
-use crate::body::Tether;
+use crate::body::{Taken, Tether};
 use crate::error::Error;
 use crate::force::PairForce;
 use crate::integrate::Integrator;
-use crate::pair_loop::{FixedTensor, FixedVirial, PairVirial};
+use crate::pair_loop::{FixedTensor, PairVirial};
 use crate::particles::Particles;
 use crate::space::Space;
 use crate::thermostat::PairThermostat;
@@ -56,20 +56,22 @@ use grid::Grid;
 /// boundary holds the whole width of the row across within `rc + skin` of it as ghosts, fixed
 /// between rebuilds.
 ///
-/// Rigid bodies are moved by every rank alike: each step the owners of their constituents
-/// share the constituents' positions and pair forces, and every rank runs the coupling on
-/// them as one process does (the float sums of each body's force and torque in constituent
-/// order), so a colloid may span any number of sub-boxes. This costs a gather of all constituents
-/// per step, which suits suspensions with a modest share of their particles in bodies.
+/// Rigid bodies are moved by every rank alike, as LAMMPS's `fix rigid` does: each rank
+/// computes the tethers of the constituents it owns and their parts of each body's force and
+/// torque, in fixed point; one exact integer sum over the ranks ([`Transport::sum`]) gives
+/// every rank every body's force and torque with the bits of one process, wherever the
+/// constituents are, so a colloid may span any number of sub-boxes. This costs a sum of six
+/// integers per body per step (a few hundred colloids: tens of kilobytes), whatever the number
+/// of constituents, and each rank integrates every body (a few hundred flops each).
 ///
 /// Not yet decomposed (refused with
 /// [`DecompositionError::Unsupported`](crate::error::DecompositionError::Unsupported)): bodies
 /// whose constituents do not interact with each other, and integrators that split the
 /// thermostat off (Shardlow's). Measures are taken on the gathered state
 /// ([`Decomposed::run_observed`], [`Decomposed::snapshot`], [`Decomposed::into_simulation`]),
-/// but for the pressure tensor's pair virial, which each rank sums over the pairs whose smaller
-/// id it owns and the ranks add up exactly (fixed point), so that the pressure has the same
-/// bits at any rank count.
+/// but for the pressure tensor's virial, which each rank sums over the pairs whose smaller id
+/// it owns and over the tethers of its constituents, and the ranks add up exactly (fixed
+/// point), so that the pressure has the same bits at any rank count.
 ///
 /// ```
 /// use dpd::prelude::*;
@@ -124,13 +126,10 @@ pub struct Decomposed<S: Space, F, T, I, B, C> {
     neighbors: Vec<Halo>,
     /// The ranges of `neighbors` that are the stages of the exchanges, one per cut axis.
     stages: Vec<std::ops::Range<usize>>,
-    /// The bodies' constituents: the index of each id among them (`u32::MAX` for the
-    /// solvent), the owned ones' slots and indices, and all their positions and pair forces,
-    /// gathered each step. Every rank moves every body, alike.
+    /// The bodies' constituents: the index of each id among all of them (`u32::MAX` for the
+    /// solvent), and the owned ones' slots and indices, in the order of the indices.
     constituent_of: Vec<u32>,
     owned_constituents: Vec<(u32, u32)>,
-    constituent_positions: Vec<S::Vector>,
-    constituent_forces: Vec<S::Vector>,
     /// The particles being gathered at a rebuild.
     spare: Particles<S>,
     received: Vec<f64>,
@@ -251,10 +250,10 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
         let forces = threads.install(|| local.pair_forces::<VIRIAL>(predicted, owns));
         self.agree(step, forces.as_ref().err().cloned())?;
         let mut virial = forces?;
+        let tethers = self.couple_bodies::<VIRIAL>();
         if VIRIAL {
-            self.reduce_pair_virial(&mut virial);
+            self.reduce_virial(&mut virial, tethers);
         }
-        (virial.springs, virial.links) = self.couple_bodies::<VIRIAL>();
         let (local, ghosts) = (&mut self.local, &self.ghost_slots);
         let velocities = threads.install(|| {
             local.integrate_second_half();
@@ -271,67 +270,43 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
         Ok(virial)
     }
 
-    /// Replaces this rank's pair virial with the sum over the ranks: the fixed-point sums
-    /// added as integers (each travels as two exact 32-bit halves).
-    fn reduce_pair_virial(&mut self, virial: &mut PairVirial<S>) {
-        let sums = self.local.force_work.virial_sums();
-        let mut words = std::mem::take(&mut self.received);
-        words.clear();
-        for sum in &sums {
-            sum.push_words(&mut words);
-        }
-        let mut all = std::mem::take(&mut self.spare_words);
-        self.transport.all_gather(&words, &mut all);
-        let mut total = FixedVirial::default();
-        for rank in all.chunks_exact(words.len()) {
-            for (t, part) in total.iter_mut().zip(rank.chunks_exact(FixedTensor::WORDS)) {
-                t.merge(&FixedTensor::from_words(part));
-            }
-        }
-        self.received = words;
-        self.spare_words = all;
-        virial.conservative = total[0].tensor::<S>();
-        virial.dissipative = total[1].tensor::<S>();
-        virial.random = total[2].tensor::<S>();
+    /// Sets `virial` to the whole system's: this rank's fixed-point sums of the pairs and of
+    /// the tethers (`tethers`), summed over the ranks exactly.
+    fn reduce_virial(&mut self, virial: &mut PairVirial<S>, tethers: [FixedTensor; 2]) {
+        let [conservative, dissipative, random] = self.local.force_work.virial_sums();
+        let mut sums = [conservative, dissipative, random, tethers[0], tethers[1]].map(|t| t.0);
+        self.transport.sum(sums.as_flattened_mut());
+        let [conservative, dissipative, random, springs, links] =
+            sums.map(|t| FixedTensor(t).tensor::<S>());
+        *virial = PairVirial {
+            conservative,
+            dissipative,
+            random,
+            springs,
+            links,
+        };
     }
 
-    /// The bodies' stage: every constituent's position and pair force gathered from its
-    /// owner, the coupling run on them as in one process (every rank alike), and the tether
-    /// forces added to the owned constituents' forces (the same additions, in the same order,
-    /// as one process makes).
-    fn couple_bodies<const VIRIAL: bool>(&mut self) -> (S::Tensor, S::Tensor) {
-        if self.local.bodies.is_empty() {
-            return (S::zero_tensor(), S::zero_tensor());
-        }
-        let p = &self.local.particles;
-        let mut words = std::mem::take(&mut self.received);
-        words.clear();
-        for &(slot, c) in &self.owned_constituents {
-            words.push(f64::from(c));
-            push_vector::<S>(&mut words, p.positions[slot as usize]);
-            push_vector::<S>(&mut words, p.forces[slot as usize]);
-        }
-        let mut all = std::mem::take(&mut self.spare_words);
-        self.transport.all_gather(&words, &mut all);
-        for w in all.chunks_exact(1 + 2 * S::DIM) {
-            let c = w[0] as usize;
-            self.constituent_positions[c] = vector::<S>(&w[1..]);
-            self.constituent_forces[c] = vector::<S>(&w[1 + S::DIM..]);
-        }
-        self.received = words;
-        self.spare_words = all;
+    /// The bodies' stage: the tethers of this rank's constituents, their parts of the bodies'
+    /// forces and torques summed over the ranks exactly (fixed point), so that every rank moves
+    /// every body alike, with the bits of one process. Returns this rank's part of the tethers'
+    /// virial when `VIRIAL`.
+    fn couple_bodies<const VIRIAL: bool>(&mut self) -> [FixedTensor; 2] {
         let local = &mut self.local;
+        if local.bodies.is_empty() {
+            return [FixedTensor::default(); 2];
+        }
+        let p = &mut local.particles;
         let virial = local.bodies.couple::<B, VIRIAL>(
             &local.threads,
             &local.periodic_box,
             &local.tether,
-            &self.constituent_positions,
-            &mut self.constituent_forces,
-            &self.constituent_of,
+            Taken::Some(&self.owned_constituents),
+            &p.positions,
+            &mut p.forces,
         );
-        for &(slot, c) in &self.owned_constituents {
-            local.particles.forces[slot as usize] = self.constituent_forces[c as usize];
-        }
+        self.transport.sum(local.bodies.wrench_sums_mut());
+        local.bodies.store_wrenches();
         virial
     }
 
@@ -535,6 +510,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
                 self.owned_constituents.push((slot, c));
             }
         }
+        self.owned_constituents.sort_unstable_by_key(|&(_, c)| c);
         self.ghost_slots.clear();
         self.ghost_slots
             .extend(p.slot_of_id[self.owned..].iter().copied());

@@ -26,6 +26,8 @@ pub struct MpiTransport<'session> {
     /// Each rank's word count and where its words start, of the last gather.
     counts: Vec<i32>,
     starts: Vec<i32>,
+    /// The integers of the last sum, before it.
+    summands: Vec<i64>,
     _session: PhantomData<&'session MpiSession>,
 }
 
@@ -51,6 +53,7 @@ impl<'session> MpiTransport<'session> {
             comm: session.world().duplicate(),
             counts: Vec::new(),
             starts: Vec::new(),
+            summands: Vec::new(),
             _session: PhantomData,
         })
     }
@@ -117,6 +120,13 @@ impl Transport for MpiTransport<'_> {
         self.comm
             .all_reduce_into(&flagged[..], &mut result[..], SystemOperation::max());
         if result[1] > 0.0 { f64::NAN } else { result[0] }
+    }
+
+    fn sum(&mut self, values: &mut [i64]) {
+        self.summands.clear();
+        self.summands.extend_from_slice(values);
+        self.comm
+            .all_reduce_into(&self.summands[..], values, SystemOperation::sum());
     }
 
     fn all_gather(&mut self, data: &[f64], into: &mut Vec<f64>) {

@@ -398,13 +398,11 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
         }
         let constituents = (0..local.bodies.len()).flat_map(|k| local.bodies.constituents(k));
         let mut constituent_of = Vec::new();
-        let mut count = 0;
-        for &id in constituents {
+        for (c, &id) in constituents.enumerate() {
             if constituent_of.len() <= id as usize {
                 constituent_of.resize(id as usize + 1, u32::MAX);
             }
-            constituent_of[id as usize] = count as u32;
-            count += 1;
+            constituent_of[id as usize] = c as u32;
         }
         let halo = local.cutoff + local.neighbors.skin();
         let owned = local.particles.len();
@@ -420,8 +418,6 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
             stages,
             constituent_of,
             owned_constituents: Vec::new(),
-            constituent_positions: vec![S::zero(); count],
-            constituent_forces: vec![S::zero(); count],
             spare: Particles::empty(),
             received: Vec::new(),
             spare_words: Vec::new(),

@@ -28,6 +28,46 @@ pub trait Transport {
     fn max(&mut self, value: f64) -> f64;
     /// Every rank's `data`, concatenated in rank order, into `into` on every rank.
     fn all_gather(&mut self, data: &[f64], into: &mut Vec<f64>);
+    /// Replaces `values` with the sum over the ranks of each rank's `values` (of the same
+    /// length on every rank), in wrapping integer arithmetic: exact, and so the same bits
+    /// whatever the rank count and the order of the additions. The default gathers every
+    /// rank's integers (as exact 32-bit halves) and adds them up on each.
+    ///
+    /// ```
+    /// use dpd::simulation::{ThreadRanks, Transport};
+    /// let sums = std::thread::scope(|scope| {
+    ///     let runs: Vec<_> = ThreadRanks::new(3)
+    ///         .into_iter()
+    ///         .map(|mut rank| {
+    ///             scope.spawn(move || {
+    ///                 let mut values = [1 << 40, -(rank.rank() as i64)];
+    ///                 rank.sum(&mut values);
+    ///                 values
+    ///             })
+    ///         })
+    ///         .collect();
+    ///     runs.into_iter().map(|run| run.join().unwrap()).collect::<Vec<_>>()
+    /// });
+    /// assert_eq!(sums, [[3 << 40, -3]; 3]);
+    /// ```
+    fn sum(&mut self, values: &mut [i64]) {
+        if values.is_empty() {
+            return;
+        }
+        let words: Vec<f64> = values
+            .iter()
+            .flat_map(|&x| [f64::from((x >> 32) as i32), f64::from(x as u32)])
+            .collect();
+        let mut all = Vec::new();
+        self.all_gather(&words, &mut all);
+        values.fill(0);
+        for part in all.chunks_exact(words.len()) {
+            for (total, w) in values.iter_mut().zip(part.chunks_exact(2)) {
+                let x = (i64::from(w[0] as i32) << 32) | i64::from(w[1] as u32);
+                *total = total.wrapping_add(x);
+            }
+        }
+    }
     /// As [`all_gather`](Self::all_gather), into `into` on rank `root` only (emptied on the
     /// others), so that only `root` needs the memory of the whole.
     fn gather(&mut self, root: usize, data: &[f64], into: &mut Vec<f64>) {

@@ -293,9 +293,15 @@ fn lone_body_drifts<S: Fixture, B: Tether>(
     // the two kicks of a step, by about eps (|m v| + |F| dt); the errors of equal and opposite
     // forces do not cancel, so they add up over the steps (a random walk would be sqrt(steps),
     // the linear sum is the bound). The angular momentum's lever arms are at most the box edge.
+    // Besides, the body's torque is summed in fixed point, each constituent's term rounded to
+    // 2^-31 (half the grid), and the rounded tether force it gets is parallel to its extension
+    // d (|d| < 1) to 2^-35 |d|: each step's change of the angular momentum (dt times a torque)
+    // is off by dt 2^-30 per constituent at most.
     let n = (sim.particles().len() + 1) as f64;
     d.momentum_bound = 2.0 * steps as f64 * n * EPS * (largest_momentum + largest_force * dt);
-    d.angular_bound = 10.0 * 2.0 * d.momentum_bound;
+    let constituents = sim.bodies().constituents(0).len() as f64;
+    d.angular_bound =
+        10.0 * 2.0 * d.momentum_bound + steps as f64 * dt * constituents * 2f64.powi(-30);
     d
 }
 
@@ -1236,8 +1242,15 @@ fn body_stress<S: Fixture>(coupling: Coupling) {
             ] {
                 let measured = S::tensor_element(part, row, column);
                 let expected = S::tensor_element(expected, row, column) / volume;
+                // The tethers' virial is summed in fixed point, each term rounded to 2^-21
+                // (half the grid) at most; the tether forces, rounded to 2^-35, add far less.
+                let rounding = if name == "kinetic" {
+                    0.0
+                } else {
+                    bodies.constituents(0).len() as f64 * 2f64.powi(-21) / volume
+                };
                 assert!(
-                    (measured - expected).abs() < 1e-12 * (1.0 + expected.abs()),
+                    (measured - expected).abs() < 1e-12 * (1.0 + expected.abs()) + rounding,
                     "{name} ({row}, {column}): {measured} against {expected}"
                 );
             }
