@@ -471,12 +471,15 @@ impl Samples {
         sim: &dyn View<S>,
         tensor: Option<&PressureTensor<S>>,
     ) -> Result<(), Error> {
-        self.pressure += tensor
-            .ok_or(Error::Observable("the sampler needs the pressure"))?
-            .pressure();
-        self.temperature += sim.kinetic_temperature();
-        self.count += 1;
+        let tensor = tensor.ok_or(Error::Observable("the sampler needs the pressure"))?;
+        self.add_measured(sim.kinetic_temperature(), tensor.pressure());
         Ok(())
+    }
+
+    fn add_measured(&mut self, temperature: f64, pressure: f64) {
+        self.temperature += temperature;
+        self.pressure += pressure;
+        self.count += 1;
     }
 }
 
@@ -505,8 +508,9 @@ fn summary<S: Space>(
 
 /// The run shared by the ranks of an MPI job (feature `mpi`, under `mpirun` with more than
 /// one rank): built decomposed (`SimulationBuilder::build_decomposed`, each rank keeping its
-/// share), `--equil` and `--steps` run so, sampled and written as in one process by rank 0 on
-/// the state gathered to it when an output asks for it (the throughput counts the gathers),
+/// share), `--equil` and `--steps` run so, sampled by sums over the ranks
+/// (`Decomposed::run_sampled`) or, when files are written as the run goes, sampled and written
+/// as in one process by rank 0 on the state gathered to it (the throughput counts the gathers),
 /// rank 0 writing every file (`--save-every` checkpoints too) and printing the summary with
 /// `ranks=N`.
 #[cfg(feature = "mpi")]
@@ -535,7 +539,20 @@ fn decomposed<S: Space>(
     let halo_words = run.halo_words_per_step();
     let mut samples = Samples::default();
     let start = Instant::now();
-    {
+    // Without files to write as the run goes, the samples are summed over the ranks and no
+    // rank gathers the state (the same choice on every rank: the command line's).
+    let writes_as_it_goes = args.rdf_out.is_some()
+        || args.xyz_out.is_some()
+        || args.dump_out.is_some()
+        || args.thermo_out.is_some()
+        || args.save_every.is_some();
+    if !writes_as_it_goes {
+        run.run_sampled(args.system.steps, SAMPLE_INTERVAL, |s| {
+            samples.add_measured(s.kinetic_temperature, s.pressure.pressure());
+            Ok(())
+        })
+        .map_err(text)?;
+    } else {
         // Made on rank 0 alone, they cannot fail (the interval is a constant): no rank may
         // stop here while the others go on.
         let mut observers = outputs.as_mut().map(|outputs| {

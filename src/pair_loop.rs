@@ -81,11 +81,8 @@ impl FixedTensor {
     #[inline]
     pub(crate) fn add<S: Space>(&mut self, tensor: S::Tensor) {
         for r in 0..S::DIM {
-            for c in 0..S::DIM {
-                let x = S::tensor_element(tensor, r, c) * VIRIAL_SCALE;
-                let v = (x + 0.5f64.copysign(x)) as i64;
-                self.0[3 * r + c] = self.0[3 * r + c].wrapping_add(v);
-            }
+            let row = (0..S::DIM).map(|c| S::tensor_element(tensor, r, c));
+            add_fixed(&mut self.0[3 * r..3 * r + S::DIM], row, VIRIAL_SCALE);
         }
     }
 
@@ -100,6 +97,21 @@ impl FixedTensor {
     pub(crate) fn tensor<S: Space>(&self) -> S::Tensor {
         S::tensor_from_fn(|r, c| self.0[3 * r + c] as f64 / VIRIAL_SCALE)
     }
+}
+
+/// Adds `components` to `sums` in fixed point of `scale`: each rounded to the nearest integer
+/// multiple of `1 / scale`, halfway cases away from zero (saturating, as `as` does).
+#[inline]
+pub(crate) fn add_fixed(sums: &mut [i64], components: impl IntoIterator<Item = f64>, scale: f64) {
+    for (sum, x) in sums.iter_mut().zip(components) {
+        *sum = sum.wrapping_add(round_half_away(x * scale));
+    }
+}
+
+/// `x` rounded to the nearest integer, halfway cases away from zero (saturating, as `as`).
+#[inline]
+pub(crate) fn round_half_away(x: f64) -> i64 {
+    (x + 0.5f64.copysign(x)) as i64
 }
 
 /// A virial in fixed point: conservative, dissipative, random.

@@ -4,7 +4,7 @@ use crate::body::{BodyShape, Tether};
 use crate::boundary::PeriodicBox;
 use crate::error::{BodiesError, Error};
 use crate::force::FORCE_RESOLUTION;
-use crate::pair_loop::FixedTensor;
+use crate::pair_loop::{FixedTensor, add_fixed, round_half_away};
 use crate::parallel::Threads;
 use crate::space::Space;
 use serde::{Deserialize, Serialize};
@@ -42,20 +42,6 @@ const FORCE_SCALE: f64 = 1.0 / FORCE_RESOLUTION;
 const TORQUE_SCALE: f64 = (1u64 << 30) as f64;
 /// A body's force and torque in fixed point: three words each (two and one used in 2D).
 const WRENCH_WORDS: usize = 6;
-
-/// Adds `components` to `sums` in fixed point of `scale`.
-#[inline]
-fn add_fixed(sums: &mut [i64], components: impl IntoIterator<Item = f64>, scale: f64) {
-    for (sum, x) in sums.iter_mut().zip(components) {
-        *sum = sum.wrapping_add(round_half_away(x * scale));
-    }
-}
-
-/// `x` rounded to the nearest integer, halfway cases away from zero (saturating, as `as`).
-#[inline]
-fn round_half_away(x: f64) -> i64 {
-    (x + 0.5f64.copysign(x)) as i64
-}
 
 /// The constituents whose tethers a coupling takes, by their index in the order of all
 /// bodies' constituents (body by body, site by site).
@@ -103,8 +89,39 @@ struct Link<S: Space> {
     arm: S::Vector,
     /// From the site to the constituent, `d = r_i - r_site` (minimum image).
     extension: S::Vector,
-    /// The tether's force on the constituent, `F_S = -k(|d|^2) d`.
+    /// The tether's force on the constituent, `F_S = -k(|d|^2) d`, on the force grid.
     spring: S::Vector,
+    /// `F_S` in fixed point (zero where it is not finite).
+    fixed_spring: [i64; 3],
+}
+
+impl<S: Space> Link<S> {
+    /// The tether of a site at `arm` from its body's centre to a constituent at `from_site`
+    /// from the site (before the minimum image), its spring force rounded to the force grid
+    /// (unless it is not finite, which the step's checks then report).
+    #[inline]
+    fn new<B: Tether>(
+        arm: S::Vector,
+        from_site: S::Vector,
+        periodic_box: &PeriodicBox<S>,
+        tether: &B,
+    ) -> Self {
+        let extension = periodic_box.minimum_image(from_site);
+        let mut spring = extension * -tether.stiffness(S::dot(extension, extension));
+        let mut fixed_spring = [0; 3];
+        if S::is_finite(spring) {
+            for d in 0..S::DIM {
+                fixed_spring[d] = round_half_away(spring[d] * FORCE_SCALE);
+                spring[d] = fixed_spring[d] as f64 * FORCE_RESOLUTION;
+            }
+        }
+        Self {
+            arm,
+            extension,
+            spring,
+            fixed_spring,
+        }
+    }
 }
 
 /// One body's state, the input form (DPD units).
@@ -309,6 +326,7 @@ impl<S: Space> Bodies<S> {
             arm: S::zero(),
             extension: S::zero(),
             spring: S::zero(),
+            fixed_spring: [0; 3],
         };
         bodies.links = vec![rest; bodies.constituents.len()];
         bodies.shapes = set.shapes;
@@ -584,9 +602,20 @@ impl<S: Space> Bodies<S> {
         let mut links = std::mem::take(&mut self.links);
         let this = &*self;
         threads.chunks_for_each_of(&mut links[..n], LEAST_CONSTITUENTS, |start, links| {
-            for (i, link) in (start..).zip(links) {
-                let (slot, c) = taken.get(this, i);
-                *link = this.link(c, positions[slot], periodic_box, tether);
+            // Body by body, so that each body's rotation is set up once for its sites.
+            let (mut i, end) = (start, start + links.len());
+            while i < end {
+                let k = this.owner[taken.get(this, i).1] as usize;
+                let last = taken.range_of(this, k).end.min(end);
+                let (centre, q) = (this.positions[k], this.orientations[k]);
+                let (sites, first) = (this.shape(k).sites(), this.first[k] as usize);
+                for (j, link) in (i..last).zip(&mut links[i - start..last - start]) {
+                    let (slot, c) = taken.get(this, j);
+                    let arm = S::rotate(q, sites[c - first]);
+                    let from_site = positions[slot] - (centre + arm);
+                    *link = Link::new(arm, from_site, periodic_box, tether);
+                }
+                i = last;
             }
         });
         self.links = links;
@@ -599,18 +628,23 @@ impl<S: Space> Bodies<S> {
                 let (force, torque) = wrench.split_at_mut(3);
                 for i in taken.range_of(this, k) {
                     let link = &this.links[i];
-                    let (f, t) = match this.coupling {
+                    let torque_term = match this.coupling {
                         Coupling::Paper => {
                             let (slot, _) = taken.get(this, i);
                             let f = pair_forces[slot];
+                            add_fixed(force, (0..S::DIM).map(|d| f[d]), FORCE_SCALE);
                             let arm =
                                 periodic_box.minimum_image(positions[slot] - this.positions[k]);
-                            (f, S::cross(arm, f))
+                            S::cross(arm, f)
                         }
-                        Coupling::Reaction => (-link.spring, -S::cross(link.arm, link.spring)),
+                        Coupling::Reaction => {
+                            for (sum, &f) in force.iter_mut().zip(&link.fixed_spring) {
+                                *sum = sum.wrapping_sub(f);
+                            }
+                            -S::cross(link.arm, link.spring)
+                        }
                     };
-                    add_fixed(force, (0..S::DIM).map(|d| f[d]), FORCE_SCALE);
-                    add_fixed(torque, S::angular_components(t), TORQUE_SCALE);
+                    add_fixed(torque, S::angular_components(torque_term), TORQUE_SCALE);
                 }
             }
         });
@@ -626,34 +660,6 @@ impl<S: Space> Bodies<S> {
             }
         }
         virial
-    }
-
-    /// The tether of constituent `c` (in the order of all constituents) at `r`, its spring
-    /// force rounded to the force grid (unless it is not finite, which the step's checks then
-    /// report).
-    #[inline]
-    fn link<B: Tether>(
-        &self,
-        c: usize,
-        r: S::Vector,
-        periodic_box: &PeriodicBox<S>,
-        tether: &B,
-    ) -> Link<S> {
-        let k = self.owner[c] as usize;
-        let site = self.shape(k).sites()[c - self.first[k] as usize];
-        let arm = S::rotate(self.orientations[k], site);
-        let extension = periodic_box.minimum_image(r - (self.positions[k] + arm));
-        let mut spring = extension * -tether.stiffness(S::dot(extension, extension));
-        if S::is_finite(spring) {
-            for d in 0..S::DIM {
-                spring[d] = round_half_away(spring[d] * FORCE_SCALE) as f64 / FORCE_SCALE;
-            }
-        }
-        Link {
-            arm,
-            extension,
-            spring,
-        }
     }
 
     /// Each body's force and torque in fixed point, from the last [`couple`](Self::couple),

@@ -53,7 +53,7 @@ pub use view::View;
 mod domain;
 #[cfg(feature = "mpi")]
 pub use domain::MpiTransport;
-pub use domain::{Decomposed, ThreadRanks, Transport};
+pub use domain::{Decomposed, Sample, ThreadRanks, Transport};
 
 /// What [`Error::Unstable`] says a particle did, one entry per check of the step (a decomposed
 /// run's ranks agree on an error by its index).
@@ -492,6 +492,17 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
             let peculiar = self.peculiar_velocity(k) - mean;
             kinetic += S::scale_tensor(S::outer(peculiar, peculiar), self.masses[s as usize]);
         }
+        self.pressure_from_parts(kinetic, mean, virial)
+    }
+
+    /// The pressure tensor from the particles' kinetic tensor `sum m V V` (peculiar velocities
+    /// less their mean, `mean`), with the bodies' kinetic part, and the virial.
+    pub(crate) fn pressure_from_parts(
+        &self,
+        mut kinetic: S::Tensor,
+        mean: S::Vector,
+        virial: PairVirial<S>,
+    ) -> PressureTensor<S> {
         // Bodies driven by the springs' reactions carry momentum of their own.
         let b = &self.bodies;
         if b.coupling() == Coupling::Reaction {

@@ -977,3 +977,140 @@ fn a_decomposed_run_that_blows_up_fails_alike_on_every_rank() {
     );
     assert!(errors.iter().all(|e| *e == first), "{errors:?}");
 }
+
+/// `run_sampled`'s measures, summed over the ranks in fixed point without gathering the
+/// state, have the same bits on every rank and at 1 to 4 ranks (a sheared 2D fluid, a 3D
+/// fluid, a sheared suspension), and agree with one process's measures of the same states to
+/// the rounding of their terms: the pair virial as in the test above; the kinetic tensor
+/// `2^-21` per particle and element (its mean velocity's rounding enters to second order
+/// only); the momentum `2^-31` per particle and component; the temperature, the kinetic
+/// tensor's trace over `d (N - 1)`. Besides, `1e-12` of the largest element for the float
+/// sums' order.
+#[test]
+fn sampled_measures_have_the_same_bits_at_any_rank_count() {
+    use dpd::body::{BodyShape, Coupling};
+    use dpd::simulation::Sample;
+    fn check<S: Space>(build: impl Fn() -> Result<DpdSimulation<S>, Error> + Sync) {
+        let mut alone = build().expect("simulation");
+        let (n, volume) = (
+            alone.particles().len() as f64,
+            alone.periodic_box().volume(),
+        );
+        let mut kinetic = Vec::new();
+        let mut sampler = dpd::simulation::every(
+            10,
+            dpd::simulation::observe_fn(|sim: &dyn View<S>, _: Option<&_>| {
+                kinetic.push((sim.kinetic_temperature(), sim.momentum()));
+                Ok(())
+            }),
+        )
+        .expect("every");
+        let pressures = sampled_pressures(|o| alone.run_observed(60, o));
+        let mut again = build().expect("simulation");
+        again.run_observed(60, &mut sampler).expect("run");
+        let mut first: Option<Vec<Sample<S>>> = None;
+        for ranks in 1..=4 {
+            for sampled in on_ranks(ranks, |rank| {
+                let mut run: Run<S> = build()
+                    .expect("simulation")
+                    .decompose(rank)
+                    .expect("decomposed");
+                let mut samples = Vec::new();
+                run.run_sampled(60, 10, |s| {
+                    samples.push(*s);
+                    Ok(())
+                })
+                .expect("run");
+                samples
+            }) {
+                assert_eq!(sampled, *first.get_or_insert(sampled.clone()), "{ranks}");
+            }
+        }
+        let sampled = first.expect("samples");
+        assert_eq!(sampled.len(), 6);
+        let elements = || (0..S::DIM).flat_map(|r| (0..S::DIM).map(move |c| (r, c)));
+        let within = |a: f64, b: f64, tolerance: f64, what: &str| {
+            assert!((a - b).abs() <= tolerance, "{what}: {a} against {b}");
+        };
+        for ((s, (p, pairs)), &(kt, momentum)) in sampled.iter().zip(&pressures).zip(&kinetic) {
+            for (k, (a, b)) in [
+                (s.pressure.conservative, p.conservative),
+                (s.pressure.kinetic, p.kinetic),
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                let largest = elements()
+                    .map(|(r, c)| S::tensor_element(b, r, c).abs())
+                    .fold(0.0, f64::max);
+                let rounding = if k == 0 {
+                    *pairs as f64 * 2f64.powi(-20)
+                } else {
+                    n * 2f64.powi(-21)
+                };
+                for (r, c) in elements() {
+                    let (a, b) = (S::tensor_element(a, r, c), S::tensor_element(b, r, c));
+                    within(a, b, rounding / volume + 1e-12 * largest, "pressure");
+                }
+            }
+            let dof = S::DIM as f64 * (n - 1.0);
+            within(
+                s.kinetic_temperature,
+                kt,
+                S::DIM as f64 * n * 2f64.powi(-21) / dof + 1e-12 * kt,
+                "kT",
+            );
+            for d in 0..S::DIM {
+                within(
+                    s.momentum[d],
+                    momentum[d],
+                    n * (2f64.powi(-31) + 1e-15),
+                    "momentum",
+                );
+            }
+        }
+    }
+    check(|| sheared_fluid::<D2>(12.0, 0.65, 0.3, 1, 3));
+    check(|| fluid::<D3>(6.0, 0.5, 2, 4));
+    check(|| {
+        suspension::<D2>(
+            12.0,
+            BodyShape::paper_disc(4, 3.0)?,
+            12,
+            Coupling::Reaction,
+            0.3,
+        )
+    });
+    // No interval: refused on every rank before any step, and a sample that fails on one rank
+    // stops every rank at that step.
+    let outcomes = on_ranks(2, |rank| {
+        let mut run: Run<D2> = fluid::<D2>(12.0, 0.65, 1, 3)
+            .expect("simulation")
+            .decompose(rank)
+            .expect("decomposed");
+        let refused = run.run_sampled(10, 0, |_| Ok(())).err();
+        let mine = run.rank() == 1;
+        let failed = run
+            .run_sampled(30, 10, |s| {
+                if mine && s.step == 20 {
+                    Err(Error::Observable("disk full"))
+                } else {
+                    Ok(())
+                }
+            })
+            .err();
+        (refused, failed, run.current_step())
+    });
+    for (rank, (refused, failed, step)) in outcomes.into_iter().enumerate() {
+        assert!(
+            matches!(refused, Some(Error::NotPositive { .. })),
+            "{refused:?}"
+        );
+        match (rank, failed) {
+            (1, Some(Error::Observable("disk full"))) => {}
+            (0, Some(Error::Remote { rank: 1, .. })) => {}
+            (rank, other) => panic!("rank {rank}: {other:?}"),
+        }
+        assert_eq!(step, 20);
+    }
+}

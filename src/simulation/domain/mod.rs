@@ -3,8 +3,10 @@
 
 mod gathered;
 mod grid;
+mod sampled;
 mod setup;
 mod transport;
+pub use sampled::Sample;
 pub use transport::{ThreadRanks, Transport};
 
 #[cfg(feature = "mpi")]
@@ -67,11 +69,12 @@ use grid::Grid;
 /// Not yet decomposed (refused with
 /// [`DecompositionError::Unsupported`](crate::error::DecompositionError::Unsupported)): bodies
 /// whose constituents do not interact with each other, and integrators that split the
-/// thermostat off (Shardlow's). Measures are taken on the gathered state
-/// ([`Decomposed::run_observed`], [`Decomposed::snapshot`], [`Decomposed::into_simulation`]),
-/// but for the pressure tensor's virial, which each rank sums over the pairs whose smaller id
-/// it owns and over the tethers of its constituents, and the ranks add up exactly (fixed
-/// point), so that the pressure has the same bits at any rank count.
+/// thermostat off (Shardlow's). The kinetic temperature, the momentum and the pressure tensor
+/// are summed over the ranks in fixed point ([`Decomposed::run_sampled`]), without gathering
+/// the state; other measures are taken on the gathered state ([`Decomposed::run_observed`],
+/// [`Decomposed::snapshot`], [`Decomposed::into_simulation`]), but for the pressure tensor's
+/// virial, which each rank sums over the pairs whose smaller id it owns and over the tethers
+/// of its constituents. Both have the same bits at any rank count.
 ///
 /// ```
 /// use dpd::prelude::*;

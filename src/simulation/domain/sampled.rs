@@ -1,0 +1,161 @@
+//! Whole-system measures of a decomposed run summed over the ranks exactly, without gathering
+//! the state: [`Decomposed::run_sampled`] and its [`Sample`].
+
+use super::{Decomposed, Transport};
+use crate::body::Tether;
+use crate::error::Error;
+use crate::force::PairForce;
+use crate::integrate::Integrator;
+use crate::observe::PressureTensor;
+use crate::pair_loop::{FixedTensor, PairVirial, add_fixed};
+use crate::space::Space;
+use crate::thermostat::PairThermostat;
+
+/// The fixed-point scale of the mass and momentum sums: `2^30`, so that 10^7 particles moving
+/// at tens of DPD velocity units still fit (8e9).
+const MOMENTUM_SCALE: f64 = (1u64 << 30) as f64;
+
+/// The whole system after one step of a decomposed run, from sums over the ranks in fixed
+/// point: the same bits on every rank and at any rank count, with no rank holding more than
+/// its own particles. Each agrees with the one-process measure of the same state to the
+/// rounding of its terms (`2^-31` mass and momentum units, `2^-21` for each particle's share
+/// of the kinetic tensor).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample<S: Space> {
+    /// The step just taken, counted from the simulation's start.
+    pub step: u64,
+    /// The particles' kinetic temperature ([`View::kinetic_temperature`](crate::simulation::View::kinetic_temperature)).
+    pub kinetic_temperature: f64,
+    /// The momentum of particles and bodies ([`View::momentum`](crate::simulation::View::momentum)).
+    pub momentum: S::Vector,
+    /// The pressure tensor of the step (as [`Simulation::step_with_pressure`](crate::simulation::Simulation::step_with_pressure)).
+    pub pressure: PressureTensor<S>,
+}
+
+impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Transport>
+    Decomposed<S, F, T, I, B, C>
+{
+    /// Advances `steps` time steps and calls `sample` on every rank after each step whose
+    /// number is a multiple of `interval` (counted from the simulation's start, as
+    /// [`every`](crate::simulation::every) counts), with the whole system's [`Sample`], summed
+    /// over the ranks: the time series of a thermostat check or a viscosity measurement at the
+    /// cost of two small reductions per sample, where [`run_observed`](Self::run_observed)
+    /// gathers the whole state. The trajectory is that of [`run`](Self::run).
+    ///
+    /// ```
+    /// use dpd::prelude::*;
+    /// use dpd::simulation::ThreadRanks;
+    /// let b = PeriodicBox::<D2>::cubic(12.0)?;
+    /// let build = || {
+    ///     Simulation::builder(b)
+    ///         .particles(ParticleSet::random_fluid(&b, 3.0, 1.0, 7)?)
+    ///         .pair_force(SoftRepulsion::new(25.0, 1.0)?)
+    ///         .thermostat(DpdThermostat::from_sigma_and_temperature(3.0, 1.0, 1.0, Linear)?)
+    ///         .time_step(0.02)
+    ///         .threads(1)
+    ///         .build()
+    /// };
+    /// let samples = |ranks| -> Result<Vec<_>, Error> {
+    ///     std::thread::scope(|scope| {
+    ///         let runs: Vec<_> = ThreadRanks::new(ranks)
+    ///             .into_iter()
+    ///             .map(|rank| {
+    ///                 scope.spawn(move || -> Result<_, Error> {
+    ///                     let mut run = build()?.decompose(rank)?;
+    ///                     let mut pressures = Vec::new();
+    ///                     run.run_sampled(50, 10, |s| Ok(pressures.push(s.pressure.pressure())))?;
+    ///                     Ok(pressures)
+    ///                 })
+    ///             })
+    ///             .collect();
+    ///         // Rank 0's samples (every rank has the same).
+    ///         runs.into_iter().map(|r| r.join().unwrap()).next().unwrap()
+    ///     })
+    /// };
+    /// let two = samples(2)?;
+    /// assert_eq!(two.len(), 5);
+    /// assert_eq!(two, samples(3)?);
+    /// # Ok::<(), dpd::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// As [`run`](Self::run); [`Error::NotPositive`] for an `interval` of 0 (on every rank,
+    /// before any step); an error of `sample` on its rank, and [`Error::Remote`] naming that
+    /// rank on the others.
+    pub fn run_sampled(
+        &mut self,
+        steps: u64,
+        interval: u64,
+        mut sample: impl FnMut(&Sample<S>) -> Result<(), Error>,
+    ) -> Result<(), Error> {
+        if interval == 0 {
+            return Err(Error::NotPositive {
+                name: "sampling interval (steps)",
+                value: 0.0,
+            });
+        }
+        for _ in 0..steps {
+            if !(self.local.step + 1).is_multiple_of(interval) {
+                self.advance::<false>()?;
+                continue;
+            }
+            let virial = self.advance::<true>()?;
+            let measured = self.sample(virial);
+            self.agree_on(sample(&measured))?;
+        }
+        Ok(())
+    }
+
+    /// The [`Sample`] of the step just taken, whose virial (summed over the ranks) is `virial`.
+    /// Collective: two exact sums, the particles' count, mass and momenta first, then their
+    /// kinetic tensor about the mean peculiar velocity.
+    fn sample(&mut self, virial: PairVirial<S>) -> Sample<S> {
+        let sim = &self.local;
+        let (p, b) = (&sim.particles, &sim.periodic_box);
+        let owned = &p.slot_of_id[..self.owned];
+        let mass = |slot: usize| sim.masses[p.species[slot] as usize];
+        let peculiar = |slot: usize| p.velocities[slot] - b.streaming_velocity(p.positions[slot]);
+        let components = |v: S::Vector| (0..S::DIM).map(move |d| v[d]);
+        // The particles, their mass, peculiar momentum and momentum (three words each).
+        let mut sums = [0; 8];
+        sums[0] = owned.len() as i64;
+        for &slot in owned {
+            let (slot, m) = (slot as usize, mass(slot as usize));
+            add_fixed(&mut sums[1..2], [m], MOMENTUM_SCALE);
+            add_fixed(
+                &mut sums[2..5],
+                components(peculiar(slot) * m),
+                MOMENTUM_SCALE,
+            );
+            add_fixed(
+                &mut sums[5..8],
+                components(p.velocities[slot] * m),
+                MOMENTUM_SCALE,
+            );
+        }
+        self.transport.sum(&mut sums);
+        let vector = |words: &[i64]| {
+            let c: [f64; 3] = std::array::from_fn(|d| words[d] as f64 / MOMENTUM_SCALE);
+            S::from_components(&c)
+        };
+        let particles = sums[0] as f64;
+        let total_mass = sums[1] as f64 / MOMENTUM_SCALE;
+        let mean = vector(&sums[2..5]) * (1.0 / total_mass);
+        let momentum = vector(&sums[5..8]) + sim.bodies.momentum();
+        let mut kinetic = FixedTensor::default();
+        for &slot in owned {
+            let (slot, m) = (slot as usize, mass(slot as usize));
+            let v = peculiar(slot) - mean;
+            kinetic.add::<S>(S::scale_tensor(S::outer(v, v), m));
+        }
+        self.transport.sum(&mut kinetic.0);
+        let kinetic = kinetic.tensor::<S>();
+        let trace: f64 = (0..S::DIM).map(|d| S::tensor_element(kinetic, d, d)).sum();
+        Sample {
+            step: sim.step,
+            kinetic_temperature: trace / (S::DIM as f64 * (particles - 1.0)),
+            momentum,
+            pressure: sim.pressure_from_parts(kinetic, mean, virial),
+        }
+    }
+}
