@@ -343,7 +343,14 @@ fn run<S: Space>(args: &Args) -> Result<String, String> {
             path.display()
         );
     }
-    Ok(summary(&sim, args.system.steps, &samples, seconds, None))
+    let state = (sim.particles().len(), sim.state_hash());
+    Ok(summary::<S>(
+        state,
+        args.system.steps,
+        &samples,
+        seconds,
+        None,
+    ))
 }
 
 /// What the flags ask to write, opened before the run so that a bad path fails at once: the
@@ -486,14 +493,13 @@ impl Samples {
 /// The summary line of a run of `steps` timed steps that took `seconds` (on `ranks` ranks of
 /// an MPI job, when shared).
 fn summary<S: Space>(
-    sim: &dyn View<S>,
+    (n, state_hash): (usize, u64),
     steps: u64,
     samples: &Samples,
     seconds: f64,
     ranks: Option<usize>,
 ) -> String {
     let count = samples.count.max(1) as f64;
-    let n = sim.particles().len();
     let ranks = ranks.map(|r| format!(" ranks={r}")).unwrap_or_default();
     format!(
         "summary dim={} particles={n} steps={steps}{ranks} kT={:.4} pressure={:.4} \
@@ -502,7 +508,7 @@ fn summary<S: Space>(
         samples.temperature / count,
         samples.pressure / count,
         n as f64 * steps as f64 / seconds / 1e3,
-        sim.state_hash(),
+        state_hash,
     )
 }
 
@@ -525,20 +531,6 @@ fn decomposed<S: Space>(
     let mut run = builder
         .build_decomposed(dpd::simulation::MpiTransport::new(session).map_err(text)?)
         .map_err(text)?;
-    // Rank 0 samples and writes, on the state gathered to it alone. It opens the files before
-    // running, on the gathered state (the thermo log's header reads it), and a failure there
-    // stops every rank.
-    let opened = match run.snapshot(0).map_err(text)? {
-        Some(whole) => Outputs::open(args, &whole, a)
-            .map(Some)
-            .map_err(Error::external),
-        None => Ok(None),
-    };
-    let mut outputs = run.agree_on(opened).map_err(text)?;
-    run.run(equil).map_err(text)?;
-    let halo_words = run.halo_words_per_step();
-    let mut samples = Samples::default();
-    let start = Instant::now();
     // Without files to write as the run goes, the samples are summed over the ranks and no
     // rank gathers the state (the same choice on every rank: the command line's).
     let writes_as_it_goes = args.rdf_out.is_some()
@@ -546,6 +538,23 @@ fn decomposed<S: Space>(
         || args.dump_out.is_some()
         || args.thermo_out.is_some()
         || args.save_every.is_some();
+    // Otherwise rank 0 samples and writes, on the state gathered to it alone. It opens the
+    // files before running, on the gathered state (the thermo log's header reads it), and a
+    // failure there stops every rank.
+    let mut outputs = None;
+    if writes_as_it_goes {
+        let opened = match run.snapshot(0).map_err(text)? {
+            Some(whole) => Outputs::open(args, &whole, a)
+                .map(Some)
+                .map_err(Error::external),
+            None => Ok(None),
+        };
+        outputs = run.agree_on(opened).map_err(text)?;
+    }
+    run.run(equil).map_err(text)?;
+    let halo_words = run.halo_words_per_step();
+    let mut samples = Samples::default();
+    let start = Instant::now();
     if !writes_as_it_goes {
         run.run_sampled(args.system.steps, SAMPLE_INTERVAL, |s| {
             samples.add_measured(s.kinetic_temperature, s.pressure.pressure());
@@ -576,14 +585,17 @@ fn decomposed<S: Space>(
         run.save_checkpoint(path).map_err(text)?;
     }
     let (ranks, grid) = (run.ranks(), run.grid().to_vec());
-    let (Some(sim), Some(outputs)) = (run.snapshot(0).map_err(text)?, outputs) else {
+    let state = (run.particle_count(), run.state_hash().map_err(text)?);
+    if run.rank() != 0 {
         // The summary is rank 0's; the others end quietly.
         return Ok(String::new());
-    };
-    outputs.write_rdf()?;
+    }
+    if let Some(outputs) = outputs {
+        outputs.write_rdf()?;
+    }
     eprintln!("grid {grid:?}; rank 0 sends {halo_words} words (f64) of halo per step");
-    Ok(summary(
-        &sim,
+    Ok(summary::<S>(
+        state,
         args.system.steps,
         &samples,
         seconds,

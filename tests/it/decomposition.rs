@@ -1015,6 +1015,7 @@ fn sampled_measures_have_the_same_bits_at_any_rank_count() {
                     .expect("simulation")
                     .decompose(rank)
                     .expect("decomposed");
+                assert_eq!(run.particle_count() as f64, n);
                 let mut samples = Vec::new();
                 run.run_sampled(60, 10, |s| {
                     samples.push(*s);

@@ -118,6 +118,8 @@ pub struct Decomposed<S: Space, F, T, I, B, C> {
     /// The list cutoff `rc + skin`: the ghosts are the particles this close to the sub-box.
     halo: f64,
     owned: usize,
+    /// The particles of the whole system.
+    particles: usize,
     /// The slots of the ghosts, whose velocities are cleared after the step's last half (they
     /// were moved with part of their force).
     ghost_slots: Vec<u32>,
@@ -177,6 +179,11 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
     /// The number of steps taken since the start.
     pub fn current_step(&self) -> u64 {
         self.local.step
+    }
+
+    /// The number of particles of the whole system, on every rank.
+    pub fn particle_count(&self) -> usize {
+        self.particles
     }
 
     /// The particles this rank owns now.

@@ -387,7 +387,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
     /// The run of `local`, which holds this rank's owned particles (labelled in the order
     /// pushed), on `grid`: its ghosts attached, the particles sorted (their forces are then
     /// to be put in).
-    fn new(local: Simulation<S, F, T, I, B>, transport: C, grid: Grid) -> Self {
+    fn new(local: Simulation<S, F, T, I, B>, mut transport: C, grid: Grid) -> Self {
         let neighbors = grid.halos(S::DIM);
         let mut stages: Vec<std::ops::Range<usize>> = Vec::new();
         for (k, h) in neighbors.iter().enumerate() {
@@ -406,12 +406,15 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
         }
         let halo = local.cutoff + local.neighbors.skin();
         let owned = local.particles.len();
+        let mut total = [owned as i64];
+        transport.sum(&mut total);
         let mut run = Decomposed {
             local,
             transport,
             grid,
             halo,
             owned,
+            particles: total[0] as usize,
             ghost_slots: Vec::new(),
             owns: Vec::new(),
             neighbors,
