@@ -715,6 +715,24 @@ fn sampled_pressures<S: Space>(
     samples
 }
 
+/// The systems whose measures are compared at several rank counts: a sheared 2D fluid, a 3D
+/// fluid (two threads per rank), a sheared 2D suspension.
+fn measured_sheared_fluid() -> Result<DpdSimulation<D2>, Error> {
+    sheared_fluid::<D2>(12.0, 0.65, 0.3, 1, 3)
+}
+
+/// See [`measured_sheared_fluid`].
+fn measured_fluid_3d() -> Result<DpdSimulation<D3>, Error> {
+    fluid::<D3>(6.0, 0.5, 2, 4)
+}
+
+/// See [`measured_sheared_fluid`].
+fn measured_sheared_suspension() -> Result<DpdSimulation<D2>, Error> {
+    use dpd::body::{BodyShape, Coupling};
+    let disc = BodyShape::paper_disc(4, 3.0)?;
+    suspension::<D2>(12.0, disc, 12, Coupling::Reaction, 0.3)
+}
+
 /// The pressure of a decomposed run has the same bits on every rank and at 1 to 4 ranks, in
 /// 2D and 3D, sheared, and with bodies (the tethers' and links' virial, the bodies' kinetic
 /// part): its pair virial is summed pair by pair in fixed point and added up over the ranks
@@ -723,7 +741,6 @@ fn sampled_pressures<S: Space>(
 /// the volume (the kinetic part agrees to a sum in another order, 1e-12 relative).
 #[test]
 fn the_pressure_of_a_decomposed_run_has_the_same_bits_at_any_rank_count() {
-    use dpd::body::{BodyShape, Coupling};
     fn check<S: Space>(build: impl Fn() -> Result<DpdSimulation<S>, Error> + Sync) {
         let mut alone = build().expect("simulation");
         let volume = alone.periodic_box().volume();
@@ -771,17 +788,9 @@ fn the_pressure_of_a_decomposed_run_has_the_same_bits_at_any_rank_count() {
             }
         }
     }
-    check(|| sheared_fluid::<D2>(12.0, 0.65, 0.3, 1, 3));
-    check(|| fluid::<D3>(6.0, 0.5, 2, 4));
-    check(|| {
-        suspension::<D2>(
-            12.0,
-            BodyShape::paper_disc(4, 3.0)?,
-            12,
-            Coupling::Reaction,
-            0.3,
-        )
-    });
+    check(measured_sheared_fluid);
+    check(measured_fluid_3d);
+    check(measured_sheared_suspension);
 }
 
 #[test]
@@ -988,7 +997,6 @@ fn a_decomposed_run_that_blows_up_fails_alike_on_every_rank() {
 /// sums' order.
 #[test]
 fn sampled_measures_have_the_same_bits_at_any_rank_count() {
-    use dpd::body::{BodyShape, Coupling};
     use dpd::simulation::Sample;
     fn check<S: Space>(build: impl Fn() -> Result<DpdSimulation<S>, Error> + Sync) {
         let mut alone = build().expect("simulation");
@@ -1071,17 +1079,9 @@ fn sampled_measures_have_the_same_bits_at_any_rank_count() {
             }
         }
     }
-    check(|| sheared_fluid::<D2>(12.0, 0.65, 0.3, 1, 3));
-    check(|| fluid::<D3>(6.0, 0.5, 2, 4));
-    check(|| {
-        suspension::<D2>(
-            12.0,
-            BodyShape::paper_disc(4, 3.0)?,
-            12,
-            Coupling::Reaction,
-            0.3,
-        )
-    });
+    check(measured_sheared_fluid);
+    check(measured_fluid_3d);
+    check(measured_sheared_suspension);
     // No interval: refused on every rank before any step, and a sample that fails on one rank
     // stops every rank at that step.
     let outcomes = on_ranks(2, |rank| {
