@@ -220,7 +220,8 @@ pub struct Bodies<S: Space> {
     body_of: Vec<u32>,
     /// The body of each constituent, in the order of `constituents`.
     owner: Vec<u32>,
-    /// Each constituent's tether in the last coupling, in the order of `constituents`.
+    /// The tether of each constituent the last coupling took, in the order taken (all, in the
+    /// order of `constituents`, in one process).
     links: Vec<Link<S>>,
     /// Each body's force and torque in the last coupling, in fixed point: the force's
     /// components, then the torque's, each padded to three.

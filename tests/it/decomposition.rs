@@ -512,7 +512,7 @@ fn check_suspension<S: Space>(build: impl Fn() -> Result<DpdSimulation<S>, Error
 
 /// Rigid bodies: the paper's discs (both couplings, periodic and sheared), a resolved disc
 /// of radius 3 (85 constituents at n = 3) whose sites span two or more slabs, 3D cubes, and a
-/// resolved sheared sphere (both couplings) that every sub-box cuts; bit for bit the
+/// resolved sheared sphere (both couplings, diameter 5 in sub-boxes 6 to 12 wide); bit for bit the
 /// one-process run on 2 to 4 ranks.
 #[test]
 fn a_decomposed_suspension_is_the_one_process_run_bit_for_bit() {
@@ -549,7 +549,7 @@ fn a_decomposed_suspension_is_the_one_process_run_bit_for_bit() {
             0.0,
         )
     });
-    // A resolved sphere (about two hundred constituents) that every sub-box cuts, sheared.
+    // A resolved sphere (about two hundred constituents, diameter 5) in a box of 12, sheared.
     for coupling in [Coupling::Reaction, Coupling::Paper] {
         check_suspension(|| {
             let sphere = BodyShape::filled_sphere(2.5, 3.0)?;
@@ -992,9 +992,9 @@ fn a_decomposed_run_that_blows_up_fails_alike_on_every_rank() {
 /// fluid, a sheared suspension), and agree with one process's measures of the same states to
 /// the rounding of their terms: the pair virial as in the test above; the kinetic tensor
 /// `2^-21` per particle and element (its mean velocity's rounding enters to second order
-/// only); the momentum `2^-31` per particle and component; the temperature, the kinetic
-/// tensor's trace over `d (N - 1)`. Besides, `1e-12` of the largest element for the float
-/// sums' order.
+/// only); the momentum `2^-31` per particle and component, and `10 eps` per particle for one
+/// process's float sum (momenta below 10); the temperature, the kinetic tensor's trace over
+/// `d (N - 1)`. Besides, `1e-12` of the largest element for the float sums' order.
 #[test]
 fn sampled_measures_have_the_same_bits_at_any_rank_count() {
     use dpd::simulation::Sample;
@@ -1073,7 +1073,7 @@ fn sampled_measures_have_the_same_bits_at_any_rank_count() {
                 within(
                     s.momentum[d],
                     momentum[d],
-                    n * (2f64.powi(-31) + 1e-15),
+                    n * (2f64.powi(-31) + 10.0 * f64::EPSILON),
                     "momentum",
                 );
             }

@@ -219,8 +219,8 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
 
     /// One time step: the stages of `Simulation::advance` (but Shardlow's), with the
     /// exchanges between them; with `VIRIAL`, the whole system's virial, the same bits on every
-    /// rank and at any rank count (the pairs' parts summed exactly over the ranks, the bodies'
-    /// computed alike on each).
+    /// rank and at any rank count (the pairs' and the tethers' parts summed exactly over the
+    /// ranks).
     fn advance<const VIRIAL: bool>(&mut self) -> Result<PairVirial<S>, Error> {
         // The threads are kept awake for the stages between the exchanges only, which run on
         // the calling thread (an MPI communicator may not move to another).

@@ -26,8 +26,8 @@ pub struct MpiTransport<'session> {
     /// Each rank's word count and where its words start, of the last gather.
     counts: Vec<i32>,
     starts: Vec<i32>,
-    /// The integers of the last sum, before it.
-    summands: Vec<i64>,
+    /// The integers of the last sum, then its totals.
+    summands: Vec<u64>,
     _session: PhantomData<&'session MpiSession>,
 }
 
@@ -123,10 +123,18 @@ impl Transport for MpiTransport<'_> {
     }
 
     fn sum(&mut self, values: &mut [i64]) {
+        // As unsigned integers, whose sum wraps by definition (a signed overflow in MPI's sum
+        // would be undefined).
+        let n = values.len();
         self.summands.clear();
-        self.summands.extend_from_slice(values);
+        self.summands.extend(values.iter().map(|&x| x as u64));
+        self.summands.resize(2 * n, 0);
+        let (mine, total) = self.summands.split_at_mut(n);
         self.comm
-            .all_reduce_into(&self.summands[..], values, SystemOperation::sum());
+            .all_reduce_into(&mine[..], &mut total[..], SystemOperation::sum());
+        for (value, &t) in values.iter_mut().zip(&*total) {
+            *value = t as i64;
+        }
     }
 
     fn all_gather(&mut self, data: &[f64], into: &mut Vec<f64>) {

@@ -107,8 +107,8 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
     }
 
     /// The [`Sample`] of the step just taken, whose virial (summed over the ranks) is `virial`.
-    /// Collective: two exact sums, the particles' count, mass and momenta first, then their
-    /// kinetic tensor about the mean peculiar velocity.
+    /// Collective: two exact sums, the particles' mass and momenta first, then their kinetic
+    /// tensor about the mean peculiar velocity.
     fn sample(&mut self, virial: PairVirial<S>) -> Sample<S> {
         let sim = &self.local;
         let (p, b) = (&sim.particles, &sim.periodic_box);
@@ -116,32 +116,24 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
         let mass = |slot: usize| sim.masses[p.species[slot] as usize];
         let peculiar = |slot: usize| p.velocities[slot] - b.streaming_velocity(p.positions[slot]);
         let components = |v: S::Vector| (0..S::DIM).map(move |d| v[d]);
-        // The particles, their mass, peculiar momentum and momentum (three words each).
-        let mut sums = [0; 8];
-        sums[0] = owned.len() as i64;
+        // The particles' mass, peculiar momentum and momentum (three words each).
+        let mut sums = [0; 7];
         for &slot in owned {
             let (slot, m) = (slot as usize, mass(slot as usize));
-            add_fixed(&mut sums[1..2], [m], MOMENTUM_SCALE);
-            add_fixed(
-                &mut sums[2..5],
-                components(peculiar(slot) * m),
-                MOMENTUM_SCALE,
-            );
-            add_fixed(
-                &mut sums[5..8],
-                components(p.velocities[slot] * m),
-                MOMENTUM_SCALE,
-            );
+            let (peculiar, momentum) = (peculiar(slot) * m, p.velocities[slot] * m);
+            add_fixed(&mut sums[0..1], [m], MOMENTUM_SCALE);
+            add_fixed(&mut sums[1..4], components(peculiar), MOMENTUM_SCALE);
+            add_fixed(&mut sums[4..7], components(momentum), MOMENTUM_SCALE);
         }
         self.transport.sum(&mut sums);
         let vector = |words: &[i64]| {
             let c: [f64; 3] = std::array::from_fn(|d| words[d] as f64 / MOMENTUM_SCALE);
             S::from_components(&c)
         };
-        let particles = sums[0] as f64;
-        let total_mass = sums[1] as f64 / MOMENTUM_SCALE;
-        let mean = vector(&sums[2..5]) * (1.0 / total_mass);
-        let momentum = vector(&sums[5..8]) + sim.bodies.momentum();
+        let particles = self.particles as f64;
+        let total_mass = sums[0] as f64 / MOMENTUM_SCALE;
+        let mean = vector(&sums[1..4]) * (1.0 / total_mass);
+        let momentum = vector(&sums[4..7]) + sim.bodies.momentum();
         let mut kinetic = FixedTensor::default();
         for &slot in owned {
             let (slot, m) = (slot as usize, mass(slot as usize));

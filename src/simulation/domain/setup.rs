@@ -114,8 +114,9 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
         let forces: Vec<S::Vector> = (0..all.len())
             .map(|id| all.forces[all.slot_of(id)])
             .collect();
+        let particles = all.len();
         drop(all);
-        let mut run = Decomposed::new(local, transport, grid);
+        let mut run = Decomposed::new(local, transport, grid, particles);
         run.local.particles.set_forces_by_id(&forces);
         Ok(run)
     }
@@ -246,8 +247,9 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
                 p.push(id as u32, set.species[id], r, v, predicted.then_some(v));
             }
         }
+        let particles = set.len();
         drop(set);
-        let mut run = Decomposed::new(local, transport, grid);
+        let mut run = Decomposed::new(local, transport, grid, particles);
         if let (true, Some(forces)) = (restored, &forces) {
             run.local.particles.set_forces_by_id(forces);
         } else {
@@ -385,9 +387,9 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
     Decomposed<S, F, T, I, B, C>
 {
     /// The run of `local`, which holds this rank's owned particles (labelled in the order
-    /// pushed), on `grid`: its ghosts attached, the particles sorted (their forces are then
-    /// to be put in).
-    fn new(local: Simulation<S, F, T, I, B>, mut transport: C, grid: Grid) -> Self {
+    /// pushed) of the whole system's `particles`, on `grid`: its ghosts attached, the
+    /// particles sorted (their forces are then to be put in).
+    fn new(local: Simulation<S, F, T, I, B>, transport: C, grid: Grid, particles: usize) -> Self {
         let neighbors = grid.halos(S::DIM);
         let mut stages: Vec<std::ops::Range<usize>> = Vec::new();
         for (k, h) in neighbors.iter().enumerate() {
@@ -406,15 +408,13 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
         }
         let halo = local.cutoff + local.neighbors.skin();
         let owned = local.particles.len();
-        let mut total = [owned as i64];
-        transport.sum(&mut total);
         let mut run = Decomposed {
             local,
             transport,
             grid,
             halo,
             owned,
-            particles: total[0] as usize,
+            particles,
             ghost_slots: Vec::new(),
             owns: Vec::new(),
             neighbors,

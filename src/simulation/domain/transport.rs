@@ -9,7 +9,7 @@ use std::sync::mpsc::{Receiver, RecvTimeoutError, Sender, channel};
 use std::time::Duration;
 
 /// The messages of a decomposed run (`f64` words; ids and counts travel as exact integers in
-/// them). Every rank calls the collective methods in the same order; point-to-point messages
+/// them), and exact sums of 64-bit integers. Every rank calls the collective methods in the same order; point-to-point messages
 /// between two ranks arrive in the order they were sent.
 pub trait Transport {
     /// This rank, in `0..ranks()`.
@@ -30,8 +30,10 @@ pub trait Transport {
     fn all_gather(&mut self, data: &[f64], into: &mut Vec<f64>);
     /// Replaces `values` with the sum over the ranks of each rank's `values` (of the same
     /// length on every rank), in wrapping integer arithmetic: exact, and so the same bits
-    /// whatever the rank count and the order of the additions. The default gathers every
-    /// rank's integers (as exact 32-bit halves) and adds them up on each.
+    /// whatever the rank count and the order of the additions. Called every step of a run
+    /// with bodies. The default gathers every rank's integers (as exact 32-bit halves) and
+    /// adds them up on each, in two buffers of its own per call: a transport that must not
+    /// allocate per step overrides it (`MpiTransport` does).
     ///
     /// ```
     /// use dpd::simulation::{ThreadRanks, Transport};

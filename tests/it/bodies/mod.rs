@@ -3,7 +3,8 @@
 //! n = 3), each against an independent oracle:
 //!
 //! 1. A lone free body, reaction coupling, no thermostat: energy conserved to O(dt^2) (the
-//!    error falls by 4 when dt halves), momentum and angular momentum to round-off.
+//!    error falls by 4 when dt halves), momentum to round-off, angular momentum to round-off
+//!    and the rounding of the body's torque to its fixed-point grid.
 //! 2. Equipartition: with the reaction coupling (a Hamiltonian system thermostatted by DPD
 //!    pairs) the extension variance is `kT / H` per component and the particles', bodies'
 //!    translational and rotational temperatures are `kT`, each within its block-averaged
@@ -305,7 +306,8 @@ fn lone_body_drifts<S: Fixture, B: Tether>(
     d
 }
 
-/// (Item 1.) A lone free body: energy to O(dt^2), momentum and angular momentum to round-off.
+/// (Item 1.) A lone free body: energy to O(dt^2), momentum to round-off, angular momentum to
+/// round-off and the torque's grid.
 fn lone_body_conserves<S: Fixture>(a: f64) {
     // omega^2 = H (1/m + p/M) = 2 H for the default body mass: omega dt = 0.155 at dt = 0.002.
     let duration = 2.0;
