@@ -715,6 +715,30 @@ fn sampled_pressures<S: Space>(
     samples
 }
 
+/// `work` on `build()` decomposed on 1 to 4 ranks: the same result on every rank and at
+/// every rank count, which it returns.
+fn same_at_every_rank_count<S: Space, R: PartialEq + std::fmt::Debug + Send>(
+    build: &(impl Fn() -> Result<DpdSimulation<S>, Error> + Sync),
+    work: impl Fn(&mut Run<S>) -> R + Sync,
+) -> R {
+    let mut first = None;
+    for ranks in 1..=4 {
+        for result in on_ranks(ranks, |rank| {
+            let mut run: Run<S> = build()
+                .expect("simulation")
+                .decompose(rank)
+                .expect("decomposed");
+            work(&mut run)
+        }) {
+            match &first {
+                None => first = Some(result),
+                Some(first) => assert_eq!(&result, first, "{ranks} ranks"),
+            }
+        }
+    }
+    first.expect("a rank")
+}
+
 /// The systems whose measures are compared at several rank counts: a sheared 2D fluid, a 3D
 /// fluid (two threads per rank), a sheared 2D suspension.
 fn measured_sheared_fluid() -> Result<DpdSimulation<D2>, Error> {
@@ -746,44 +770,29 @@ fn the_pressure_of_a_decomposed_run_has_the_same_bits_at_any_rank_count() {
         let volume = alone.periodic_box().volume();
         let reference = sampled_pressures(|o| alone.run_observed(60, o));
         assert_eq!(reference.len(), 6);
-        let mut first: Option<Vec<_>> = None;
-        for ranks in 1..=4 {
-            for sampled in on_ranks(ranks, |rank| {
-                let mut run: Run<S> = build()
-                    .expect("simulation")
-                    .decompose(rank)
-                    .expect("decomposed");
-                sampled_pressures(|o| run.run_observed(60, o))
-            }) {
-                let pressures: Vec<_> = sampled.iter().map(|s| s.0).collect();
-                assert_eq!(
-                    pressures,
-                    *first.get_or_insert(pressures.clone()),
-                    "{ranks}"
-                );
-                for ((p, pairs), (q, _)) in sampled.iter().zip(&reference) {
-                    let rounding = *pairs as f64 * 2f64.powi(-20) / volume;
-                    let parts = |t: &dpd::observe::PressureTensor<S>| {
-                        [
-                            t.conservative,
-                            t.dissipative,
-                            t.random,
-                            t.kinetic,
-                            t.springs,
-                            t.links,
-                        ]
-                    };
-                    let elements = || (0..S::DIM).flat_map(|r| (0..S::DIM).map(move |c| (r, c)));
-                    for (k, (a, b)) in parts(p).into_iter().zip(parts(q)).enumerate() {
-                        let largest = elements()
-                            .map(|(r, c)| S::tensor_element(b, r, c).abs())
-                            .fold(0.0, f64::max);
-                        let tolerance = if k < 3 { rounding } else { 0.0 } + 1e-12 * largest;
-                        for (r, c) in elements() {
-                            let (a, b) = (S::tensor_element(a, r, c), S::tensor_element(b, r, c));
-                            assert!((a - b).abs() <= tolerance, "part {k} ({r},{c}): {a} {b}");
-                        }
-                    }
+        let sampled =
+            same_at_every_rank_count(&build, |run| sampled_pressures(|o| run.run_observed(60, o)));
+        for ((p, pairs), (q, _)) in sampled.iter().zip(&reference) {
+            let rounding = *pairs as f64 * 2f64.powi(-20) / volume;
+            let parts = |t: &dpd::observe::PressureTensor<S>| {
+                [
+                    t.conservative,
+                    t.dissipative,
+                    t.random,
+                    t.kinetic,
+                    t.springs,
+                    t.links,
+                ]
+            };
+            let elements = || (0..S::DIM).flat_map(|r| (0..S::DIM).map(move |c| (r, c)));
+            for (k, (a, b)) in parts(p).into_iter().zip(parts(q)).enumerate() {
+                let largest = elements()
+                    .map(|(r, c)| S::tensor_element(b, r, c).abs())
+                    .fold(0.0, f64::max);
+                let tolerance = if k < 3 { rounding } else { 0.0 } + 1e-12 * largest;
+                for (r, c) in elements() {
+                    let (a, b) = (S::tensor_element(a, r, c), S::tensor_element(b, r, c));
+                    assert!((a - b).abs() <= tolerance, "part {k} ({r},{c}): {a} {b}");
                 }
             }
         }
@@ -1016,26 +1025,16 @@ fn sampled_measures_have_the_same_bits_at_any_rank_count() {
         let pressures = sampled_pressures(|o| alone.run_observed(60, o));
         let mut again = build().expect("simulation");
         again.run_observed(60, &mut sampler).expect("run");
-        let mut first: Option<Vec<Sample<S>>> = None;
-        for ranks in 1..=4 {
-            for sampled in on_ranks(ranks, |rank| {
-                let mut run: Run<S> = build()
-                    .expect("simulation")
-                    .decompose(rank)
-                    .expect("decomposed");
-                assert_eq!(run.particle_count() as f64, n);
-                let mut samples = Vec::new();
-                run.run_sampled(60, 10, |s| {
-                    samples.push(*s);
-                    Ok(())
-                })
-                .expect("run");
-                samples
-            }) {
-                assert_eq!(sampled, *first.get_or_insert(sampled.clone()), "{ranks}");
-            }
-        }
-        let sampled = first.expect("samples");
+        let sampled: Vec<Sample<S>> = same_at_every_rank_count(&build, |run| {
+            assert_eq!(run.particle_count() as f64, n);
+            let mut samples = Vec::new();
+            run.run_sampled(60, 10, |s| {
+                samples.push(*s);
+                Ok(())
+            })
+            .expect("run");
+            samples
+        });
         assert_eq!(sampled.len(), 6);
         let elements = || (0..S::DIM).flat_map(|r| (0..S::DIM).map(move |c| (r, c)));
         let within = |a: f64, b: f64, tolerance: f64, what: &str| {
