@@ -17,10 +17,10 @@
 //! assert_ne!(step.pair(3, 9).gaussian(), stream.at_step(8, 0.01).pair(3, 9).gaussian());
 //! ```
 
-use rand::SeedableRng;
+use rand::TryRng;
 use rand::distr::{Distribution, StandardUniform};
 use rand_distr::StandardNormal;
-use rand_xoshiro::SplitMix64;
+use std::convert::Infallible;
 
 /// The 64-bit finaliser of SplitMix64 (Stafford's Mix13): a bijection with full avalanche, used
 /// to turn structured keys (seed, step, ids) into uncorrelated generator states.
@@ -86,8 +86,10 @@ pub struct PairNoise {
 
 impl PairNoise {
     #[inline(always)]
-    fn generator(&self) -> SplitMix64 {
-        SplitMix64::seed_from_u64(mix64(self.key))
+    fn generator(&self) -> PairGenerator {
+        PairGenerator {
+            state: mix64(self.key),
+        }
     }
 
     /// A standard normal `xi` (zero mean, unit variance), drawn by rand_distr's ziggurat.
@@ -109,5 +111,69 @@ impl PairNoise {
     #[inline(always)]
     pub fn inv_sqrt_dt(&self) -> f64 {
         self.inv_sqrt_dt
+    }
+}
+
+/// The SplitMix64 generator started at one pair's state: the 64-bit words of rand_xoshiro's
+/// `SplitMix64::seed_from_u64(state)`, bit for bit (tested). Its own type because that
+/// constructor cannot be inlined across crates, and its call in the pair loop would clobber
+/// every vector register holding the pair's terms.
+struct PairGenerator {
+    state: u64,
+}
+
+impl TryRng for PairGenerator {
+    type Error = Infallible;
+
+    #[inline(always)]
+    fn try_next_u64(&mut self) -> Result<u64, Infallible> {
+        // Weyl sequence step (the golden ratio's 64-bit fraction), then the finaliser.
+        self.state = self.state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        Ok(mix64(self.state))
+    }
+
+    /// The high half of the next 64-bit word (the distributions drawn here take 64-bit words).
+    #[inline(always)]
+    fn try_next_u32(&mut self) -> Result<u32, Infallible> {
+        self.try_next_u64().map(|word| (word >> 32) as u32)
+    }
+
+    fn try_fill_bytes(&mut self, dest: &mut [u8]) -> Result<(), Infallible> {
+        rand::rand_core::utils::fill_bytes_via_next_word(dest, || self.try_next_u64())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_xoshiro::SplitMix64;
+
+    /// The oracle is rand_xoshiro's SplitMix64: the same words from the same state, and so the
+    /// same normal and uniform numbers (states spread over the 64 bits, and the edges).
+    #[test]
+    fn the_pair_generator_is_splitmix64() {
+        let states = (0..1000u64)
+            .map(|k| k.wrapping_mul(0x2545_f491_4f6c_dd1d))
+            .chain([0, 1, u64::MAX]);
+        for state in states {
+            let mut ours = PairGenerator { state };
+            let mut theirs = SplitMix64::seed_from_u64(state);
+            for _ in 0..4 {
+                assert_eq!(ours.next_u64(), theirs.next_u64());
+            }
+            let (mut ours, mut theirs) =
+                (PairGenerator { state }, SplitMix64::seed_from_u64(state));
+            let (a, b): (f64, f64) = (
+                StandardNormal.sample(&mut ours),
+                StandardNormal.sample(&mut theirs),
+            );
+            assert_eq!(a.to_bits(), b.to_bits());
+            let (a, b): (f64, f64) = (
+                StandardUniform.sample(&mut ours),
+                StandardUniform.sample(&mut theirs),
+            );
+            assert_eq!(a.to_bits(), b.to_bits());
+        }
     }
 }
