@@ -125,6 +125,10 @@ pub(crate) struct SegmentWork<S: Space> {
     /// Contributions to particles of other segments, added after all segments are done.
     spill: Vec<(u32, S::Fixed)>,
     close: Vec<u32>,
+    /// The squared distances of the pairs in `close`, then their distances.
+    distances: Vec<f64>,
+    /// `1 / distance` of the pairs in `close`.
+    inverse_distances: Vec<f64>,
     virial: FixedVirial,
     /// The first slot whose pair force was out of range.
     bad: Option<usize>,
@@ -283,9 +287,12 @@ fn evaluate_segment<S, F, T, const VIRIAL: bool, const SHEARED: bool, const PAIR
         .resize(segment.particles.len(), S::Fixed::default());
     work.spill.clear();
     work.close.resize(segment.max_neighbors(), 0);
+    work.distances.resize(work.close.len(), 0.0);
+    work.inverse_distances.resize(work.close.len(), 0.0);
     work.virial = FixedVirial::default();
     work.bad = None;
     let (own_sums, spill, close) = (&mut work.own, &mut work.spill, &mut work.close);
+    let (distances, inverse_distances) = (&mut work.distances, &mut work.inverse_distances);
     let virial = &mut work.virial;
     let lists_pairs = list.lists_pairs();
     for cell in segment.cells.clone() {
@@ -297,6 +304,8 @@ fn evaluate_segment<S, F, T, const VIRIAL: bool, const SHEARED: bool, const PAIR
             let candidates = own.len() + forward.particles();
             if close.len() < candidates {
                 close.resize(candidates, 0);
+                distances.resize(candidates, 0.0);
+                inverse_distances.resize(candidates, 0.0);
             }
             (own, Some(forward))
         };
@@ -315,20 +324,35 @@ fn evaluate_segment<S, F, T, const VIRIAL: bool, const SHEARED: bool, const PAIR
                         let (d, _) = separation(j);
                         S::dot(d, d)
                     };
+                    let gathered = &mut (&mut close[..], &mut distances[..]);
                     let count = if lists_pairs {
                         let listed = segment.neighbors_of(i - segment.particles.start);
                         let listed = listed.iter().map(|&j| j as usize);
-                        gather_within(r2, listed, bounds, close, 0)
+                        gather_within(r2, listed, bounds, gathered, 0)
                     } else {
-                        let mut count = gather_within(r2, i + 1..own.end, bounds.clone(), close, 0);
+                        let mut count =
+                            gather_within(r2, i + 1..own.end, bounds.clone(), gathered, 0);
                         for range in forward.iter().flat_map(|f| f.iter()) {
-                            count = gather_within(r2, range, bounds.clone(), close, count);
+                            count = gather_within(r2, range, bounds.clone(), gathered, count);
                         }
                         count
                     };
+                    // The square roots and divisions of all the pairs at once: a loop the
+                    // compiler vectorises, off the pair loop's chain of dependent operations.
+                    for (r, inverse) in distances[..count]
+                        .iter_mut()
+                        .zip(&mut inverse_distances[..count])
+                    {
+                        *r = r.sqrt();
+                        *inverse = 1.0 / *r;
+                    }
                     let mut fi = S::Fixed::default();
                     let mut bad = false;
-                    for &j in &close[..count] {
+                    for ((&j, &r), &inverse_r) in close[..count]
+                        .iter()
+                        .zip(&distances[..count])
+                        .zip(&inverse_distances[..count])
+                    {
                         let j = j as usize;
                         let (separation, image) = separation(j);
                         let PairTerms {
@@ -338,7 +362,7 @@ fn evaluate_segment<S, F, T, const VIRIAL: bool, const SHEARED: bool, const PAIR
                             fij,
                             total,
                         } = pair_terms::<S, F, T>(
-                            separation,
+                            (separation, r, inverse_r),
                             relative_velocity::<S, $sheared>(
                                 vi,
                                 velocities[j],
@@ -423,19 +447,18 @@ struct PairTerms<S: Space> {
     fij: S::Fixed,
 }
 
-/// The force on `i` from `j` at `separation = r_i - r_j` (minimum image, `0 < r < cutoff`)
-/// with relative velocity `v_ij`; `species` and `ids` are those of `(i, j)`. Swapping `i` and
-/// `j` gives exactly the opposite force.
+/// The force on `i` from `j` at `separation = r_i - r_j` (minimum image) of length `r`
+/// (`0 < r < cutoff`, `inverse_r = 1 / r`) with relative velocity `v_ij`; `species` and `ids`
+/// are those of `(i, j)`. Swapping `i` and `j` gives exactly the opposite force.
 #[inline(always)]
 fn pair_terms<S: Space, F: PairForce, T: PairThermostat>(
-    separation: S::Vector,
+    (separation, r, inverse_r): (S::Vector, f64, f64),
     v_ij: S::Vector,
     species: (u32, u32),
     ids: (u32, u32),
     interactions: &Interactions<'_, F, T>,
 ) -> PairTerms<S> {
-    let r = S::dot(separation, separation).sqrt();
-    let e = separation * (1.0 / r);
+    let e = separation * inverse_r;
     let conservative = if r < interactions.force.cutoff() {
         interactions.force.magnitude(species.0, species.1, r)
     } else {
@@ -489,8 +512,9 @@ pub(crate) fn subtract_pairs<S, F, T, const VIRIAL: bool>(
         if !(r2 > 0.0 && r2 < cutoff * cutoff) {
             continue;
         }
+        let r = r2.sqrt();
         let terms = pair_terms::<S, F, T>(
-            separation,
+            (separation, r, 1.0 / r),
             relative_velocity::<S, true>(
                 p.velocities[i],
                 p.velocities[j],

@@ -135,23 +135,46 @@ impl Segment {
 }
 
 /// Writes to `out[count..]` the candidates `j` whose squared distance `r2(j)` lies in
-/// `bounds` (`lower < r2 < upper`), and returns the new count. Branch-free: every candidate is
-/// written and the count advances only for those in range, because about half of them are,
-/// and a branch would be mispredicted half of the time. `out` must have room for all of them.
+/// `bounds` (`lower < r2 < upper`), with that distance where `out` keeps it, and returns the
+/// new count. Branch-free: every candidate is written and the count advances only for those in
+/// range, because about half of them are, and a branch would be mispredicted half of the time.
+/// `out` must have room for all of them.
 #[inline(always)]
 pub(crate) fn gather_within(
     r2: impl Fn(usize) -> f64,
     candidates: impl Iterator<Item = usize>,
     bounds: std::ops::Range<f64>,
-    out: &mut [u32],
+    out: &mut (impl Gathered + ?Sized),
     mut count: usize,
 ) -> usize {
     for j in candidates {
         let r2 = r2(j);
-        out[count] = j as u32;
+        out.write(count, j as u32, r2);
         count += usize::from(r2 < bounds.end && r2 > bounds.start);
     }
     count
+}
+
+/// Where [`gather_within`] writes: the candidates alone (the list builds), or with their
+/// squared distances (the pair loop, which takes their roots all at once).
+pub(crate) trait Gathered {
+    /// Writes candidate `j` at squared distance `r2` to place `k`.
+    fn write(&mut self, k: usize, j: u32, r2: f64);
+}
+
+impl Gathered for [u32] {
+    #[inline(always)]
+    fn write(&mut self, k: usize, j: u32, _: f64) {
+        self[k] = j;
+    }
+}
+
+impl Gathered for (&mut [u32], &mut [f64]) {
+    #[inline(always)]
+    fn write(&mut self, k: usize, j: u32, r2: f64) {
+        self.0[k] = j;
+        self.1[k] = r2;
+    }
 }
 
 /// Appends to `out[cursor..]` the candidates of slot `i` closer to it than `sqrt(cutoff2)`,
@@ -467,16 +490,22 @@ impl<S: Space> VerletList<S> {
             if out.len() < listed.len() {
                 out.resize(listed.len(), 0);
             }
-            gather_within(r2, listed.iter().map(|&j| j as usize), bounds, out, 0)
+            gather_within(
+                r2,
+                listed.iter().map(|&j| j as usize),
+                bounds,
+                &mut out[..],
+                0,
+            )
         } else {
             let (own, forward) = self.candidate_cells(self.cells.cell_of[i] as usize);
             let room = own.end - i + forward.particles();
             if out.len() < room {
                 out.resize(room, 0);
             }
-            let mut count = gather_within(r2, i + 1..own.end, bounds.clone(), out, 0);
+            let mut count = gather_within(r2, i + 1..own.end, bounds.clone(), &mut out[..], 0);
             for range in forward.iter() {
-                count = gather_within(r2, range, bounds.clone(), out, count);
+                count = gather_within(r2, range, bounds.clone(), &mut out[..], count);
             }
             count
         }
