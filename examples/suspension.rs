@@ -58,9 +58,12 @@
 //!
 //! Built with the feature `mpi` and started by `mpirun` on more than one rank, the run is
 //! shared by the ranks (`SimulationBuilder::build_decomposed`: a grid of sub-boxes, each rank
-//! holding its own, the trajectory of one process bit for bit). The samples are taken on the state gathered every 10 steps, as in one
-//! process; rank 0 writes `--xyz-out` and `--save` and prints the summary with `ranks=N`, and no
-//! progress bar is drawn (it would gather the state every step).
+//! holding its own, the trajectory of one process bit for bit). The samples are sums over the
+//! ranks, with no rank gathering the state (the last digits of the temperatures and of the
+//! extension may differ from one process's, summed in floating point); with `--xyz-out`, rank 0
+//! samples as in one process on the state gathered to it every 10 steps and writes the
+//! trajectory. `--save` is written once; rank 0 prints the summary with `ranks=N`; no progress
+//! bar is drawn (it would gather the state every step).
 
 use clap::Parser;
 use dpd::body::{
@@ -379,16 +382,30 @@ fn run<S: Space>(args: &Args, shape: BodyShape<S>) -> Result<String, String> {
         sim.neighbor_builds()
     );
     save(args, &sim)?;
-    Ok(summary(&sim, &samples, args.steps, seconds, None))
+    let bodies = sim.bodies();
+    let counts = (
+        sim.particles().len(),
+        bodies.len(),
+        bodies.constituent_count(),
+    );
+    Ok(summary::<S>(
+        counts,
+        sim.state_hash(),
+        &samples,
+        args.steps,
+        seconds,
+        None,
+    ))
 }
 
 /// The run shared by the ranks of an MPI job (feature `mpi`, under `mpirun` with more than
 /// one rank): built decomposed, each rank keeping its share
 /// (`SimulationBuilder::build_decomposed`, the trajectory of one process bit for bit),
-/// `--equil` and `--steps` run so, sampled on the gathered state as in one process, then
-/// gathered for the summary, which rank 0 prints with `ranks=N` and writes `--save` and
-/// `--xyz-out` (no progress bar: it would gather the state every step). The throughput counts
-/// the gathers of the samples.
+/// `--equil` and `--steps` run so, sampled by sums over the ranks (`Decomposed::run_sampled`)
+/// or, with `--xyz-out`, sampled as in one process by rank 0 on the state gathered to it, which
+/// writes the trajectory (the throughput counts the gathers). `--save` is written once, and
+/// rank 0 prints the summary with `ranks=N` (no progress bar: it would gather the state every
+/// step).
 #[cfg(feature = "mpi")]
 fn decomposed<S: Space>(
     args: &Args,
@@ -400,8 +417,9 @@ fn decomposed<S: Space>(
     let mut run = builder
         .build_decomposed(dpd::simulation::MpiTransport::new(session).map_err(text)?)
         .map_err(text)?;
-    // Rank 0 samples and writes the trajectory, on the state gathered to it alone; a failure
-    // to open it stops every rank.
+    // Rank 0 writes the trajectory, on the state gathered to it alone; a failure to open it
+    // stops every rank. Whether there is one is the command line's choice, the same on every
+    // rank.
     let opened = match session.rank() {
         0 => trajectory(args).map_err(Error::external),
         _ => Ok(None),
@@ -409,20 +427,46 @@ fn decomposed<S: Space>(
     let xyz = run.agree_on(opened).map_err(text)?;
     run.run(equil).map_err(text)?;
     let mut samples = Samples::default();
-    let seconds = {
+    let start = Instant::now();
+    if args.xyz_out.is_none() {
+        run.run_sampled(args.steps, SAMPLE_INTERVAL, |s| {
+            samples.add([
+                s.kinetic_temperature,
+                s.body_translational_temperature.unwrap_or(f64::NAN),
+                s.body_rotational_temperature.unwrap_or(f64::NAN),
+                s.mean_squared_extension.unwrap_or(f64::NAN),
+            ]);
+            Ok(())
+        })
+        .map_err(text)?;
+    } else {
         let sampler = every(SAMPLE_INTERVAL, samples.sampler()).map_err(text)?;
         let mut observers = (session.rank() == 0).then_some((sampler, xyz));
-        let start = Instant::now();
         run.run_observed(args.steps, &mut observers).map_err(text)?;
-        start.elapsed().as_secs_f64()
-    };
-    let ranks = run.ranks();
-    let Some(sim) = run.snapshot(0).map_err(text)? else {
-        // The summary is rank 0's; the others end quietly.
-        return Ok(String::new());
-    };
-    save(args, &sim)?;
-    Ok(summary(&sim, &samples, args.steps, seconds, Some(ranks)))
+    }
+    let seconds = start.elapsed().as_secs_f64();
+    if let Some(path) = &args.save {
+        run.save_checkpoint(path).map_err(text)?;
+    }
+    let bodies = run.bodies();
+    let counts = (
+        run.particle_count(),
+        bodies.len(),
+        bodies.constituent_count(),
+    );
+    let (ranks, state_hash) = (run.ranks(), run.state_hash().map_err(text)?);
+    // The summary is rank 0's; the others end quietly.
+    Ok(match run.rank() {
+        0 => summary::<S>(
+            counts,
+            state_hash,
+            &samples,
+            args.steps,
+            seconds,
+            Some(ranks),
+        ),
+        _ => String::new(),
+    })
 }
 
 /// The `--xyz-out` trajectory, a frame every `--every` steps.
@@ -460,25 +504,31 @@ impl Samples {
     /// An observer adding each sample.
     fn sampler<S: Space>(&mut self) -> impl dpd::simulation::Observer<S> + Send + '_ {
         observe_fn(|sim: &dyn View<S>, _| {
-            let values = [
+            self.add([
                 sim.kinetic_temperature(),
                 sim.body_translational_temperature().unwrap_or(f64::NAN),
                 sim.bodies().rotational_temperature().unwrap_or(f64::NAN),
                 sim.mean_squared_extension().unwrap_or(f64::NAN),
-            ];
-            for (sum, value) in self.sums.iter_mut().zip(values) {
-                *sum += value;
-            }
-            self.count += 1;
+            ]);
             Ok(())
         })
+    }
+
+    /// Adds one sample of the four measures.
+    fn add(&mut self, values: [f64; 4]) {
+        for (sum, value) in self.sums.iter_mut().zip(values) {
+            *sum += value;
+        }
+        self.count += 1;
     }
 }
 
 /// The summary line of a run of `steps` timed steps that took `seconds` (on `ranks` ranks of
-/// an MPI job, when shared).
+/// an MPI job, when shared), of `(particles, colloids, constituents)` ending in the state of
+/// hash `state_hash`.
 fn summary<S: Space>(
-    sim: &impl View<S>,
+    (n, colloids, constituents): (usize, usize, usize),
+    state_hash: u64,
     samples: &Samples,
     steps: u64,
     seconds: f64,
@@ -486,19 +536,13 @@ fn summary<S: Space>(
 ) -> String {
     let [kt, kt_bodies, kt_rotation, extension2] =
         samples.sums.map(|sum| sum / samples.count.max(1) as f64);
-    let n = sim.particles().len();
-    let colloids = sim.bodies().len();
-    let constituents: usize = (0..colloids)
-        .map(|k| sim.bodies().constituents(k).len())
-        .sum();
     let ranks = ranks.map(|r| format!(" ranks={r}")).unwrap_or_default();
     format!(
         "summary dim={} colloids={colloids} particles={n}{ranks} phi={:.4} kT={kt:.4} \
          kT_bodies={kt_bodies:.2} kT_rotation={kt_rotation:.2} spring_extension2={extension2:.6} \
-         katom_steps_per_s={:.1} state_hash={:016x}",
+         katom_steps_per_s={:.1} state_hash={state_hash:016x}",
         S::DIM,
         constituents as f64 / n as f64,
         n as f64 * steps as f64 / seconds / 1e3,
-        sim.state_hash(),
     )
 }

@@ -401,6 +401,11 @@ impl<S: Space> Bodies<S> {
         &self.shapes[self.shape[k] as usize]
     }
 
+    /// The number of constituent particles of all bodies.
+    pub fn constituent_count(&self) -> usize {
+        self.constituents.len()
+    }
+
     /// The ids of body `k`'s constituents, in the order of its shape's sites.
     pub fn constituents(&self, k: usize) -> &[u32] {
         &self.constituents[self.first[k] as usize..self.first[k + 1] as usize]
@@ -691,6 +696,14 @@ impl<S: Space> Bodies<S> {
         self.extensions(periodic_box, positions, slot_of)
             .map(|d| tether.energy(S::dot(d, d)))
             .sum()
+    }
+
+    /// The squared extensions `|r_i - r_site|^2` of the first `count` tethers of the last
+    /// coupling (`Taken::len` of its constituents): those of the step just taken.
+    pub(crate) fn squared_extensions(&self, count: usize) -> impl Iterator<Item = f64> + '_ {
+        self.links[..count]
+            .iter()
+            .map(|link| S::dot(link.extension, link.extension))
     }
 
     /// Each constituent's extension `r_i - r_site` (minimum image), body by body.

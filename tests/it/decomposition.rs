@@ -1003,7 +1003,12 @@ fn a_decomposed_run_that_blows_up_fails_alike_on_every_rank() {
 /// `2^-21` per particle and element (its mean velocity's rounding enters to second order
 /// only); the momentum `2^-31` per particle and component, and `10 eps` per particle for one
 /// process's float sum (momenta below 10); the temperature, the kinetic tensor's trace over
-/// `d (N - 1)`. Besides, `1e-12` of the largest element for the float sums' order.
+/// `d (N - 1)`; the bodies' rotational temperature exactly (every rank holds the bodies of one
+/// process); their translational temperature to first order in the error `du` of the mean
+/// velocity it is taken about, `2 |du| sqrt(T M / (d N_b))` (Cauchy-Schwarz over the bodies,
+/// `M` the bodies' mass, `|du|` at most `sqrt(d)` times a component's); the mean squared
+/// extension `2^-41` per tether. Besides, `1e-12` of the largest element for the float sums'
+/// order.
 #[test]
 fn sampled_measures_have_the_same_bits_at_any_rank_count() {
     use dpd::simulation::Sample;
@@ -1017,7 +1022,12 @@ fn sampled_measures_have_the_same_bits_at_any_rank_count() {
         let mut sampler = dpd::simulation::every(
             10,
             dpd::simulation::observe_fn(|sim: &dyn View<S>, _: Option<&_>| {
-                kinetic.push((sim.kinetic_temperature(), sim.momentum()));
+                let bodies = (
+                    sim.body_translational_temperature(),
+                    sim.bodies().rotational_temperature(),
+                    sim.mean_squared_extension(),
+                );
+                kinetic.push((sim.kinetic_temperature(), sim.momentum(), bodies));
                 Ok(())
             }),
         )
@@ -1040,7 +1050,16 @@ fn sampled_measures_have_the_same_bits_at_any_rank_count() {
         let within = |a: f64, b: f64, tolerance: f64, what: &str| {
             assert!((a - b).abs() <= tolerance, "{what}: {a} against {b}");
         };
-        for ((s, (p, pairs)), &(kt, momentum)) in sampled.iter().zip(&pressures).zip(&kinetic) {
+        let mass = alone.particle_mass();
+        let (body_mass, body_count) = (
+            alone.bodies().masses().iter().sum::<f64>(),
+            alone.bodies().len() as f64,
+        );
+        // A component of the mean velocity: its sums' rounding over the total mass.
+        let mean_velocity_error = n * (2f64.powi(-31) + 10.0 * f64::EPSILON) / mass;
+        for ((s, (p, pairs)), &(kt, momentum, bodies)) in
+            sampled.iter().zip(&pressures).zip(&kinetic)
+        {
             for (k, (a, b)) in [
                 (s.pressure.conservative, p.conservative),
                 (s.pressure.kinetic, p.kinetic),
@@ -1075,6 +1094,22 @@ fn sampled_measures_have_the_same_bits_at_any_rank_count() {
                     n * (2f64.powi(-31) + 10.0 * f64::EPSILON),
                     "momentum",
                 );
+            }
+            let (translational, rotational, extension) = bodies;
+            assert_eq!(s.body_rotational_temperature, rotational);
+            assert_eq!(translational.is_some(), body_count > 0.0);
+            match (s.body_translational_temperature, translational) {
+                (Some(a), Some(b)) => {
+                    let d = S::DIM as f64;
+                    let du = d.sqrt() * mean_velocity_error;
+                    let first_order = 2.0 * du * (d * b * body_mass / body_count).sqrt() / d;
+                    within(a, b, first_order + 1e-12 * b, "bodies' kT");
+                }
+                (a, b) => assert_eq!(a, b),
+            }
+            match (s.mean_squared_extension, extension) {
+                (Some(a), Some(b)) => within(a, b, 2f64.powi(-41) + 1e-12 * b, "extension"),
+                (a, b) => assert_eq!(a, b),
             }
         }
     }

@@ -15,7 +15,7 @@ mod mpi;
 pub use mpi::MpiTransport;
 
 use super::{INSTABILITIES, Simulation};
-use crate::body::{Taken, Tether};
+use crate::body::{Bodies, Taken, Tether};
 use crate::error::Error;
 use crate::force::PairForce;
 use crate::integrate::Integrator;
@@ -184,6 +184,12 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
     /// The number of particles of the whole system, on every rank.
     pub fn particle_count(&self) -> usize {
         self.particles
+    }
+
+    /// The rigid bodies, on every rank: each rank moves every body alike, with the force and
+    /// torque summed over the ranks, so every rank holds the same bodies bit for bit.
+    pub fn bodies(&self) -> &Bodies<S> {
+        &self.local.bodies
     }
 
     /// The particles this rank owns now.

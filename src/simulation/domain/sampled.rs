@@ -14,6 +14,10 @@ use crate::thermostat::PairThermostat;
 /// The fixed-point scale of the mass and momentum sums: `2^30`, so that 10^7 particles moving
 /// at tens of DPD velocity units still fit (8e9).
 const MOMENTUM_SCALE: f64 = (1u64 << 30) as f64;
+/// The fixed-point scale of the sum of the tethers' squared extensions: `2^40`, a resolution
+/// a billionth of a stiff tether's `<|d|^2> = D kT / H` (`1e-3` at the paper's `H = 3000`),
+/// with room for 10^7 tethers stretched 0.9 rc (8e6).
+const EXTENSION_SCALE: f64 = (1u64 << 40) as f64;
 
 /// The whole system after one step of a decomposed run, from sums over the ranks in fixed
 /// point: the same bits on every rank and at any rank count, with no rank holding more than
@@ -30,6 +34,18 @@ pub struct Sample<S: Space> {
     pub momentum: S::Vector,
     /// The pressure tensor of the step (as [`Simulation::step_with_pressure`](crate::simulation::Simulation::step_with_pressure)).
     pub pressure: PressureTensor<S>,
+    /// The bodies' translational temperature about the particles' mean peculiar velocity
+    /// ([`View::body_translational_temperature`](crate::simulation::View::body_translational_temperature));
+    /// `None` without bodies.
+    pub body_translational_temperature: Option<f64>,
+    /// The bodies' rotational temperature
+    /// ([`Bodies::rotational_temperature`](crate::body::Bodies::rotational_temperature));
+    /// `None` without bodies.
+    pub body_rotational_temperature: Option<f64>,
+    /// The constituents' mean squared tether extension
+    /// ([`View::mean_squared_extension`](crate::simulation::View::mean_squared_extension));
+    /// `None` without bodies.
+    pub mean_squared_extension: Option<f64>,
 }
 
 impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Transport>
@@ -107,8 +123,10 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
     }
 
     /// The [`Sample`] of the step just taken, whose virial (summed over the ranks) is `virial`.
-    /// Collective: two exact sums, the particles' mass and momenta first, then their kinetic
-    /// tensor about the mean peculiar velocity.
+    /// Collective: two exact sums, the particles' mass and momenta with the squared extensions
+    /// of the tethers of the constituents owned here first, then the particles' kinetic tensor
+    /// about the mean peculiar velocity. The bodies' temperatures need no sum: every rank holds
+    /// every body.
     fn sample(&mut self, virial: PairVirial<S>) -> Sample<S> {
         let sim = &self.local;
         let (p, b) = (&sim.particles, &sim.periodic_box);
@@ -116,14 +134,18 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
         let mass = |slot: usize| sim.masses[p.species[slot] as usize];
         let peculiar = |slot: usize| p.velocities[slot] - b.streaming_velocity(p.positions[slot]);
         let components = |v: S::Vector| (0..S::DIM).map(move |d| v[d]);
-        // The particles' mass, peculiar momentum and momentum (three words each).
-        let mut sums = [0; 7];
+        // The particles' mass, peculiar momentum and momentum (three words each), and the
+        // squared extensions.
+        let mut sums = [0; 8];
         for &slot in owned {
             let (slot, m) = (slot as usize, mass(slot as usize));
             let (peculiar, momentum) = (peculiar(slot) * m, p.velocities[slot] * m);
             add_fixed(&mut sums[0..1], [m], MOMENTUM_SCALE);
             add_fixed(&mut sums[1..4], components(peculiar), MOMENTUM_SCALE);
             add_fixed(&mut sums[4..7], components(momentum), MOMENTUM_SCALE);
+        }
+        for d2 in sim.bodies.squared_extensions(self.owned_constituents.len()) {
+            add_fixed(&mut sums[7..8], [d2], EXTENSION_SCALE);
         }
         self.transport.sum(&mut sums);
         let vector = |words: &[i64]| {
@@ -143,11 +165,18 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
         self.transport.sum(&mut kinetic.0);
         let kinetic = kinetic.tensor::<S>();
         let trace: f64 = (0..S::DIM).map(|d| S::tensor_element(kinetic, d, d)).sum();
+        let bodies = &sim.bodies;
+        let constituents = bodies.constituent_count();
         Sample {
             step: sim.step,
             kinetic_temperature: trace / (S::DIM as f64 * (particles - 1.0)),
             momentum,
             pressure: sim.pressure_from_parts(kinetic, mean, virial),
+            body_translational_temperature: bodies
+                .translational_temperature(|r| mean + b.streaming_velocity(r)),
+            body_rotational_temperature: bodies.rotational_temperature(),
+            mean_squared_extension: (constituents > 0)
+                .then(|| sums[7] as f64 / EXTENSION_SCALE / constituents as f64),
         }
     }
 }
