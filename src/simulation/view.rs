@@ -305,6 +305,33 @@ fn fnv1a(hash: &mut u64, x: f64) {
     }
 }
 
+impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether>
+    Simulation<S, F, T, I, B>
+{
+    /// Calls `visit(i, j, energy)` for every pair of slots within the conservative force's
+    /// cutoff that it acts on (not two constituents of one body whose constituents do not
+    /// interact), once, in the order of the slots and their candidates.
+    pub(crate) fn for_each_pair_energy(&self, mut visit: impl FnMut(usize, usize, f64)) {
+        let p = &self.particles;
+        let cutoff = self.force.cutoff();
+        let b = &self.bodies;
+        let same_body = |i: usize, j: usize| {
+            !b.interact_within()
+                && b.body_of(p.ids[i])
+                    .is_some_and(|k| b.body_of(p.ids[j]) == Some(k))
+        };
+        for i in 0..p.len() {
+            self.neighbors.for_each_candidate(i, |j| {
+                let d = self.periodic_box.separation(p.positions[i], p.positions[j]);
+                let r = S::dot(d, d).sqrt();
+                if r < cutoff && !same_body(i, j) {
+                    visit(i, j, self.force.energy(p.species[i], p.species[j], r));
+                }
+            });
+        }
+    }
+}
+
 impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether> View<S>
     for Simulation<S, F, T, I, B>
 {
@@ -349,24 +376,8 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether> View<S
     }
 
     fn pair_energy(&self) -> f64 {
-        let p = &self.particles;
-        let cutoff = self.force.cutoff();
-        let b = &self.bodies;
-        let same_body = |i: usize, j: usize| {
-            !b.interact_within()
-                && b.body_of(p.ids[i])
-                    .is_some_and(|k| b.body_of(p.ids[j]) == Some(k))
-        };
         let mut energy = 0.0;
-        for i in 0..p.len() {
-            self.neighbors.for_each_candidate(i, |j| {
-                let d = self.periodic_box.separation(p.positions[i], p.positions[j]);
-                let r = S::dot(d, d).sqrt();
-                if r < cutoff && !same_body(i, j) {
-                    energy += self.force.energy(p.species[i], p.species[j], r);
-                }
-            });
-        }
+        self.for_each_pair_energy(|_, _, e| energy += e);
         energy
     }
 

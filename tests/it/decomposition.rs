@@ -1007,8 +1007,8 @@ fn a_decomposed_run_that_blows_up_fails_alike_on_every_rank() {
 /// process); their translational temperature to first order in the error `du` of the mean
 /// velocity it is taken about, `2 |du| sqrt(T M / (d N_b))` (Cauchy-Schwarz over the bodies,
 /// `M` the bodies' mass, `|du|` at most `sqrt(d)` times a component's); the mean squared
-/// extension `2^-41` per tether. Besides, `1e-12` of the largest element for the float sums'
-/// order.
+/// extension `2^-41` per tether; the kinetic and potential energies `2^-31` per particle and
+/// per pair and tether. Besides, `1e-12` of the largest element for the float sums' order.
 #[test]
 fn sampled_measures_have_the_same_bits_at_any_rank_count() {
     use dpd::simulation::Sample;
@@ -1027,7 +1027,8 @@ fn sampled_measures_have_the_same_bits_at_any_rank_count() {
                     sim.bodies().rotational_temperature(),
                     sim.mean_squared_extension(),
                 );
-                kinetic.push((sim.kinetic_temperature(), sim.momentum(), bodies));
+                let energies = (sim.kinetic_energy(), sim.potential_energy());
+                kinetic.push((sim.kinetic_temperature(), sim.momentum(), bodies, energies));
                 Ok(())
             }),
         )
@@ -1057,7 +1058,8 @@ fn sampled_measures_have_the_same_bits_at_any_rank_count() {
         );
         // A component of the mean velocity: its sums' rounding over the total mass.
         let mean_velocity_error = n * (2f64.powi(-31) + 10.0 * f64::EPSILON) / mass;
-        for ((s, (p, pairs)), &(kt, momentum, bodies)) in
+        let tethers = alone.bodies().constituent_count() as f64;
+        for ((s, (p, pairs)), &(kt, momentum, bodies, (kinetic_energy, potential_energy))) in
             sampled.iter().zip(&pressures).zip(&kinetic)
         {
             for (k, (a, b)) in [
@@ -1111,6 +1113,20 @@ fn sampled_measures_have_the_same_bits_at_any_rank_count() {
                 (Some(a), Some(b)) => within(a, b, 2f64.powi(-41) + 1e-12 * b, "extension"),
                 (a, b) => assert_eq!(a, b),
             }
+            let (k, u) = (kinetic_energy, potential_energy);
+            within(
+                s.kinetic_energy,
+                k,
+                n * 2f64.powi(-31) + 1e-12 * k,
+                "kinetic energy",
+            );
+            let terms = *pairs as f64 + tethers;
+            within(
+                s.potential_energy,
+                u,
+                terms * 2f64.powi(-31) + 1e-12 * u,
+                "potential energy",
+            );
         }
     }
     check(measured_sheared_fluid);

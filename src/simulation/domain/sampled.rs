@@ -18,12 +18,18 @@ const MOMENTUM_SCALE: f64 = (1u64 << 30) as f64;
 /// a billionth of a stiff tether's `<|d|^2> = D kT / H` (`1e-3` at the paper's `H = 3000`),
 /// with room for 10^7 tethers stretched 0.9 rc (8e6).
 const EXTENSION_SCALE: f64 = (1u64 << 40) as f64;
+/// The fixed-point scale of the energy sums: `2^30`, with room for 8.6e9 DPD energy units
+/// (10^7 particles at 860 each).
+const ENERGY_SCALE: f64 = (1u64 << 30) as f64;
 
 /// The whole system after one step of a decomposed run, from sums over the ranks in fixed
 /// point: the same bits on every rank and at any rank count, with no rank holding more than
 /// its own particles. Each agrees with the one-process measure of the same state to the
 /// rounding of its terms (`2^-31` mass and momentum units, `2^-21` for each particle's share
-/// of the kinetic tensor).
+/// of the kinetic tensor, `2^-41` for each tether's squared extension, `2^-31` for each
+/// particle's kinetic energy and each pair's and tether's potential energy); the bodies'
+/// rotational temperature is one process's bit for bit, their translational one is taken about
+/// the summed mean velocity.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sample<S: Space> {
     /// The step just taken, counted from the simulation's start.
@@ -46,6 +52,12 @@ pub struct Sample<S: Space> {
     /// ([`View::mean_squared_extension`](crate::simulation::View::mean_squared_extension));
     /// `None` without bodies.
     pub mean_squared_extension: Option<f64>,
+    /// The kinetic energy of particles and bodies
+    /// ([`View::kinetic_energy`](crate::simulation::View::kinetic_energy)).
+    pub kinetic_energy: f64,
+    /// The potential energy of the pairs and the tethers
+    /// ([`View::potential_energy`](crate::simulation::View::potential_energy)).
+    pub potential_energy: f64,
 }
 
 impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Transport>
@@ -123,10 +135,11 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
     }
 
     /// The [`Sample`] of the step just taken, whose virial (summed over the ranks) is `virial`.
-    /// Collective: two exact sums, the particles' mass and momenta with the squared extensions
-    /// of the tethers of the constituents owned here first, then the particles' kinetic tensor
-    /// about the mean peculiar velocity. The bodies' temperatures need no sum: every rank holds
-    /// every body.
+    /// Collective: two exact sums, the particles' mass, momenta and kinetic energy with the
+    /// energies of the pairs whose smaller id is owned here and the squared extensions and
+    /// energies of the tethers of the constituents owned here first, then the particles'
+    /// kinetic tensor about the mean peculiar velocity. The bodies' temperatures and energies
+    /// need no sum: every rank holds every body.
     fn sample(&mut self, virial: PairVirial<S>) -> Sample<S> {
         let sim = &self.local;
         let (p, b) = (&sim.particles, &sim.periodic_box);
@@ -134,19 +147,30 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
         let mass = |slot: usize| sim.masses[p.species[slot] as usize];
         let peculiar = |slot: usize| p.velocities[slot] - b.streaming_velocity(p.positions[slot]);
         let components = |v: S::Vector| (0..S::DIM).map(move |d| v[d]);
-        // The particles' mass, peculiar momentum and momentum (three words each), and the
-        // squared extensions.
-        let mut sums = [0; 8];
+        // The particles' mass, peculiar momentum and momentum (three words each), the squared
+        // extensions, the particles' kinetic energy and the potential energy.
+        let mut sums = [0; 10];
         for &slot in owned {
             let (slot, m) = (slot as usize, mass(slot as usize));
             let (peculiar, momentum) = (peculiar(slot) * m, p.velocities[slot] * m);
             add_fixed(&mut sums[0..1], [m], MOMENTUM_SCALE);
             add_fixed(&mut sums[1..4], components(peculiar), MOMENTUM_SCALE);
             add_fixed(&mut sums[4..7], components(momentum), MOMENTUM_SCALE);
+            let v = p.velocities[slot];
+            add_fixed(&mut sums[8..9], [0.5 * m * S::dot(v, v)], ENERGY_SCALE);
         }
         for d2 in sim.bodies.squared_extensions(self.owned_constituents.len()) {
             add_fixed(&mut sums[7..8], [d2], EXTENSION_SCALE);
+            add_fixed(&mut sums[9..10], [sim.tether.energy(d2)], ENERGY_SCALE);
         }
+        // A pair across a face is on both ranks: counted where its smaller id is owned, as the
+        // virial is.
+        let owns = &self.owns;
+        sim.for_each_pair_energy(|i, j, energy| {
+            if owns[if p.ids[i] < p.ids[j] { i } else { j }] {
+                add_fixed(&mut sums[9..10], [energy], ENERGY_SCALE);
+            }
+        });
         self.transport.sum(&mut sums);
         let vector = |words: &[i64]| {
             let c: [f64; 3] = std::array::from_fn(|d| words[d] as f64 / MOMENTUM_SCALE);
@@ -177,6 +201,10 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
             body_rotational_temperature: bodies.rotational_temperature(),
             mean_squared_extension: (constituents > 0)
                 .then(|| sums[7] as f64 / EXTENSION_SCALE / constituents as f64),
+            kinetic_energy: sums[8] as f64 / ENERGY_SCALE
+                + bodies.translational_energy()
+                + bodies.rotational_energy(),
+            potential_energy: sums[9] as f64 / ENERGY_SCALE,
         }
     }
 }
