@@ -447,6 +447,13 @@ fn decomposed<S: Space>(
     let seconds = start.elapsed().as_secs_f64();
     if let Some(path) = &args.save {
         run.save_checkpoint(path).map_err(text)?;
+        if run.rank() == 0 {
+            eprintln!(
+                "checkpoint of step {} written to {}",
+                run.current_step(),
+                path.display()
+            );
+        }
     }
     let bodies = run.bodies();
     let counts = (
