@@ -382,14 +382,9 @@ fn run<S: Space>(args: &Args, shape: BodyShape<S>) -> Result<String, String> {
         sim.neighbor_builds()
     );
     save(args, &sim)?;
-    let bodies = sim.bodies();
-    let counts = (
-        sim.particles().len(),
-        bodies.len(),
-        bodies.constituent_count(),
-    );
-    Ok(summary::<S>(
-        counts,
+    let (n, bodies) = (sim.particles().len(), sim.bodies());
+    Ok(summary(
+        (n, bodies),
         sim.state_hash(),
         &samples,
         args.steps,
@@ -455,17 +450,12 @@ fn decomposed<S: Space>(
             );
         }
     }
-    let bodies = run.bodies();
-    let counts = (
-        run.particle_count(),
-        bodies.len(),
-        bodies.constituent_count(),
-    );
     let (ranks, state_hash) = (run.ranks(), run.state_hash().map_err(text)?);
+    let whole = (run.particle_count(), run.bodies());
     // The summary is rank 0's; the others end quietly.
     Ok(match run.rank() {
-        0 => summary::<S>(
-            counts,
+        0 => summary(
+            whole,
             state_hash,
             &samples,
             args.steps,
@@ -531,10 +521,10 @@ impl Samples {
 }
 
 /// The summary line of a run of `steps` timed steps that took `seconds` (on `ranks` ranks of
-/// an MPI job, when shared), of `(particles, colloids, constituents)` ending in the state of
-/// hash `state_hash`.
+/// an MPI job, when shared), of `(particles, bodies)` ending in the state of hash
+/// `state_hash`.
 fn summary<S: Space>(
-    (n, colloids, constituents): (usize, usize, usize),
+    (n, bodies): (usize, &dpd::body::Bodies<S>),
     state_hash: u64,
     samples: &Samples,
     steps: u64,
@@ -543,6 +533,7 @@ fn summary<S: Space>(
 ) -> String {
     let [kt, kt_bodies, kt_rotation, extension2] =
         samples.sums.map(|sum| sum / samples.count.max(1) as f64);
+    let (colloids, constituents) = (bodies.len(), bodies.constituent_count());
     let ranks = ranks.map(|r| format!(" ranks={r}")).unwrap_or_default();
     format!(
         "summary dim={} colloids={colloids} particles={n}{ranks} phi={:.4} kT={kt:.4} \

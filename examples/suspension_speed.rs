@@ -113,9 +113,7 @@ fn run(args: &Args) -> Result<(), dpd::Error> {
             .find(|s| s.threads == *threads && s.phi == 0.0);
         let ms = 1e3 * median(wall);
         let best = 1e3 * wall.iter().copied().fold(f64::INFINITY, f64::min);
-        let constituents: usize = (0..sim.bodies().len())
-            .map(|k| sim.bodies().constituents(k).len())
-            .sum();
+        let constituents = sim.bodies().constituent_count();
         print!(
             "suspension_speed threads={threads} phi={:.3} colloids={} particles={} \
              ms_per_step={ms:.3} best_ms_per_step={best:.3}",

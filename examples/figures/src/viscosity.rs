@@ -479,9 +479,7 @@ fn run_in<S: Space>(
     };
     let n = sim.particles().len();
     let bodies = sim.bodies();
-    let constituents: usize = (0..bodies.len())
-        .map(|k| bodies.constituents(k).len())
-        .sum();
+    let constituents = bodies.constituent_count();
     Ok(RunResult {
         viscosity: viscosity.value,
         stderr: viscosity.standard_error,
