@@ -50,7 +50,10 @@
 //! with `ranks=N`; kT and the pressure are sampled as in one process (the same pressure at any
 //! rank count), and rank 0 writes every file the flags ask for: the one-process run's files,
 //! but for the thermo log's pressure, which differs from it in the last digits (the pair
-//! virial of a decomposed run is summed in fixed point).
+//! virial of a decomposed run is summed in fixed point). Without files written as the run goes
+//! (`--xyz-out`, `--dump-out`, `--thermo-out`, `--save-every`), no rank gathers the state:
+//! the samples and the RDF are sums over the ranks (`Decomposed::run_sampled`,
+//! `Decomposed::sample_summed`), the RDF the one-process run's byte for byte.
 
 use clap::Parser;
 use dpd::io::{LammpsDumpWriter, ThermoLog, XyzWriter};
@@ -353,13 +356,82 @@ fn run<S: Space>(args: &Args) -> Result<String, String> {
     ))
 }
 
+/// The RDF that `--rdf-out` asks for, sampled every `SAMPLE_INTERVAL` steps and written at the
+/// end, its file opened before the run so that a bad path fails at once (where `writes`; a
+/// decomposed run's other ranks sample it without writing), and the time spent sampling it.
+struct RdfOutput<'a, S: Space> {
+    rdf: RadialDistribution<S>,
+    file: Option<(BufWriter<std::fs::File>, &'a PathBuf)>,
+    time: Duration,
+}
+
+impl<'a, S: Space> RdfOutput<'a, S> {
+    fn open(
+        args: &'a Args,
+        periodic_box: &PeriodicBox<S>,
+        writes: bool,
+    ) -> Result<Option<Self>, String> {
+        let Some(path) = &args.rdf_out else {
+            return Ok(None);
+        };
+        let file = match writes {
+            true => Some(
+                std::fs::File::create(path)
+                    .map(|file| (BufWriter::new(file), path))
+                    .map_err(|e| format!("cannot create RDF file {}: {e}", path.display()))?,
+            ),
+            false => None,
+        };
+        let q_max = (3.0 * args.system.rc).min(0.5 * args.system.edge);
+        let rdf = RadialDistribution::new(periodic_box, q_max, RDF_BIN_WIDTH)
+            .map_err(|e| e.to_string())?;
+        Ok(Some(Self {
+            rdf,
+            file,
+            time: Duration::ZERO,
+        }))
+    }
+
+    /// Adds one sample by `sample`, timed.
+    fn sample(
+        &mut self,
+        sample: impl FnOnce(&mut RadialDistribution<S>) -> Result<(), Error>,
+    ) -> Result<(), Error> {
+        let start = Instant::now();
+        let sampled = sample(&mut self.rdf);
+        self.time += start.elapsed();
+        sampled
+    }
+
+    /// Writes the RDF, where it writes.
+    fn write(self) -> Result<(), String> {
+        let Some((mut file, path)) = self.file else {
+            return Ok(());
+        };
+        let rdf = &self.rdf;
+        if rdf.samples() == 0 {
+            return Err("no RDF samples: --rdf-out needs --steps of at least 10".to_string());
+        }
+        rdf.write_csv(&mut file)
+            .map_err(|e| format!("cannot write RDF file {}: {e}", path.display()))?;
+        eprintln!(
+            "RDF: {} samples, {} bins of {RDF_BIN_WIDTH} up to q = {}, sampled in {:.3} s \
+             (not in the throughput), written to {}",
+            rdf.samples(),
+            rdf.bin_count(),
+            rdf.q_range(),
+            self.time.as_secs_f64(),
+            path.display()
+        );
+        Ok(())
+    }
+}
+
 /// What the flags ask to write, opened before the run so that a bad path fails at once: the
-/// RDF sampled every `SAMPLE_INTERVAL` steps and written at the end, the thermo log and the
-/// trajectories written as the run goes; and the time spent on them, which the throughput
-/// leaves out.
+/// RDF, the thermo log and the trajectories written as the run goes; and the time spent on
+/// them, which the throughput leaves out.
 struct Outputs<'a, S: Space> {
-    rdf: Option<(RadialDistribution<S>, BufWriter<std::fs::File>, &'a PathBuf)>,
-    rdf_time: Duration,
+    rdf: Option<RdfOutput<'a, S>>,
     files: Timed<Files>,
 }
 
@@ -373,17 +445,7 @@ impl<'a, S: Space> Outputs<'a, S> {
     /// The outputs of `args` for the run of `sim` (with the repulsion `a`).
     fn open(args: &'a Args, sim: &dyn View<S>, a: f64) -> Result<Self, String> {
         let text = |e: Error| e.to_string();
-        let rdf = match &args.rdf_out {
-            Some(path) => {
-                let file = std::fs::File::create(path)
-                    .map_err(|e| format!("cannot create RDF file {}: {e}", path.display()))?;
-                let q_max = (3.0 * args.system.rc).min(0.5 * args.system.edge);
-                let rdf = RadialDistribution::new(sim.periodic_box(), q_max, RDF_BIN_WIDTH)
-                    .map_err(text)?;
-                Some((rdf, BufWriter::new(file), path))
-            }
-            None => None,
-        };
+        let rdf = RdfOutput::open(args, sim.periodic_box(), true)?;
         let note = format!(
             "a={a} rc={} sigma={} s={} density={}",
             args.system.rc, args.system.sigma, args.system.s, args.system.density
@@ -410,7 +472,6 @@ impl<'a, S: Space> Outputs<'a, S> {
             .map_err(text)?;
         Ok(Self {
             rdf,
-            rdf_time: Duration::ZERO,
             files: Timed::new((thermo, xyz, dump)),
         })
     }
@@ -421,13 +482,11 @@ impl<'a, S: Space> Outputs<'a, S> {
         &'b mut self,
         samples: &'b mut Samples,
     ) -> Result<impl Observer<S> + 'b, String> {
-        let (rdf, rdf_time) = (&mut self.rdf, &mut self.rdf_time);
+        let rdf = &mut self.rdf;
         let sampler = observe_fn(move |sim, tensor: Option<&PressureTensor<S>>| {
             samples.add(sim, tensor)?;
-            if let Some((rdf, _, _)) = rdf {
-                let rdf_start = Instant::now();
-                rdf.sample(sim)?;
-                *rdf_time += rdf_start.elapsed();
+            if let Some(rdf) = rdf {
+                rdf.sample(|rdf| rdf.sample(sim))?;
             }
             Ok(())
         })
@@ -438,29 +497,12 @@ impl<'a, S: Space> Outputs<'a, S> {
 
     /// The time spent sampling the RDF and writing the files.
     fn time_outside(&self) -> Duration {
-        self.rdf_time + self.files.elapsed
+        self.rdf.as_ref().map_or(Duration::ZERO, |rdf| rdf.time) + self.files.elapsed
     }
 
     /// Writes the RDF, if asked for.
     fn write_rdf(self) -> Result<(), String> {
-        let Some((rdf, mut file, path)) = self.rdf else {
-            return Ok(());
-        };
-        if rdf.samples() == 0 {
-            return Err("no RDF samples: --rdf-out needs --steps of at least 10".to_string());
-        }
-        rdf.write_csv(&mut file)
-            .map_err(|e| format!("cannot write RDF file {}: {e}", path.display()))?;
-        eprintln!(
-            "RDF: {} samples, {} bins of {RDF_BIN_WIDTH} up to q = {}, sampled in {:.3} s \
-             (not in the throughput), written to {}",
-            rdf.samples(),
-            rdf.bin_count(),
-            rdf.q_range(),
-            self.rdf_time.as_secs_f64(),
-            path.display()
-        );
-        Ok(())
+        self.rdf.map_or(Ok(()), RdfOutput::write)
     }
 }
 
@@ -515,7 +557,8 @@ fn summary<S: Space>(
 /// The run shared by the ranks of an MPI job (feature `mpi`, under `mpirun` with more than
 /// one rank): built decomposed (`SimulationBuilder::build_decomposed`, each rank keeping its
 /// share), `--equil` and `--steps` run so, sampled by sums over the ranks
-/// (`Decomposed::run_sampled`) or, when files are written as the run goes, sampled and written
+/// (`Decomposed::run_sampled`, the RDF by `Decomposed::sample_summed`) or, when files are
+/// written as the run goes, sampled and written
 /// as in one process by rank 0 on the state gathered to it (the throughput counts the gathers),
 /// rank 0 writing every file (`--save-every` checkpoints too) and printing the summary with
 /// `ranks=N`.
@@ -531,10 +574,10 @@ fn decomposed<S: Space>(
     let mut run = builder
         .build_decomposed(dpd::simulation::MpiTransport::new(session).map_err(text)?)
         .map_err(text)?;
-    // Without files to write as the run goes, the samples are summed over the ranks and no
-    // rank gathers the state (the same choice on every rank: the command line's).
-    let writes_as_it_goes = args.rdf_out.is_some()
-        || args.xyz_out.is_some()
+    // Without files to write as the run goes, the samples (the RDF's too) are summed over
+    // the ranks and no rank gathers the state (the same choice on every rank: the command
+    // line's).
+    let writes_as_it_goes = args.xyz_out.is_some()
         || args.dump_out.is_some()
         || args.thermo_out.is_some()
         || args.save_every.is_some();
@@ -542,6 +585,7 @@ fn decomposed<S: Space>(
     // files before running, on the gathered state (the thermo log's header reads it), and a
     // failure there stops every rank.
     let mut outputs = None;
+    let mut summed_rdf = None;
     if writes_as_it_goes {
         let opened = match run.snapshot(0).map_err(text)? {
             Some(whole) => Outputs::open(args, &whole, a)
@@ -550,17 +594,35 @@ fn decomposed<S: Space>(
             None => Ok(None),
         };
         outputs = run.agree_on(opened).map_err(text)?;
+    } else {
+        let opened = RdfOutput::open(args, run.periodic_box(), run.rank() == 0);
+        summed_rdf = run
+            .agree_on(opened.map_err(Error::external))
+            .map_err(text)?;
     }
     run.run(equil).map_err(text)?;
     let halo_words = run.halo_words_per_step();
     let mut samples = Samples::default();
     let start = Instant::now();
     if !writes_as_it_goes {
-        run.run_sampled(args.system.steps, SAMPLE_INTERVAL, |s| {
-            samples.add_measured(s.kinetic_temperature, s.pressure.pressure());
-            Ok(())
-        })
-        .map_err(text)?;
+        // In runs of steps up to each multiple of `SAMPLE_INTERVAL`, after which the RDF is
+        // sampled, as the one-process run's observer is.
+        let mut left = args.system.steps;
+        while left > 0 {
+            let steps = (SAMPLE_INTERVAL - run.current_step() % SAMPLE_INTERVAL).min(left);
+            run.run_sampled(steps, SAMPLE_INTERVAL, |s| {
+                samples.add_measured(s.kinetic_temperature, s.pressure.pressure());
+                Ok(())
+            })
+            .map_err(text)?;
+            left -= steps;
+            if let Some(rdf) = summed_rdf
+                .as_mut()
+                .filter(|_| run.current_step() % SAMPLE_INTERVAL == 0)
+            {
+                rdf.sample(|rdf| run.sample_summed(rdf)).map_err(text)?;
+            }
+        }
     } else {
         // Made on rank 0 alone, they cannot fail (the interval is a constant): no rank may
         // stop here while the others go on.
@@ -579,7 +641,8 @@ fn decomposed<S: Space>(
     }
     let outside = outputs
         .as_ref()
-        .map_or(Duration::ZERO, Outputs::time_outside);
+        .map_or(Duration::ZERO, Outputs::time_outside)
+        + summed_rdf.as_ref().map_or(Duration::ZERO, |rdf| rdf.time);
     let seconds = (start.elapsed() - outside).as_secs_f64();
     if let Some(path) = &args.save {
         run.save_checkpoint(path).map_err(text)?;
@@ -593,6 +656,7 @@ fn decomposed<S: Space>(
     if let Some(outputs) = outputs {
         outputs.write_rdf()?;
     }
+    summed_rdf.map_or(Ok(()), RdfOutput::write)?;
     eprintln!("grid {grid:?}; rank 0 sends {halo_words} words (f64) of halo per step");
     Ok(summary::<S>(
         state,

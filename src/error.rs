@@ -585,6 +585,21 @@ pub enum DecompositionError {
         /// The interaction cutoff plus the neighbor skin.
         halo: f64,
     },
+    /// A summed observable
+    /// ([`Decomposed::sample_summed`](crate::simulation::Decomposed::sample_summed)) counts
+    /// pairs so far apart that, with the neighbor skin its particles move in between
+    /// rebuilds, a rank would need particles of sub-boxes that are not next to its own.
+    #[error(
+        "the observable reaches {reach} beyond a sub-box, farther than the sub-boxes are thick along axis {axis} ({thickness}): sample it on the gathered state (run_observed), or cut that axis into fewer sub-boxes"
+    )]
+    ReachBeyondNeighbors {
+        /// The observable's reach (an RDF's range) plus the neighbor skin.
+        reach: f64,
+        /// The axis (0 for x).
+        axis: usize,
+        /// The box's edge along it over the sub-boxes along it.
+        thickness: f64,
+    },
     /// A rank asked for that the run does not have.
     #[error("rank {rank} asked for, but the run has {ranks} ranks (0 to {ranks} - 1)")]
     NoSuchRank {

@@ -19,6 +19,7 @@ use std::time::{Duration, Instant};
 
 use dpd::ensemble::{Sweep, SweepResults};
 use dpd::error::SweepError;
+use dpd::observe::{ColloidPair, RadialDistribution};
 use dpd::prelude::*;
 use dpd::simulation::{every, observe_fn};
 use serde::{Deserialize, Serialize};
@@ -420,6 +421,23 @@ fn domain_suspension(threads: usize) -> Result<DpdSimulation<D2>, Error> {
         .build()
 }
 
+/// The pair counts of the RDF of all particles of [`domain_suspension`] within 2 of each
+/// other, and of the solvent around the centres within 4, taken by `sample`: a summed sample
+/// of the ranks or one process's.
+fn suspension_rdfs(
+    mut sample: impl FnMut(&mut RadialDistribution<D2>) -> Result<(), Error>,
+) -> String {
+    let b = PeriodicBox::<D2>::cubic(12.0).expect("box");
+    let all = RadialDistribution::new(&b, 2.0, 0.1).expect("rdf");
+    let around = all.clone().around_colloids(ColloidPair::CentreSolvent);
+    let counts = [all, around].map(|mut rdf| {
+        sample(&mut rdf).expect("rdf");
+        let counts: Vec<_> = rdf.pair_counts().iter().map(u64::to_string).collect();
+        counts.join(",")
+    });
+    counts.join(" ")
+}
+
 const DOMAIN_STEPS: u64 = 100;
 /// Set: rank 1 of the decomposed run aborts at step `DOMAIN_DEATH`.
 const DOMAIN_ABORT: &str = "DPD_MPI_DOMAIN_ABORT";
@@ -427,7 +445,7 @@ const DOMAIN_DEATH: u64 = 50;
 
 /// One rank of a decomposed run started by the test below (a no-op in a plain test run): the
 /// 2D fluid (built decomposed, a checkpoint written every 30 steps), the 3D fluid, the 2D
-/// suspension (its last step with the pressure) and the 3D fluid on a grid that cuts its flow
+/// suspension (its last step with the pressure, then its RDFs summed) and the 3D fluid on a grid that cuts its flow
 /// axis at even rank counts, on the ranks of the MPI world, two threads each, and their hashes.
 #[test]
 fn mpi_domain_rank() {
@@ -481,8 +499,9 @@ fn mpi_domain_rank() {
     colloids
         .run_observed(1, &mut sampler.with_pressure())
         .expect("suspension step");
+    let rdfs = suspension_rdfs(|rdf| colloids.sample_summed(rdf));
     let hashes = format!(
-        "{} {} {} {} {pressure:x?}",
+        "{} {} {} {} {rdfs} {pressure:x?}",
         flat.state_hash().expect("hash"),
         deep.state_hash().expect("hash"),
         colloids.state_hash().expect("hash"),
@@ -571,8 +590,8 @@ fn a_decomposed_run_stops_when_a_rank_dies_and_resumes_from_its_checkpoint() {
     assert_eq!(hashes, [alone.state_hash(); 3]);
 }
 
-/// Under `mpirun -n 1` to `4`, every rank ends with the one-process run's hashes, the
-/// pressure has the same bits at every rank count, and the checkpoints written as the 2D run
+/// Under `mpirun -n 1` to `4`, every rank ends with the one-process run's hashes and RDFs
+/// (summed over the ranks), the pressure has the same bits at every rank count, and the checkpoints written as the 2D run
 /// goes are the one-process run's file.
 #[test]
 fn a_decomposed_run_under_mpirun_is_the_one_process_run_bit_for_bit() {
@@ -589,11 +608,12 @@ fn a_decomposed_run_under_mpirun_is_the_one_process_run_bit_for_bit() {
     let mut colloids = domain_suspension(1).expect("suspension");
     colloids.run(DOMAIN_STEPS).expect("suspension run");
     let expected = format!(
-        "{} {} {} {}",
+        "{} {} {} {} {}",
         flat.state_hash(),
         deep.state_hash(),
         colloids.state_hash(),
-        deep.state_hash()
+        deep.state_hash(),
+        suspension_rdfs(|rdf| rdf.sample(&colloids))
     );
     let mut pressures = Vec::new();
     for ranks in [1, 2, 3, 4] {

@@ -2,7 +2,7 @@
 //! colloid: where the density reaches half the bulk's, and the equimolar (Gibbs) dividing
 //! surface.
 
-use super::whole_bins;
+use super::{Part, SummedObservable, whole_bins};
 use crate::boundary::PeriodicBox;
 use crate::error::{Error, positive};
 use crate::simulation::View;
@@ -70,6 +70,8 @@ pub struct SolventDensityProfile<S: Space> {
     /// `C`: the centres, summed over the samples.
     centres: u64,
     samples: u64,
+    /// One sample's pairs per bin, then its centres.
+    sums: Vec<i64>,
 }
 
 impl<S: Space> SolventDensityProfile<S> {
@@ -113,30 +115,18 @@ impl<S: Space> SolventDensityProfile<S> {
             counts: vec![0; bins as usize],
             centres: 0,
             samples: 0,
+            sums: vec![0; bins as usize + 1],
         })
     }
 
-    /// Adds one sample: every body's centre against every particle of no body.
+    /// Adds one sample: every body's centre against every particle of no body. A decomposed
+    /// run samples it with
+    /// [`Decomposed::sample_summed`](crate::simulation::Decomposed::sample_summed).
     ///
     /// # Errors
     /// [`Error::Observable`] if the simulation's box is not the one the profile was made for.
     pub fn sample(&mut self, sim: &dyn View<S>) -> Result<(), Error> {
-        super::check_box(
-            sim.periodic_box(),
-            &self.periodic_box,
-            "the simulation's box is not the box the density profile was made for",
-        )?;
-        // The shear offset moves on between samples.
-        self.periodic_box = *sim.periodic_box();
-        let (particles, bodies) = (sim.particles(), sim.bodies());
-        let solvent = particles
-            .positions()
-            .iter()
-            .zip(particles.ids())
-            .filter(|&(_, &id)| bodies.body_of(id).is_none())
-            .map(|(&r, _)| r);
-        self.accumulate(bodies.positions(), solvent);
-        Ok(())
+        super::sample_view(self, sim)
     }
 
     /// Adds one sample from the colloids' centres and the solvent's positions.
@@ -174,24 +164,31 @@ impl<S: Space> SolventDensityProfile<S> {
                 position: format!("{r:?}"),
             });
         }
-        self.accumulate(centres, solvent.iter().copied());
-        Ok(())
+        self.count(centres, solvent.iter().copied(), centres.len());
+        self.record()
     }
 
-    /// Bins the (centre, solvent) pairs of one sample.
-    fn accumulate(&mut self, centres: &[S::Vector], solvent: impl Iterator<Item = S::Vector>) {
+    /// Sets the sums to the (centre, solvent) pairs of one sample in each bin, and to
+    /// `centre_count` centres.
+    fn count(
+        &mut self,
+        centres: &[S::Vector],
+        solvent: impl Iterator<Item = S::Vector>,
+        centre_count: usize,
+    ) {
         let inverse_dr = 1.0 / self.dr;
+        let (histogram, count) = self.sums.split_at_mut(self.counts.len());
+        histogram.fill(0);
+        count[0] = centre_count as i64;
         for r in solvent {
             for &c in centres {
                 let d = self.periodic_box.minimum_image(r - c);
                 let bin = (S::dot(d, d).sqrt() * inverse_dr) as usize;
-                if let Some(count) = self.counts.get_mut(bin) {
+                if let Some(count) = histogram.get_mut(bin) {
                     *count += 1;
                 }
             }
         }
-        self.centres += centres.len() as u64;
-        self.samples += 1;
     }
 
     /// The number of samples taken.
@@ -278,6 +275,43 @@ impl<S: Space> SolventDensityProfile<S> {
                 "the density profile has sampled no colloid centre",
             ));
         }
+        Ok(())
+    }
+}
+
+/// Every centre (each part holds them all) around the part's own solvent; the centres
+/// counted by the part that counts the bodies.
+impl<S: Space> SummedObservable<S> for SolventDensityProfile<S> {
+    fn part_sums(&mut self, part: &Part<'_, S>) -> Result<(), Error> {
+        super::check_box(
+            part.periodic_box,
+            &self.periodic_box,
+            "the simulation's box is not the box the density profile was made for",
+        )?;
+        // The shear offset moves on between samples.
+        self.periodic_box = *part.periodic_box;
+        let bodies = part.bodies;
+        let solvent = part.positions[..part.owned]
+            .iter()
+            .zip(part.ids)
+            .filter(|&(_, &id)| bodies.body_of(id).is_none())
+            .map(|(&r, _)| r);
+        let centre_count = if part.counts_bodies { bodies.len() } else { 0 };
+        self.count(bodies.positions(), solvent, centre_count);
+        Ok(())
+    }
+
+    fn sums(&mut self) -> &mut [i64] {
+        &mut self.sums
+    }
+
+    fn record(&mut self) -> Result<(), Error> {
+        let (histogram, centres) = self.sums.split_at(self.counts.len());
+        for (count, &h) in self.counts.iter_mut().zip(histogram) {
+            *count += h as u64;
+        }
+        self.centres += centres[0] as u64;
+        self.samples += 1;
         Ok(())
     }
 }

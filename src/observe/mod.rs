@@ -25,6 +25,12 @@
 //! [`run_observed`](crate::Simulation::run_observed); or call their `sample` with any
 //! `&dyn View`.
 //!
+//! The RDF, the velocity profile and the solvent density profile are also
+//! [`SummedObservable`]s: their samples are integer sums over particles and pairs, which a
+//! decomposed run adds up over its ranks exactly
+//! ([`Decomposed::sample_summed`](crate::simulation::Decomposed::sample_summed)), with the
+//! bits of one process.
+//!
 //! The items of [`viscosity`] are also re-exported here; the estimators' derivations (the
 //! dissipative viscosity, the Green-Kubo formula for DPD and its lag-zero pitfall) are in
 //! docs/physics.md, section 9.
@@ -38,6 +44,7 @@ mod rdf;
 mod rotation;
 mod shear_stress;
 pub mod stats;
+mod summed;
 pub mod viscosity;
 
 pub use crate::simulation::PressureTensor;
@@ -50,6 +57,7 @@ pub use rdf::{ColloidPair, RadialDistribution};
 pub use rotation::BodyRotationRate;
 pub use shear_stress::{ShearStress, StressPart};
 pub use stats::{BlockAverage, BlockLevel, MIN_BLOCKS, Measured, TimeSeries};
+pub use summed::{Part, SummedObservable, sample_view};
 
 use crate::error::Error;
 use crate::simulation::{Observer, View};

@@ -1,9 +1,15 @@
 //! The flow profile across the gap of a sheared box.
 
+use super::{Part, SummedObservable};
 use crate::error::Error;
 use crate::observe::{Measured, TimeSeries};
+use crate::pair_loop::add_fixed;
 use crate::simulation::View;
 use crate::space::Space;
+
+/// The fixed point of the velocity sums: `2^30`, so that a slab of 10^7 particles moving at
+/// 100 DPD units still fits (1e9, of 9.2e9), each velocity rounded to `2^-31`.
+const VELOCITY_SCALE: f64 = (1u64 << 30) as f64;
 
 /// The mean x velocity of the particles in slabs of `y` across the box, sample by sample: in
 /// steady simple shear it is the imposed flow `gamma_dot (y - L_y / 2)` (plus a uniform
@@ -40,13 +46,13 @@ use crate::space::Space;
 /// }
 /// # Ok::<(), dpd::Error>(())
 /// ```
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct VelocityProfile {
     height: Option<f64>,
     slabs: Vec<TimeSeries>,
     deviations: Vec<TimeSeries>,
-    /// Scratch: per slab, the sums of `v_x`, of `v_x - u(y)` and the count.
-    sums: Vec<(f64, f64, usize)>,
+    /// One sample's sums per slab: of `v_x`, of `v_x - u(y)` (in fixed point) and the count.
+    sums: Vec<i64>,
 }
 
 impl VelocityProfile {
@@ -65,7 +71,7 @@ impl VelocityProfile {
             height: None,
             slabs: vec![TimeSeries::new(); slabs],
             deviations: vec![TimeSeries::new(); slabs],
-            sums: vec![(0.0, 0.0, 0); slabs],
+            sums: vec![0; 3 * slabs],
         })
     }
 
@@ -75,42 +81,7 @@ impl VelocityProfile {
     /// [`Error::Observable`] if a slab is empty (use fewer slabs), or if the box's height
     /// changed since the first sample.
     pub fn sample<S: Space>(&mut self, sim: &dyn View<S>) -> Result<(), Error> {
-        let periodic_box = sim.periodic_box();
-        let height = periodic_box.edges()[1];
-        if *self.height.get_or_insert(height) != height {
-            return Err(Error::Observable(
-                "the simulation's box is not the box the profile was sampled in",
-            ));
-        }
-        let n = self.slabs.len();
-        self.sums.fill((0.0, 0.0, 0));
-        let p = sim.particles();
-        let mut mean = 0.0;
-        for (k, r) in p.positions().iter().enumerate() {
-            let slab = ((r[1] / height * n as f64) as usize).min(n - 1);
-            let relative = sim.peculiar_velocity(k)[0];
-            let sums = &mut self.sums[slab];
-            sums.0 += p.velocities()[k][0];
-            sums.1 += relative;
-            sums.2 += 1;
-            mean += relative;
-        }
-        mean /= p.len() as f64;
-        if self.sums.iter().any(|s| s.2 == 0) {
-            return Err(Error::Observable(
-                "a slab of the velocity profile holds no particle: use fewer slabs",
-            ));
-        }
-        for ((slab, deviation), &(v, relative, count)) in self
-            .slabs
-            .iter_mut()
-            .zip(&mut self.deviations)
-            .zip(&self.sums)
-        {
-            slab.push(v / count as f64);
-            deviation.push(relative / count as f64 - mean);
-        }
-        Ok(())
+        super::sample_view(self, sim)
     }
 
     /// Each slab's centre `y` and its time-averaged mean `v_x` with the block-averaged error.
@@ -150,5 +121,48 @@ impl VelocityProfile {
                 ))
             })
             .collect()
+    }
+}
+
+impl<S: Space> SummedObservable<S> for VelocityProfile {
+    fn part_sums(&mut self, part: &Part<'_, S>) -> Result<(), Error> {
+        let periodic_box = part.periodic_box;
+        let height = periodic_box.edges()[1];
+        if *self.height.get_or_insert(height) != height {
+            return Err(Error::Observable(
+                "the simulation's box is not the box the profile was sampled in",
+            ));
+        }
+        let n = self.slabs.len();
+        self.sums.fill(0);
+        for (&r, &v) in part.positions.iter().zip(&part.velocities[..part.owned]) {
+            let slab = ((r[1] / height * n as f64) as usize).min(n - 1);
+            let relative = v[0] - periodic_box.streaming_velocity(r)[0];
+            let sums = &mut self.sums[3 * slab..3 * slab + 3];
+            add_fixed(sums, [v[0], relative], VELOCITY_SCALE);
+            sums[2] += 1;
+        }
+        Ok(())
+    }
+
+    fn sums(&mut self) -> &mut [i64] {
+        &mut self.sums
+    }
+
+    fn record(&mut self) -> Result<(), Error> {
+        let slabs = self.sums.chunks_exact(3);
+        if slabs.clone().any(|s| s[2] == 0) {
+            return Err(Error::Observable(
+                "a slab of the velocity profile holds no particle: use fewer slabs",
+            ));
+        }
+        let (relative, particles) = slabs.clone().fold((0, 0), |(r, n), s| (r + s[1], n + s[2]));
+        let mean = relative as f64 / VELOCITY_SCALE / particles as f64;
+        for ((slab, deviation), s) in self.slabs.iter_mut().zip(&mut self.deviations).zip(slabs) {
+            let count = s[2] as f64;
+            slab.push(s[0] as f64 / VELOCITY_SCALE / count);
+            deviation.push(s[1] as f64 / VELOCITY_SCALE / count - mean);
+        }
+        Ok(())
     }
 }

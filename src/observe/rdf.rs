@@ -1,5 +1,6 @@
 //! The radial distribution function `g(q)` of eq 39, averaged over samples.
 
+use super::{Part, SummedObservable};
 use crate::boundary::PeriodicBox;
 use crate::error::{Error, positive};
 use crate::neighbor::CellList;
@@ -128,6 +129,8 @@ pub struct RadialDistribution<S: Space> {
     scratch_labels: Vec<u32>,
     /// The solvent positions of a simulation's sample.
     scratch_solvent: Vec<S::Vector>,
+    /// One sample's pair counts per bin, then its references and partners.
+    sums: Vec<i64>,
 }
 
 impl<S: Space> RadialDistribution<S> {
@@ -178,6 +181,7 @@ impl<S: Space> RadialDistribution<S> {
             scratch_positions: Vec::new(),
             scratch_labels: Vec::new(),
             scratch_solvent: Vec::new(),
+            sums: vec![0; bins as usize + 2],
         })
     }
 
@@ -293,35 +297,13 @@ impl<S: Space> RadialDistribution<S> {
     }
 
     /// Adds one sample: the simulation's current configuration (for a colloid RDF, the
-    /// bodies' centres and the particles of no body).
+    /// bodies' centres and the particles of no body). A decomposed run samples it with
+    /// [`Decomposed::sample_summed`](crate::simulation::Decomposed::sample_summed).
     ///
     /// # Errors
     /// [`Error::Observable`] if the simulation's box is not the one the RDF was made for.
     pub fn sample(&mut self, sim: &dyn View<S>) -> Result<(), Error> {
-        super::check_box(
-            sim.periodic_box(),
-            &self.periodic_box,
-            "the simulation's box is not the box the RDF was made for",
-        )?;
-        // Its shear offset (or the shear itself) may have changed since.
-        self.periodic_box = *sim.periodic_box();
-        let p = sim.particles();
-        if self.colloid_pair().is_none() {
-            return self.sample_positions(p.positions(), p.species());
-        }
-        let bodies = sim.bodies();
-        let mut solvent = std::mem::take(&mut self.scratch_solvent);
-        solvent.clear();
-        solvent.extend(
-            p.positions()
-                .iter()
-                .zip(p.ids())
-                .filter(|&(_, &id)| bodies.body_of(id).is_none())
-                .map(|(&r, _)| r),
-        );
-        let result = self.sample_colloid_positions(bodies.positions(), &solvent);
-        self.scratch_solvent = solvent;
-        result
+        super::sample_view(self, sim)
     }
 
     /// Adds one sample of a colloid RDF from the colloids' centres and the solvent particles'
@@ -337,29 +319,14 @@ impl<S: Space> RadialDistribution<S> {
         centres: &[S::Vector],
         solvent: &[S::Vector],
     ) -> Result<(), Error> {
-        let Some(pair) = self.colloid_pair() else {
+        if self.colloid_pair().is_none() {
             return Err(Error::Observable(
                 "centres and solvent are sampled by a colloid RDF (around_colloids)",
             ));
-        };
-        self.check_inside(centres.iter().chain(solvent))?;
-        match pair {
-            ColloidPair::CentreCentre => self.accumulate(centres, &[], Selection::All),
-            ColloidPair::CentreSolvent => {
-                let mut positions = std::mem::take(&mut self.scratch_positions);
-                let mut labels = std::mem::take(&mut self.scratch_labels);
-                positions.clear();
-                positions.extend_from_slice(centres);
-                positions.extend_from_slice(solvent);
-                labels.clear();
-                labels.resize(centres.len(), 0);
-                labels.resize(positions.len(), 1);
-                self.accumulate(&positions, &labels, Selection::Species(0, 1));
-                self.scratch_positions = positions;
-                self.scratch_labels = labels;
-            }
         }
-        Ok(())
+        self.check_inside(centres.iter().chain(solvent))?;
+        self.count_colloid_pairs(centres, solvent, true);
+        self.record_sums()
     }
 
     /// [`Error::PositionOutsideBox`] for the first position outside the box.
@@ -404,50 +371,121 @@ impl<S: Space> RadialDistribution<S> {
             ));
         }
         self.check_inside(positions.iter())?;
-        self.accumulate(positions, species, self.selection);
-        Ok(())
+        self.count_pairs(positions, species, positions.len(), self.selection);
+        self.record_sums()
     }
 
-    /// Adds the pairs of one checked sample to the histogram and its normalisation: all pairs
-    /// (`Selection::All`) or those of one pair of labels (`Selection::Species`).
-    fn accumulate(&mut self, positions: &[S::Vector], species: &[u32], selection: Selection) {
-        let (references, partners, same) = match selection {
-            Selection::All | Selection::Colloids(_) => (positions.len(), positions.len(), true),
-            Selection::Species(a, b) => {
-                let count = |s: u32| species.iter().filter(|&&x| x == s).count();
-                (count(a), count(b), a == b)
+    /// Sets the sums to the pairs of a colloid RDF around `centres`, partners from
+    /// `solvent`, and to its references and partners; the centres' own terms (their count,
+    /// their pairs) only where `counts_bodies`.
+    fn count_colloid_pairs(
+        &mut self,
+        centres: &[S::Vector],
+        solvent: &[S::Vector],
+        counts_bodies: bool,
+    ) {
+        let bins = self.counts.len();
+        let centre_count = if counts_bodies { centres.len() } else { 0 };
+        let (references, partners) = match self.colloid_pair() {
+            Some(ColloidPair::CentreSolvent) => {
+                let mut positions = std::mem::take(&mut self.scratch_positions);
+                let mut labels = std::mem::take(&mut self.scratch_labels);
+                positions.clear();
+                positions.extend_from_slice(centres);
+                positions.extend_from_slice(solvent);
+                labels.clear();
+                labels.resize(centres.len(), 0);
+                labels.resize(positions.len(), 1);
+                self.count_pairs(
+                    &positions,
+                    &labels,
+                    positions.len(),
+                    Selection::Species(0, 1),
+                );
+                self.scratch_positions = positions;
+                self.scratch_labels = labels;
+                (centre_count, solvent.len())
+            }
+            _ => {
+                let own = if counts_bodies { centres } else { &[] };
+                self.count_pairs(own, &[], own.len(), Selection::All);
+                (centre_count, centre_count)
             }
         };
-        let partners = partners.saturating_sub(usize::from(same));
-        self.partner_density_sum +=
-            references as f64 * partners as f64 / self.periodic_box.volume();
-        self.samples += 1;
+        self.sums[bins] = references as i64;
+        self.sums[bins + 1] = partners as i64;
+    }
 
+    /// Sets the sums to the histogram of the ordered (reference, partner) pairs of
+    /// `positions` (inside the box) whose reference is one of the first `owned`: all pairs
+    /// (`Selection::All`) or those of one pair of labels (`Selection::Species`); and to the
+    /// references and partners among the first `owned`.
+    fn count_pairs(
+        &mut self,
+        positions: &[S::Vector],
+        species: &[u32],
+        owned: usize,
+        selection: Selection,
+    ) {
+        let bins = self.counts.len();
+        let (histogram, totals) = self.sums.split_at_mut(bins);
+        histogram.fill(0);
+        let (references, partners) = match selection {
+            Selection::All | Selection::Colloids(_) => (owned, owned),
+            Selection::Species(a, b) => {
+                let count = |s: u32| species[..owned].iter().filter(|&&x| x == s).count();
+                (count(a), count(b))
+            }
+        };
+        totals.copy_from_slice(&[references as i64, partners as i64]);
         self.cells.bin(&self.periodic_box, positions);
         let inverse_dq = 1.0 / self.dq;
-        let counts = &mut self.counts;
-        let mut add = |r2: f64, weight: u64| {
+        let mut add = |r2: f64, weight: i64| {
             let bin = (r2.sqrt() * inverse_dq) as usize;
-            if let Some(count) = counts.get_mut(bin) {
+            if let Some(count) = histogram.get_mut(bin) {
                 *count += weight;
             }
         };
+        let owns = |k: usize| i64::from(k < owned);
         match selection {
             Selection::All | Selection::Colloids(_) => {
                 self.cells
-                    .for_each_pair(&self.periodic_box, positions, |_, _, _, r2| add(r2, 2))
+                    .for_each_pair(&self.periodic_box, positions, |i, j, _, r2| {
+                        add(r2, owns(i) + owns(j))
+                    })
             }
             Selection::Species(a, b) => {
                 self.cells
                     .for_each_pair(&self.periodic_box, positions, |i, j, _, r2| {
                         let (si, sj) = (species[i], species[j]);
-                        let weight = u64::from(si == a && sj == b) + u64::from(sj == a && si == b);
+                        let weight = owns(i) * i64::from(si == a && sj == b)
+                            + owns(j) * i64::from(sj == a && si == b);
                         if weight > 0 {
                             add(r2, weight);
                         }
                     });
             }
         }
+    }
+
+    /// Adds the sums of one sample (the whole system's) to the histogram and its
+    /// normalisation.
+    fn record_sums(&mut self) -> Result<(), Error> {
+        let bins = self.counts.len();
+        let same = match self.selection {
+            Selection::All | Selection::Colloids(ColloidPair::CentreCentre) => true,
+            Selection::Species(a, b) => a == b,
+            Selection::Colloids(ColloidPair::CentreSolvent) => false,
+        };
+        let (references, partners) = (self.sums[bins] as u64, self.sums[bins + 1] as u64);
+        let partners = partners.saturating_sub(u64::from(same));
+        self.partner_density_sum +=
+            references as f64 * partners as f64 / self.periodic_box.volume();
+        self.samples += 1;
+        for (count, &h) in self.counts.iter_mut().zip(&self.sums) {
+            *count += h as u64;
+        }
+        Ok(())
     }
 
     /// The distance `q` at the centre of each bin, `(k + 1/2) dq`, rounded to a multiple of
@@ -525,5 +563,56 @@ impl<S: Space> RadialDistribution<S> {
             writeln!(writer, "{q},{g}")?;
         }
         writer.flush()
+    }
+}
+
+/// Pairs around the part's own particles (for a colloid RDF, the centres, which every part
+/// holds, around its own solvent), reaching `q_range()`.
+impl<S: Space> SummedObservable<S> for RadialDistribution<S> {
+    fn reach(&self) -> f64 {
+        match self.selection {
+            Selection::Colloids(_) => 0.0,
+            // A bin's edge, rounded up: a pair in the last bin is never missed.
+            _ => self.q_range() * (1.0 + 1e-9),
+        }
+    }
+
+    fn part_sums(&mut self, part: &Part<'_, S>) -> Result<(), Error> {
+        super::check_box(
+            part.periodic_box,
+            &self.periodic_box,
+            "the simulation's box is not the box the RDF was made for",
+        )?;
+        // Its shear offset (or the shear itself) may have changed since.
+        self.periodic_box = *part.periodic_box;
+        if self.colloid_pair().is_none() {
+            self.check_inside(part.positions.iter())?;
+            self.count_pairs(part.positions, part.species, part.owned, self.selection);
+            return Ok(());
+        }
+        let bodies = part.bodies;
+        let mut solvent = std::mem::take(&mut self.scratch_solvent);
+        solvent.clear();
+        solvent.extend(
+            part.positions[..part.owned]
+                .iter()
+                .zip(part.ids)
+                .filter(|&(_, &id)| bodies.body_of(id).is_none())
+                .map(|(&r, _)| r),
+        );
+        let inside = self.check_inside(bodies.positions().iter().chain(&solvent));
+        if inside.is_ok() {
+            self.count_colloid_pairs(bodies.positions(), &solvent, part.counts_bodies);
+        }
+        self.scratch_solvent = solvent;
+        inside
+    }
+
+    fn sums(&mut self) -> &mut [i64] {
+        &mut self.sums
+    }
+
+    fn record(&mut self) -> Result<(), Error> {
+        self.record_sums()
     }
 }

@@ -86,6 +86,11 @@ impl Grid {
         (index as f64 * thickness, (index + 1) as f64 * thickness)
     }
 
+    /// Whether the grid cuts the flow axis of a sheared box.
+    pub(super) fn cuts_sheared_flow(&self) -> bool {
+        self.sheared_cut
+    }
+
     /// Whether the rows (indices along the gradient axis, the second) `a` and `b` face each
     /// other across the sheared boundary.
     fn rows_across(&self, a: usize, b: usize) -> bool {

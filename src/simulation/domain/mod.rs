@@ -5,6 +5,7 @@ mod gathered;
 mod grid;
 mod sampled;
 mod setup;
+mod summed;
 mod transport;
 pub use sampled::Sample;
 pub use transport::{ThreadRanks, Transport};
@@ -69,12 +70,14 @@ use grid::Grid;
 /// Not yet decomposed (refused with
 /// [`DecompositionError::Unsupported`](crate::error::DecompositionError::Unsupported)): bodies
 /// whose constituents do not interact with each other, and integrators that split the
-/// thermostat off (Shardlow's). The kinetic temperature, the momentum and the pressure tensor
-/// are summed over the ranks in fixed point ([`Decomposed::run_sampled`]), without gathering
-/// the state; other measures are taken on the gathered state ([`Decomposed::run_observed`],
-/// [`Decomposed::snapshot`], [`Decomposed::into_simulation`]), but for the pressure tensor's
-/// virial, which each rank sums over the pairs whose smaller id it owns and over the tethers
-/// of its constituents. Both have the same bits at any rank count.
+/// thermostat off (Shardlow's). The temperatures, the momentum, the energies and the pressure
+/// tensor are summed over the ranks in fixed point ([`Decomposed::run_sampled`]), and so are
+/// the RDF and the velocity and density profiles
+/// ([`SummedObservable`](crate::observe::SummedObservable)s, [`Decomposed::sample_summed`]),
+/// without gathering the state; other measures are taken on the gathered state
+/// ([`Decomposed::run_observed`], [`Decomposed::snapshot`], [`Decomposed::into_simulation`]),
+/// but for the pressure tensor's virial, which each rank sums over the pairs whose smaller id
+/// it owns and over the tethers of its constituents. All have the same bits at any rank count.
 ///
 /// ```
 /// use dpd::prelude::*;
@@ -139,6 +142,8 @@ pub struct Decomposed<S: Space, F, T, I, B, C> {
     spare: Particles<S>,
     received: Vec<f64>,
     spare_words: Vec<f64>,
+    /// This rank's part of the last summed sample ([`Decomposed::sample_summed`]).
+    part: summed::PartBuffers<S>,
 }
 
 /// The exchange with one neighboring rank, along one axis of the grid.
@@ -179,6 +184,11 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
     /// The number of steps taken since the start.
     pub fn current_step(&self) -> u64 {
         self.local.step
+    }
+
+    /// The simulation's box, with its current shear offset, on every rank.
+    pub fn periodic_box(&self) -> &crate::boundary::PeriodicBox<S> {
+        &self.local.periodic_box
     }
 
     /// The number of particles of the whole system, on every rank.

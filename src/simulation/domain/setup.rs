@@ -424,6 +424,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
             spare: Particles::empty(),
             received: Vec::new(),
             spare_words: Vec::new(),
+            part: Default::default(),
         };
         // The labels of the owned particles are their push order until the first rebuild.
         run.attach_ghosts();

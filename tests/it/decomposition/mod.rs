@@ -5,6 +5,8 @@
 //! ranks; gathered back, it runs on alone as if never shared; bad input is refused on every
 //! rank.
 
+mod summed;
+
 use dpd::error::DecompositionError;
 use dpd::prelude::*;
 use dpd::simulation::{Decomposed, ThreadRanks};
