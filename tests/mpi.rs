@@ -444,7 +444,8 @@ const DOMAIN_ABORT: &str = "DPD_MPI_DOMAIN_ABORT";
 const DOMAIN_DEATH: u64 = 50;
 
 /// One rank of a decomposed run started by the test below (a no-op in a plain test run): the
-/// 2D fluid (built decomposed, a checkpoint written every 30 steps), the 3D fluid, the 2D
+/// 2D fluid (built decomposed, a checkpoint written every 30 steps, its gathers in rounds,
+/// gathered on every rank at the end), the 3D fluid, the 2D
 /// suspension (its last step with the pressure, then its RDFs summed) and the 3D fluid on a grid that cuts its flow
 /// axis at even rank counts, on the ranks of the MPI world, two threads each, and their hashes.
 #[test]
@@ -454,8 +455,9 @@ fn mpi_domain_rank() {
     };
     let session = dpd::ensemble::MpiSession::start().expect("MPI");
     let transport = || dpd::simulation::MpiTransport::new(&session).expect("transport");
+    // Its gathers (the checkpoints, the state at the end) in rounds of at most 1000 words.
     let mut flat = domain_fluid_builder::<D2>(2)
-        .and_then(|builder| builder.build_decomposed(transport()))
+        .and_then(|builder| builder.build_decomposed(transport().with_largest_gather(1000)))
         .expect("2D");
     // Asked to, rank 1 dies at step 50, as under a node's failure: after the checkpoint of
     // step 30.
@@ -500,9 +502,10 @@ fn mpi_domain_rank() {
         .run_observed(1, &mut sampler.with_pressure())
         .expect("suspension step");
     let rdfs = suspension_rdfs(|rdf| colloids.sample_summed(rdf));
+    let flat = flat.into_simulation().expect("gathered on every rank");
     let hashes = format!(
         "{} {} {} {} {rdfs} {pressure:x?}",
-        flat.state_hash().expect("hash"),
+        flat.state_hash(),
         deep.state_hash().expect("hash"),
         colloids.state_hash().expect("hash"),
         gridded.state_hash().expect("hash")
