@@ -425,10 +425,29 @@ impl<S: Space, F: Clone, T: Clone, I: Clone + Integrator, B: Clone> Simulation<S
             velocities: by_id(&p.velocities),
             species: (0..p.len()).map(|id| p.species[p.slot_of(id)]).collect(),
         };
+        let neighbor_reference = if self.integrator.splits_thermostat() {
+            (0..p.len())
+                .map(|id| self.neighbors.reference(p.slot_of(id)))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        self.checkpoint_with(particles, by_id(&p.forces), neighbor_reference)
+    }
+
+    /// The checkpoint of this simulation's box, parts, step and bodies, with `particles`,
+    /// their `forces` and `neighbor_reference` in id order: its own, or those a decomposed
+    /// run gathered.
+    pub(crate) fn checkpoint_with(
+        &self,
+        particles: ParticleSet<S>,
+        forces: Vec<S::Vector>,
+        neighbor_reference: Vec<S::Vector>,
+    ) -> Checkpoint<S, F, T, I, B> {
         Checkpoint {
             periodic_box: self.periodic_box,
             particles,
-            forces: by_id(&p.forces),
+            forces,
             force: self.force.clone(),
             thermostat: self.thermostat.clone(),
             integrator: self.integrator.clone(),
@@ -444,13 +463,7 @@ impl<S: Space, F: Clone, T: Clone, I: Clone + Integrator, B: Clone> Simulation<S
             coupling: self.bodies.coupling(),
             body_mass_scale: self.bodies.mass_scale(),
             interactions_within_bodies: self.bodies.interact_within(),
-            neighbor_reference: if self.integrator.splits_thermostat() {
-                (0..p.len())
-                    .map(|id| self.neighbors.reference(p.slot_of(id)))
-                    .collect()
-            } else {
-                Vec::new()
-            },
+            neighbor_reference,
             neighbor_reference_offset: self.neighbors.reference_box().shear_offset(),
         }
     }

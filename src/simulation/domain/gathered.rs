@@ -6,6 +6,7 @@ use crate::body::Tether;
 use crate::error::{DecompositionError, Error};
 use crate::force::PairForce;
 use crate::integrate::Integrator;
+use crate::particles::ParticleSet;
 use crate::simulation::checkpoint::checkpoint_legs;
 use crate::simulation::view::{hash_bodies, hash_particles};
 use crate::simulation::{Needs, Observer, Simulation};
@@ -214,9 +215,29 @@ where
     /// As [`Checkpoint::save`](crate::simulation::Checkpoint::save) on rank 0, and [`Error::Remote`]
     /// naming rank 0 on the others.
     pub fn save_checkpoint(&mut self, path: &Path) -> Result<(), Error> {
-        let saved = match self.snapshot(0)? {
-            Some(whole) => whole.save_checkpoint(path),
-            None => Ok(()),
+        // From the rows gathered to rank 0, which alone holds the whole state, and only for
+        // as long as it writes; no simulation of the whole (nor its neighbor lists) is made.
+        let mut all = Vec::new();
+        self.gather(&mut all, Some(0));
+        let saved = if self.rank() == 0 {
+            let rows = rows_by_id::<S>(&all);
+            let vectors = |k: usize| {
+                let at = 2 + k * S::DIM;
+                rows.iter().map(|w| vector::<S>(&w[at..])).collect()
+            };
+            let particles = ParticleSet {
+                positions: vectors(0),
+                velocities: vectors(1),
+                species: rows.iter().map(|w| w[1] as u32).collect(),
+            };
+            // Shardlow's splitting, whose checkpoint keeps the neighbor reference, is not
+            // decomposed.
+            let checkpoint = self.local.checkpoint_with(particles, vectors(2), Vec::new());
+            drop(rows);
+            drop(all);
+            checkpoint.save(path)
+        } else {
+            Ok(())
         };
         self.agree_on(saved)
     }
