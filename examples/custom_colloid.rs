@@ -18,7 +18,7 @@ use dpd_figures as common;
 use dpd_figures::rdf_sweep;
 
 use dpd::body::{BodyShape, Suspension, Tether};
-use dpd::observe::{ColloidPair, RadialDistribution, TimeSeries};
+use dpd::observe::{ColloidPair, RadialDistribution, TimeSeries, exclusion_radius, first_peak};
 use dpd::params;
 use dpd::prelude::*;
 use glam::DVec2;
@@ -138,8 +138,8 @@ fn run() -> Result<(), Error> {
         ("kT bodies (translation)", &body_kt),
         ("rms tether extension", &extension),
     ] {
-        let (mean, error) = rdf_sweep::block_estimate(t)?;
-        println!("{name}: {mean:.4} +- {error:.4}");
+        let m = t.batch_means(rdf_sweep::BLOCKS)?;
+        println!("{name}: {:.4} +- {:.4}", m.value, m.standard_error);
     }
     println!(
         "largest tether extension seen: {largest:.4} = {:.2} r0 (a harmonic spring of k0 \
@@ -148,12 +148,12 @@ fn run() -> Result<(), Error> {
         (2.0 / fene.k0).sqrt()
     );
     let (q, g) = (around.q(), around.g()?);
-    let (q_peak, g_peak) = rdf_sweep::first_peak(&q, &g, 1.5);
+    let (q_peak, g_peak) = first_peak(&q, &g, 1.5).unwrap_or((f64::NAN, f64::NAN));
     println!(
         "centre-solvent RDF: g(q < 0.05) = {:.3}, exclusion radius {:.3}, first peak g = \
          {g_peak:.3} at q = {q_peak:.3}",
         g[0],
-        rdf_sweep::exclusion_radius(&q, &g)
+        exclusion_radius(&q, &g).unwrap_or(f64::NAN)
     );
     let gc = among.g()?;
     println!(

@@ -20,7 +20,7 @@ use dpd_figures::rdf_sweep;
 
 use clap::{Parser, ValueEnum};
 use dpd::body::{BodyShape, PAPER_SITE_RADIUS_RATIO, Suspension};
-use dpd::observe::{ColloidPair, RadialDistribution, TimeSeries};
+use dpd::observe::{ColloidPair, RadialDistribution, TimeSeries, exclusion_radius, first_peak};
 use dpd::params;
 use dpd::prelude::*;
 use std::process::ExitCode;
@@ -125,17 +125,17 @@ fn run(args: &Args) -> Result<(), String> {
     }
     let names = ["particles", "bodies (translation)", "bodies (rotation)"];
     for (name, t) in names.iter().zip(&series) {
-        let (mean, error) = rdf_sweep::block_estimate(t).map_err(e)?;
-        println!("kT {name}: {mean:.4} +- {error:.4}");
+        let m = t.batch_means(rdf_sweep::BLOCKS).map_err(e)?;
+        println!("kT {name}: {:.4} +- {:.4}", m.value, m.standard_error);
     }
     let (q, g) = (rdf.q(), rdf.g().map_err(e)?);
-    let (q_peak, g_peak) = rdf_sweep::first_peak(&q, &g, 1.5 * RC);
+    let (q_peak, g_peak) = first_peak(&q, &g, 1.5 * RC).unwrap_or((f64::NAN, f64::NAN));
     println!(
         "centre-solvent RDF ({} samples): g(q < 0.05) = {:.3}, exclusion radius {:.3}, first \
          peak g = {g_peak:.3} at q = {q_peak:.3}",
         rdf.samples(),
         g[0],
-        rdf_sweep::exclusion_radius(&q, &g),
+        exclusion_radius(&q, &g).unwrap_or(f64::NAN),
     );
     Ok(())
 }

@@ -6,9 +6,9 @@
 //! | observable | type |
 //! |---|---|
 //! | pressure tensor (eq 17) | [`PressureTensor`] |
-//! | radial distribution function `g(q)` (eq 39), also around colloids | [`RadialDistribution`], [`ColloidPair`] |
+//! | radial distribution function `g(q)` (eq 39), also around colloids; its exclusion radius and first peak | [`RadialDistribution`], [`ColloidPair`], [`exclusion_radius`], [`first_peak`] |
 //! | mean squared displacement, self-diffusion | [`MeanSquaredDisplacement`] |
-//! | mean and block-averaged standard error of a time series, a value with its error | [`TimeSeries`], [`BlockAverage`], [`Measured`] |
+//! | mean and block-averaged (or batch-means) standard error of a time series, a value with its error | [`TimeSeries`], [`BlockAverage`], [`Measured`] |
 //! | conservative force field of one colloid (figure 12) | [`conservative_force_field`], [`radial_force_profile`] |
 //! | shear viscosity of a sheared run, `-<P_xy> / gamma_dot`, and its combination over seeds | [`shear_viscosity`], [`combine_seeds`] |
 //! | the shear stress of a sheared run, whole, by part and without the random virial | [`ShearStress`], [`StressPart`] |
@@ -53,7 +53,7 @@ pub use density::{EffectiveRadius, SolventDensityProfile};
 pub use force_field::{RadialForce, conservative_force_field, radial_force_profile};
 pub use msd::MeanSquaredDisplacement;
 pub use profile::VelocityProfile;
-pub use rdf::{ColloidPair, RadialDistribution};
+pub use rdf::{ColloidPair, RadialDistribution, exclusion_radius, first_peak};
 pub use rotation::BodyRotationRate;
 pub use shear_stress::{ShearStress, StressPart};
 pub use stats::{BlockAverage, BlockLevel, MIN_BLOCKS, Measured, TimeSeries};

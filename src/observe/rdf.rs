@@ -523,6 +523,22 @@ impl<S: Space> RadialDistribution<S> {
             .collect())
     }
 
+    /// The exclusion radius: [`exclusion_radius`] of the bins.
+    ///
+    /// # Errors
+    /// As [`g`](Self::g).
+    pub fn exclusion_radius(&self) -> Result<Option<f64>, Error> {
+        Ok(exclusion_radius(&self.q(), &self.g()?))
+    }
+
+    /// The first peak within `q_limit`: [`first_peak`] of the bins.
+    ///
+    /// # Errors
+    /// As [`g`](Self::g).
+    pub fn first_peak(&self, q_limit: f64) -> Result<Option<(f64, f64)>, Error> {
+        Ok(first_peak(&self.q(), &self.g()?, q_limit))
+    }
+
     /// `(q, g)` for each bin, `q` at the bin centre.
     ///
     /// # Errors
@@ -564,6 +580,53 @@ impl<S: Space> RadialDistribution<S> {
         }
         writer.flush()
     }
+}
+
+/// The exclusion radius of an RDF `g` at the distances `q` (in increasing order): the first
+/// `q` beyond the first point where `g` reaches 1/2, linear between the two points around it
+/// (a first point above 1/2 alone, a spike of a nearly empty bin, does not count);
+/// `Some(0.0)` when the first two points are there already, `None` when no point is.
+///
+/// ```
+/// use dpd::observe::exclusion_radius;
+/// let radius = |g: &[f64]| exclusion_radius(&[0.1, 0.3, 0.5], g);
+/// // Halfway from 0.25 at 0.3 to 0.75 at 0.5.
+/// assert!((radius(&[0.0, 0.25, 0.75]).unwrap() - 0.4).abs() < 1e-15);
+/// // A spike in the first bin alone does not count: two thirds of the way from 0 to 0.75.
+/// assert!((radius(&[0.9, 0.0, 0.75]).unwrap() - (0.3 + 0.2 * 2.0 / 3.0)).abs() < 1e-15);
+/// assert_eq!(radius(&[0.6, 1.0, 1.0]), Some(0.0));
+/// assert_eq!(radius(&[0.0, 0.1, 0.2]), None);
+/// ```
+pub fn exclusion_radius(q: &[f64], g: &[f64]) -> Option<f64> {
+    const HALF: f64 = 0.5;
+    let points = q.len().min(g.len());
+    (1..points).find(|&k| g[k] >= HALF).map(|k| {
+        let (q0, q1, g0, g1) = (q[k - 1], q[k], g[k - 1], g[k]);
+        if g0 >= HALF {
+            0.0
+        } else {
+            q0 + (q1 - q0) * (HALF - g0) / (g1 - g0)
+        }
+    })
+}
+
+/// The first peak of an RDF `g` at the distances `q`: the `(q, g)` of the largest `g` at
+/// `q <= q_limit` (the first of equal ones), `None` when no `q` is that small.
+///
+/// ```
+/// use dpd::observe::first_peak;
+/// let (q, g) = ([0.5, 1.0, 1.5, 2.0], [0.3, 1.8, 1.1, 1.4]);
+/// assert_eq!(first_peak(&q, &g, 1.5), Some((1.0, 1.8)));
+/// assert_eq!(first_peak(&q, &g, 0.1), None);
+/// ```
+pub fn first_peak(q: &[f64], g: &[f64], q_limit: f64) -> Option<(f64, f64)> {
+    q.iter().zip(g).filter(|&(&q, _)| q <= q_limit).fold(
+        None,
+        |best: Option<(f64, f64)>, (&q, &g)| match best {
+            Some(best) if best.1 >= g => Some(best),
+            _ => Some((q, g)),
+        },
+    )
 }
 
 /// Pairs around the part's own particles (for a colloid RDF, the centres, which every part

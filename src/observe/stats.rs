@@ -104,6 +104,45 @@ impl TimeSeries {
         Ok(self.block_average()?.standard_error)
     }
 
+    /// The mean with the standard error of `batches` batch means: the series cut into
+    /// contiguous batches of `len / batches` samples (at least one; the samples left over at
+    /// the end are left out), the error the standard deviation of their means over the square
+    /// root of their number. Batches as long as the correlation time or longer give an honest
+    /// error with one degree of freedom fewer than batches, where
+    /// [`block_average`](Self::block_average) refuses a series too short for its correlation
+    /// time; a series of `batches` samples is taken as the batch means themselves.
+    ///
+    /// ```
+    /// use dpd::observe::TimeSeries;
+    /// // 0, 1, ..., 31 in 16 batches of two: means 0.5, 2.5, ..., 30.5.
+    /// let series: TimeSeries = (0..32).map(f64::from).collect();
+    /// let m = series.batch_means(16)?;
+    /// assert_eq!(m.value, 15.5);
+    /// // Their variance is 4 (16^2 - 1) / 12 = 85.
+    /// assert!((m.standard_error - (85.0f64 / 16.0).sqrt()).abs() < 1e-12);
+    /// # Ok::<(), dpd::Error>(())
+    /// ```
+    ///
+    /// # Errors
+    /// [`Error::NotPositive`] for no batches; [`Error::Observable`] for fewer than two batch
+    /// means; [`Error::NotFinite`] as [`mean`](Self::mean).
+    pub fn batch_means(&self, batches: usize) -> Result<Measured, Error> {
+        if batches == 0 {
+            return Err(Error::NotPositive {
+                name: "number of batches",
+                value: 0.0,
+            });
+        }
+        let batch = (self.len() / batches).max(1);
+        let means: TimeSeries = self
+            .samples
+            .chunks_exact(batch)
+            .map(|b| b.iter().sum::<f64>() / batch as f64)
+            .collect();
+        let error = (means.variance()? / means.len() as f64).sqrt();
+        Measured::new(means.mean()?, error)
+    }
+
     /// The block analysis: every level with at least [`MIN_BLOCKS`] blocks and the level chosen
     /// among them (the rule is in [`BlockAverage`]'s docs). O(N) time.
     ///

@@ -27,7 +27,9 @@
 
 use crate::rdf_sweep::{self, BLOCKS, CurveRun, EDGE, Schedule, StatePoint, Sweep};
 use dpd::body::{BodyShape, Coupling, Suspension};
-use dpd::observe::{ColloidPair, RadialDistribution, TimeSeries};
+use dpd::observe::{
+    ColloidPair, Measured, RadialDistribution, TimeSeries, exclusion_radius, first_peak,
+};
 use dpd::prelude::*;
 
 /// The volume fraction of every state point (eq 23).
@@ -160,7 +162,7 @@ impl rdf_sweep::Point for ColloidPoint {
             }
             let g = rdf.g()?;
             small_q.push(pooled(&rdf, SMALL_Q)?);
-            radius.push(rdf_sweep::exclusion_radius(&q, &g));
+            radius.push(exclusion_radius(&q, &g).unwrap_or(f64::NAN));
             g_sum.iter_mut().zip(&g).for_each(|(s, g)| *s += g);
         }
         Ok(ColloidCurve {
@@ -190,12 +192,22 @@ impl rdf_sweep::Curve for ColloidCurve {
 
     /// The line names the curve by its state point, not by the legend.
     fn summary(&self, _legend: &str) -> Result<(String, Vec<f64>), Error> {
-        let (kt, kt_error) = rdf_sweep::block_estimate(&self.temperature)?;
-        let (g0, g0_error) = rdf_sweep::block_estimate(&self.small_q)?;
-        let (r, r_error) = rdf_sweep::block_estimate(&self.radius)?;
+        let Measured {
+            value: kt,
+            standard_error: kt_error,
+        } = self.temperature.batch_means(BLOCKS)?;
+        let Measured {
+            value: g0,
+            standard_error: g0_error,
+        } = self.small_q.batch_means(BLOCKS)?;
+        let Measured {
+            value: r,
+            standard_error: r_error,
+        } = self.radius.batch_means(BLOCKS)?;
         // The pooled curve's own radius (the blocks' mean is close to it, but not the same).
-        let r_curve = rdf_sweep::exclusion_radius(&self.q, &self.g);
-        let (q_peak, g_peak) = rdf_sweep::first_peak(&self.q, &self.g, 1.5 * self.point.solvent.rc);
+        let r_curve = exclusion_radius(&self.q, &self.g).unwrap_or(f64::NAN);
+        let (q_peak, g_peak) = first_peak(&self.q, &self.g, 1.5 * self.point.solvent.rc)
+            .unwrap_or((f64::NAN, f64::NAN));
         let p = self.point.solvent;
         let line = format!(
             "curve n={} constituents={} kT={} rc={} a={:.4} dt={:.5} colloids={} phi={:.4} \

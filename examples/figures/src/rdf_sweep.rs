@@ -19,7 +19,7 @@
 
 use crate::plot::{Figure, Panel, Series};
 use crate::{OutputArgs, write_csv};
-use dpd::observe::{RadialDistribution, TimeSeries};
+use dpd::observe::{Measured, RadialDistribution, TimeSeries, exclusion_radius, first_peak};
 use dpd::params;
 use dpd::prelude::*;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -47,10 +47,8 @@ pub const FULL_SAMPLED_STEPS: u64 = 300_000;
 pub const SAMPLE_INTERVAL_TIME: f64 = 0.2;
 /// `g` at small `q` is the pooled `g` of the pairs closer than this (DPD length units).
 const SMALL_Q: f64 = 0.05;
-/// Blocks for the error of a time average.
+/// Batches of the error of a time average (`TimeSeries::batch_means`).
 pub const BLOCKS: usize = 16;
-/// The `g` whose first crossing is reported as the exclusion radius.
-const HALF: f64 = 0.5;
 
 /// The options of the simulated figures.
 #[derive(clap::Args, Debug)]
@@ -287,47 +285,6 @@ pub fn say(bar: &ProgressBar, line: &str) {
     }
 }
 
-/// The exclusion radius of an RDF: the first `q` where `g` reaches 1/2 (linear between bin
-/// centres; 0 when the first bin is already there, NaN when no bin is).
-pub fn exclusion_radius(q: &[f64], g: &[f64]) -> f64 {
-    q.windows(2)
-        .zip(g.windows(2))
-        .find(|(_, g)| g[1] >= HALF)
-        .map_or(f64::NAN, |(q, g)| {
-            if g[0] >= HALF {
-                0.0
-            } else {
-                q[0] + (q[1] - q[0]) * (HALF - g[0]) / (g[1] - g[0])
-            }
-        })
-}
-
-/// The first maximum `(q, g)` of an RDF: the largest `g` at `q <= q_limit`.
-pub fn first_peak(q: &[f64], g: &[f64], q_limit: f64) -> (f64, f64) {
-    q.iter()
-        .zip(g)
-        .filter(|(q, _)| **q <= q_limit)
-        .fold(
-            (0.0, 0.0),
-            |best, (&q, &g)| if g > best.1 { (q, g) } else { best },
-        )
-}
-
-/// `mean +- standard error` of a series, the error from [`BLOCKS`] contiguous block means:
-/// blocks as long as the correlation time or longer give an honest error with `BLOCKS - 1`
-/// degrees of freedom, where a full blocking analysis would refuse a short default run. A
-/// series of `BLOCKS` values is taken as the block means themselves.
-pub fn block_estimate(series: &TimeSeries) -> Result<(f64, f64), Error> {
-    let block = (series.len() / BLOCKS).max(1);
-    let means: TimeSeries = series
-        .samples()
-        .chunks_exact(block)
-        .map(|b| b.iter().sum::<f64>() / block as f64)
-        .collect();
-    let error = (means.variance()? / means.len() as f64).sqrt();
-    Ok((means.mean()?, error))
-}
-
 /// Draws the RDF curves `series` (q up to `q_max`) into one panel at `path`.
 pub fn draw_rdf(title: &str, q_max: f64, series: Vec<Series>, path: &Path) -> Result<(), String> {
     let g_max = series
@@ -421,8 +378,8 @@ impl SolventCurve {
     /// largest `g` below `1.5 rc`, where the first shell of neighbors lies).
     fn landmarks(&self) -> (f64, (f64, f64)) {
         (
-            exclusion_radius(&self.q, &self.g),
-            first_peak(&self.q, &self.g, 1.5 * self.point.rc),
+            exclusion_radius(&self.q, &self.g).unwrap_or(f64::NAN),
+            first_peak(&self.q, &self.g, 1.5 * self.point.rc).unwrap_or((f64::NAN, f64::NAN)),
         )
     }
 }
@@ -437,8 +394,14 @@ impl Curve for SolventCurve {
     }
 
     fn summary(&self, legend: &str) -> Result<(String, Vec<f64>), Error> {
-        let (kt, kt_error) = block_estimate(&self.temperature)?;
-        let (g0, g0_error) = block_estimate(&self.small_q)?;
+        let Measured {
+            value: kt,
+            standard_error: kt_error,
+        } = self.temperature.batch_means(BLOCKS)?;
+        let Measured {
+            value: g0,
+            standard_error: g0_error,
+        } = self.small_q.batch_means(BLOCKS)?;
         let (half, (q_peak, g_peak)) = self.landmarks();
         let p = self.point;
         let line = format!(

@@ -232,7 +232,9 @@ where
             };
             // Shardlow's splitting, whose checkpoint keeps the neighbor reference, is not
             // decomposed.
-            let checkpoint = self.local.checkpoint_with(particles, vectors(2), Vec::new());
+            let checkpoint = self
+                .local
+                .checkpoint_with(particles, vectors(2), Vec::new());
             drop(rows);
             drop(all);
             checkpoint.save(path)

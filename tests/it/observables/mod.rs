@@ -1175,3 +1175,43 @@ fn density_profile_errors() {
         })
     ));
 }
+
+/// Batch means (`TimeSeries::batch_means`) of an AR(1) series `x' = rho x + sqrt(1 - rho^2) xi`
+/// (unit variance, correlation time `(1 + rho) / (1 - rho)` samples): the error of the mean is
+/// `sqrt((1 + rho) / (1 - rho) / N)`, which the naive `1 / sqrt(N)` misses by 4.4 at
+/// `rho = 0.9`. With 16 batches the estimate has 15 degrees of freedom, a relative scatter of
+/// `1 / sqrt(30) = 0.18`: within 3 of them (fixed seeds), for uncorrelated and correlated
+/// samples alike. Fewer than two batches, or none, are refused.
+#[test]
+fn batch_means_give_the_error_of_a_correlated_mean() {
+    let samples = 32_000;
+    for (rho, seed) in [(0.0, 1), (0.9, 2)] {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        let mut x: f64 = StandardNormal.sample(&mut rng);
+        let series: TimeSeries = (0..samples)
+            .map(|_| {
+                let xi: f64 = StandardNormal.sample(&mut rng);
+                x = rho * x + (1.0 - rho * rho).sqrt() * xi;
+                x
+            })
+            .collect();
+        let measured = series.batch_means(16).expect("batch means");
+        let expected = ((1.0 + rho) / (1.0 - rho) / samples as f64).sqrt();
+        let ratio = measured.standard_error / expected;
+        assert!(
+            (ratio - 1.0).abs() < 3.0 / 30f64.sqrt(),
+            "rho {rho}: {ratio}"
+        );
+        assert!(
+            measured.value.abs() < 4.0 * expected,
+            "rho {rho}: {measured:?}"
+        );
+    }
+    let short: TimeSeries = [1.0, 2.0, 3.0].into_iter().collect();
+    assert!(matches!(
+        short.batch_means(0),
+        Err(Error::NotPositive { .. })
+    ));
+    assert!(matches!(short.batch_means(1), Err(Error::Observable(_))));
+    assert!(short.batch_means(3).is_ok());
+}
