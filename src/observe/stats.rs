@@ -118,8 +118,8 @@ impl TimeSeries {
     /// let series: TimeSeries = (0..32).map(f64::from).collect();
     /// let m = series.batch_means(16)?;
     /// assert_eq!(m.value, 15.5);
-    /// // Their variance is 4 (16^2 - 1) / 12 = 85.
-    /// assert!((m.standard_error - (85.0f64 / 16.0).sqrt()).abs() < 1e-12);
+    /// // Their sample variance is 4 times that of 0, 1, ..., 15: 4 (16 x 17 / 12) = 272 / 3.
+    /// assert!((m.standard_error - (272.0f64 / 3.0 / 16.0).sqrt()).abs() < 1e-12);
     /// # Ok::<(), dpd::Error>(())
     /// ```
     ///
