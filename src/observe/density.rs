@@ -2,10 +2,11 @@
 //! colloid: where the density reaches half the bulk's, and the equimolar (Gibbs) dividing
 //! surface.
 
-use super::{Part, SummedObservable, whole_bins};
+use super::whole_bins;
 use crate::boundary::PeriodicBox;
 use crate::error::{Error, positive};
 use crate::simulation::View;
+use crate::simulation::{Part, SummedObservable};
 use crate::space::Space;
 
 /// The solvent's number density `n(r)` at distance `r` from a colloid's centre, averaged over
@@ -126,7 +127,7 @@ impl<S: Space> SolventDensityProfile<S> {
     /// # Errors
     /// [`Error::Observable`] if the simulation's box is not the one the profile was made for.
     pub fn sample(&mut self, sim: &dyn View<S>) -> Result<(), Error> {
-        super::sample_view(self, sim)
+        crate::simulation::sample_view(self, sim)
     }
 
     /// Adds one sample from the colloids' centres and the solvent's positions.

@@ -26,7 +26,7 @@
 //! `&dyn View`.
 //!
 //! The RDF, the velocity profile and the solvent density profile are also
-//! [`SummedObservable`]s: their samples are integer sums over particles and pairs, which a
+//! [`SummedObservable`](crate::simulation::SummedObservable)s: their samples are integer sums over particles and pairs, which a
 //! decomposed run adds up over its ranks exactly
 //! ([`Decomposed::sample_summed`](crate::simulation::Decomposed::sample_summed)), with the
 //! bits of one process.
@@ -44,7 +44,6 @@ mod rdf;
 mod rotation;
 mod shear_stress;
 pub mod stats;
-mod summed;
 pub mod viscosity;
 
 pub use crate::simulation::PressureTensor;
@@ -57,7 +56,6 @@ pub use rdf::{ColloidPair, RadialDistribution, exclusion_radius, first_peak};
 pub use rotation::BodyRotationRate;
 pub use shear_stress::{ShearStress, StressPart};
 pub use stats::{BlockAverage, BlockLevel, MIN_BLOCKS, Measured, TimeSeries};
-pub use summed::{Part, SummedObservable, sample_view};
 
 use crate::error::Error;
 use crate::simulation::{Observer, View};

@@ -47,6 +47,9 @@ pub use observer::{Every, Needs, ObserveFn, Observer, every, observe_fn};
 mod pressure;
 pub use pressure::PressureTensor;
 
+mod summed;
+pub use summed::{Part, SummedObservable, sample_view};
+
 mod view;
 pub use view::View;
 

@@ -73,7 +73,7 @@ use grid::Grid;
 /// thermostat off (Shardlow's). The temperatures, the momentum, the energies and the pressure
 /// tensor are summed over the ranks in fixed point ([`Decomposed::run_sampled`]), and so are
 /// the RDF and the velocity and density profiles
-/// ([`SummedObservable`](crate::observe::SummedObservable)s, [`Decomposed::sample_summed`]),
+/// ([`SummedObservable`](crate::simulation::SummedObservable)s, [`Decomposed::sample_summed`]),
 /// without gathering the state; other measures are taken on the gathered state
 /// ([`Decomposed::run_observed`], [`Decomposed::snapshot`], [`Decomposed::into_simulation`]),
 /// but for the pressure tensor's virial, which each rank sums over the pairs whose smaller id

@@ -6,8 +6,8 @@ use crate::body::Tether;
 use crate::error::Error;
 use crate::force::PairForce;
 use crate::integrate::Integrator;
-use crate::observe::PressureTensor;
 use crate::pair_loop::{FixedTensor, PairVirial, add_fixed};
+use crate::simulation::PressureTensor;
 use crate::space::Space;
 use crate::thermostat::PairThermostat;
 

@@ -7,7 +7,7 @@ use crate::body::Tether;
 use crate::error::{DecompositionError, Error};
 use crate::force::PairForce;
 use crate::integrate::Integrator;
-use crate::observe::{Part, SummedObservable};
+use crate::simulation::{Part, SummedObservable};
 use crate::space::Space;
 use crate::thermostat::PairThermostat;
 

@@ -8,11 +8,9 @@ use super::{
     sheared_fluid,
 };
 use dpd::error::DecompositionError;
-use dpd::observe::{
-    ColloidPair, RadialDistribution, SolventDensityProfile, SummedObservable, VelocityProfile,
-    sample_view,
-};
+use dpd::observe::{ColloidPair, RadialDistribution, SolventDensityProfile, VelocityProfile};
 use dpd::prelude::*;
+use dpd::simulation::{SummedObservable, sample_view};
 
 /// Samples taken, one every 10 steps.
 const SAMPLES: usize = 4;

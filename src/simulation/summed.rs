@@ -3,10 +3,10 @@
 //! ([`Decomposed::sample_summed`](crate::simulation::Decomposed::sample_summed)), and the
 //! [`Part`] of the particles each partial sum is taken over.
 
+use super::View;
 use crate::body::Bodies;
 use crate::boundary::PeriodicBox;
 use crate::error::Error;
-use crate::simulation::View;
 use crate::space::Space;
 
 /// The particles that one partial sum of a [`SummedObservable`] is taken over: in one process,
@@ -57,7 +57,7 @@ impl<S: Space> Part<'_, S> {
 /// observables. A new one is one impl, here the number of particles within `x < 1`:
 ///
 /// ```
-/// use dpd::observe::{Part, SummedObservable, sample_view};
+/// use dpd::simulation::{Part, SummedObservable, sample_view};
 /// use dpd::prelude::*;
 /// #[derive(Default)]
 /// struct NearWall {
