@@ -414,6 +414,28 @@ impl Measured {
     }
 }
 
+/// `value+-standard_error`, both to the precision given (`{:.3}`) or each as `f64` writes it.
+///
+/// ```
+/// use dpd::observe::Measured;
+/// let kt = Measured::new(1.00123, 0.0042)?;
+/// assert_eq!(format!("{kt:.3}"), "1.001+-0.004");
+/// assert_eq!(format!("{kt}"), "1.00123+-0.0042");
+/// # Ok::<(), dpd::Error>(())
+/// ```
+impl std::fmt::Display for Measured {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match f.precision() {
+            Some(digits) => write!(
+                f,
+                "{:.digits$}+-{:.digits$}",
+                self.value, self.standard_error
+            ),
+            None => write!(f, "{}+-{}", self.value, self.standard_error),
+        }
+    }
+}
+
 impl From<&BlockAverage> for Measured {
     fn from(b: &BlockAverage) -> Self {
         Self {

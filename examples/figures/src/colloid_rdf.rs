@@ -27,9 +27,7 @@
 
 use crate::rdf_sweep::{self, BLOCKS, CurveRun, EDGE, Schedule, StatePoint, Sweep};
 use dpd::body::{BodyShape, Coupling, Suspension};
-use dpd::observe::{
-    ColloidPair, Measured, RadialDistribution, TimeSeries, exclusion_radius, first_peak,
-};
+use dpd::observe::{ColloidPair, RadialDistribution, TimeSeries, exclusion_radius, first_peak};
 use dpd::prelude::*;
 
 /// The volume fraction of every state point (eq 23).
@@ -192,18 +190,11 @@ impl rdf_sweep::Curve for ColloidCurve {
 
     /// The line names the curve by its state point, not by the legend.
     fn summary(&self, _legend: &str) -> Result<(String, Vec<f64>), Error> {
-        let Measured {
-            value: kt,
-            standard_error: kt_error,
-        } = self.temperature.batch_means(BLOCKS)?;
-        let Measured {
-            value: g0,
-            standard_error: g0_error,
-        } = self.small_q.batch_means(BLOCKS)?;
-        let Measured {
-            value: r,
-            standard_error: r_error,
-        } = self.radius.batch_means(BLOCKS)?;
+        let (kt, g0, r) = (
+            self.temperature.batch_means(BLOCKS)?,
+            self.small_q.batch_means(BLOCKS)?,
+            self.radius.batch_means(BLOCKS)?,
+        );
         // The pooled curve's own radius (the blocks' mean is close to it, but not the same).
         let r_curve = exclusion_radius(&self.q, &self.g).unwrap_or(f64::NAN);
         let (q_peak, g_peak) = first_peak(&self.q, &self.g, 1.5 * self.point.solvent.rc)
@@ -211,9 +202,9 @@ impl rdf_sweep::Curve for ColloidCurve {
         let p = self.point.solvent;
         let line = format!(
             "curve n={} constituents={} kT={} rc={} a={:.4} dt={:.5} colloids={} phi={:.4} \
-             sampled_steps={} measured kT={kt:.4}+-{kt_error:.4} \
-             g_at_{SMALL_Q}={g0:.3}+-{g0_error:.3} exclusion_radius={r_curve:.3} \
-             (blocks {r:.3}+-{r_error:.3}) first peak g={g_peak:.3} at q={q_peak:.3}",
+             sampled_steps={} measured kT={kt:.4} \
+             g_at_{SMALL_Q}={g0:.3} exclusion_radius={r_curve:.3} \
+             (blocks {r:.3}) first peak g={g_peak:.3} at q={q_peak:.3}",
             p.density,
             self.point.constituents,
             p.kt,
@@ -234,13 +225,13 @@ impl rdf_sweep::Curve for ColloidCurve {
             self.colloids as f64,
             self.phi,
             self.sampled_steps as f64,
-            kt,
-            kt_error,
-            g0,
-            g0_error,
+            kt.value,
+            kt.standard_error,
+            g0.value,
+            g0.standard_error,
             r_curve,
-            r,
-            r_error,
+            r.value,
+            r.standard_error,
             q_peak,
             g_peak,
         ];

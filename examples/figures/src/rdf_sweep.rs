@@ -19,7 +19,7 @@
 
 use crate::plot::{Figure, Panel, Series};
 use crate::{OutputArgs, write_csv};
-use dpd::observe::{Measured, RadialDistribution, TimeSeries, exclusion_radius, first_peak};
+use dpd::observe::{RadialDistribution, TimeSeries, exclusion_radius, first_peak};
 use dpd::params;
 use dpd::prelude::*;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -394,19 +394,15 @@ impl Curve for SolventCurve {
     }
 
     fn summary(&self, legend: &str) -> Result<(String, Vec<f64>), Error> {
-        let Measured {
-            value: kt,
-            standard_error: kt_error,
-        } = self.temperature.batch_means(BLOCKS)?;
-        let Measured {
-            value: g0,
-            standard_error: g0_error,
-        } = self.small_q.batch_means(BLOCKS)?;
+        let (kt, g0) = (
+            self.temperature.batch_means(BLOCKS)?,
+            self.small_q.batch_means(BLOCKS)?,
+        );
         let (half, (q_peak, g_peak)) = self.landmarks();
         let p = self.point;
         let line = format!(
             "{legend}: n={} rc={} kT={} a={:.4} dt={:.5} sampled_steps={} \
-             measured kT={kt:.4}+-{kt_error:.4} g(q<{SMALL_Q})={g0:.3}+-{g0_error:.3} \
+             measured kT={kt:.4} g(q<{SMALL_Q})={g0:.3} \
              q(g=1/2)={half:.3} (= {:.3} rc) first peak g={g_peak:.3} at q={q_peak:.3}",
             p.density,
             p.rc,
@@ -423,10 +419,10 @@ impl Curve for SolventCurve {
             self.repulsion,
             self.dt,
             self.sampled_steps as f64,
-            kt,
-            kt_error,
-            g0,
-            g0_error,
+            kt.value,
+            kt.standard_error,
+            g0.value,
+            g0.standard_error,
             half,
             q_peak,
             g_peak,
