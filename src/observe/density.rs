@@ -5,8 +5,7 @@
 use super::whole_bins;
 use crate::boundary::PeriodicBox;
 use crate::error::{Error, positive};
-use crate::simulation::View;
-use crate::simulation::{Part, SummedObservable};
+use crate::simulation::{Part, SummedObservable, View, sample_view};
 use crate::space::Space;
 
 /// The solvent's number density `n(r)` at distance `r` from a colloid's centre, averaged over
@@ -127,7 +126,7 @@ impl<S: Space> SolventDensityProfile<S> {
     /// # Errors
     /// [`Error::Observable`] if the simulation's box is not the one the profile was made for.
     pub fn sample(&mut self, sim: &dyn View<S>) -> Result<(), Error> {
-        crate::simulation::sample_view(self, sim)
+        sample_view(self, sim)
     }
 
     /// Adds one sample from the colloids' centres and the solvent's positions.

@@ -3,8 +3,7 @@
 use crate::error::Error;
 use crate::observe::{Measured, TimeSeries};
 use crate::pair_loop::add_fixed;
-use crate::simulation::View;
-use crate::simulation::{Part, SummedObservable};
+use crate::simulation::{Part, SummedObservable, View, sample_view};
 use crate::space::Space;
 
 /// The fixed point of the velocity sums: `2^30`, so that a slab of 10^7 particles moving at
@@ -81,7 +80,7 @@ impl VelocityProfile {
     /// [`Error::Observable`] if a slab is empty (use fewer slabs), or if the box's height
     /// changed since the first sample.
     pub fn sample<S: Space>(&mut self, sim: &dyn View<S>) -> Result<(), Error> {
-        crate::simulation::sample_view(self, sim)
+        sample_view(self, sim)
     }
 
     /// Each slab's centre `y` and its time-averaged mean `v_x` with the block-averaged error.

@@ -3,8 +3,7 @@
 use crate::boundary::PeriodicBox;
 use crate::error::{Error, positive};
 use crate::neighbor::CellList;
-use crate::simulation::View;
-use crate::simulation::{Part, SummedObservable};
+use crate::simulation::{Part, SummedObservable, View, sample_view};
 use crate::space::Space;
 use std::io::Write;
 
@@ -303,7 +302,7 @@ impl<S: Space> RadialDistribution<S> {
     /// # Errors
     /// [`Error::Observable`] if the simulation's box is not the one the RDF was made for.
     pub fn sample(&mut self, sim: &dyn View<S>) -> Result<(), Error> {
-        crate::simulation::sample_view(self, sim)
+        sample_view(self, sim)
     }
 
     /// Adds one sample of a colloid RDF from the colloids' centres and the solvent particles'

@@ -106,8 +106,9 @@ pub trait SummedObservable<S: Space> {
     /// run, every rank's outcome is agreed on before the sums are added up.
     fn part_sums(&mut self, part: &Part<'_, S>) -> Result<(), Error>;
 
-    /// The integers of one sample: after [`part_sums`](Self::part_sums), those of a part;
-    /// replaced with their sums over every part before [`record`](Self::record).
+    /// The integers of one sample, as many on every part (an observable made alike on every
+    /// rank): after [`part_sums`](Self::part_sums), those of a part; replaced with their sums
+    /// over every part before [`record`](Self::record).
     fn sums(&mut self) -> &mut [i64];
 
     /// Records one sample from the whole system's [`sums`](Self::sums).

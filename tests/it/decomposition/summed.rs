@@ -1,7 +1,9 @@
 //! Summed observables (`Decomposed::sample_summed`): the RDF, the velocity profile and the
 //! solvent density around colloids of a decomposed run, each rank summing its own particles
 //! and the pairs around them, equal the one-process ones exactly (integer counts; velocities in
-//! fixed point) on 1 to 4 ranks and on grids that cut a sheared box's flow axis.
+//! fixed point) on 1 to 4 ranks and on given grids (those without pairs also on grids that cut
+//! a sheared box's flow axis, where an RDF of pairs is refused, as is one reaching past the
+//! next sub-box).
 
 use super::{
     Run, measured_fluid_3d, measured_sheared_fluid, measured_sheared_suspension, on_ranks,
