@@ -93,8 +93,8 @@ impl MpiTransport<'_> {
 
     /// Every rank's `data`, in rank order, into `into` on rank `root`, or on every rank
     /// without one (emptied on the others), in as many rounds as the largest gather needs:
-    /// in round `k` each rank sends its words `k c..(k + 1) c`, `c` the largest gather over
-    /// the ranks, which every rank computes alike from every rank's length.
+    /// in round `k` each rank sends its words `k c..(k + 1) c`, `c = largest_gather / ranks`,
+    /// the rounds counted alike on every rank from every rank's length.
     fn gather_to(&mut self, root: Option<usize>, data: &[f64], into: &mut Vec<f64>) {
         let ranks = self.ranks();
         self.lengths.resize(ranks, 0);
