@@ -31,7 +31,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
         let rows = rows_by_id::<S>(&all);
         let states = rows
             .iter()
-            .map(|w| (vector::<S>(&w[2..]), vector::<S>(&w[2 + S::DIM..])));
+            .map(|w| (row_vector::<S>(w, POSITION), row_vector::<S>(w, VELOCITY)));
         let hash = hash_bodies(hash_particles::<S>(states), &self.local.bodies);
         drop(all);
         let mut half = |x: u64| {
@@ -221,20 +221,17 @@ where
         self.gather(&mut all, Some(0));
         let saved = if self.rank() == 0 {
             let rows = rows_by_id::<S>(&all);
-            let vectors = |k: usize| {
-                let at = 2 + k * S::DIM;
-                rows.iter().map(|w| vector::<S>(&w[at..])).collect()
-            };
+            let vectors = |k: usize| rows.iter().map(|w| row_vector::<S>(w, k)).collect();
             let particles = ParticleSet {
-                positions: vectors(0),
-                velocities: vectors(1),
+                positions: vectors(POSITION),
+                velocities: vectors(VELOCITY),
                 species: rows.iter().map(|w| w[1] as u32).collect(),
             };
             // Shardlow's splitting, whose checkpoint keeps the neighbor reference, is not
             // decomposed.
             let checkpoint = self
                 .local
-                .checkpoint_with(particles, vectors(2), Vec::new());
+                .checkpoint_with(particles, vectors(FORCE), Vec::new());
             drop(rows);
             drop(all);
             checkpoint.save(path)
@@ -272,6 +269,17 @@ where
     }
 }
 
+/// The vectors of a gathered row, after its id and species, in this order.
+const POSITION: usize = 0;
+const VELOCITY: usize = 1;
+const FORCE: usize = 2;
+const PREDICTED_VELOCITY: usize = 3;
+
+/// The vector `k` ([`POSITION`], ...) of a row of [`Decomposed::gather`]'s words.
+fn row_vector<S: Space>(row: &[f64], k: usize) -> S::Vector {
+    vector::<S>(&row[2 + k * S::DIM..])
+}
+
 /// The particles of [`Decomposed::gather`]'s words (id, species, and four vectors each), in
 /// id order.
 fn rows_by_id<S: Space>(all: &[f64]) -> Vec<&[f64]> {
@@ -294,18 +302,17 @@ where
     let rows = rows_by_id::<S>(all);
     sim.particles.clear();
     for w in &rows {
-        let at = |k: usize| vector::<S>(&w[2 + k * S::DIM..]);
         sim.particles.push(
             w[0] as u32,
             w[1] as u32,
-            at(0),
-            at(1),
-            predicted.then(|| at(3)),
+            row_vector::<S>(w, POSITION),
+            row_vector::<S>(w, VELOCITY),
+            predicted.then(|| row_vector::<S>(w, PREDICTED_VELOCITY)),
         );
     }
     sim.rebuild_neighbors();
     let p = &mut sim.particles;
     for (id, w) in rows.iter().enumerate() {
-        p.forces[p.slot_of_id[id] as usize] = vector::<S>(&w[2 + 2 * S::DIM..]);
+        p.forces[p.slot_of_id[id] as usize] = row_vector::<S>(w, FORCE);
     }
 }
