@@ -2,7 +2,7 @@
 //! part of a [`SummedObservable`]'s sample and adds the parts up exactly, without gathering
 //! the state.
 
-use super::{Decomposed, Transport, vector};
+use super::{Decomposed, Transport, push_vector, vector};
 use crate::body::Tether;
 use crate::error::{DecompositionError, Error};
 use crate::force::PairForce;
@@ -179,7 +179,7 @@ impl<S: Space, F: PairForce, T: PairThermostat, I: Integrator, B: Tether, C: Tra
                     if self.grid.sends::<S>(h, r, reach) {
                         part.outgoing
                             .extend([f64::from(part.ids[k]), f64::from(part.species[k])]);
-                        part.outgoing.extend((0..S::DIM).map(|axis| r[axis]));
+                        push_vector::<S>(&mut part.outgoing, r);
                     }
                 }
                 self.transport
