@@ -291,13 +291,8 @@ impl<S: Space> SummedObservable<S> for SolventDensityProfile<S> {
         // The shear offset moves on between samples.
         self.periodic_box = *part.periodic_box;
         let bodies = part.bodies;
-        let solvent = part.positions[..part.owned]
-            .iter()
-            .zip(part.ids)
-            .filter(|&(_, &id)| bodies.body_of(id).is_none())
-            .map(|(&r, _)| r);
         let centre_count = if part.counts_bodies { bodies.len() } else { 0 };
-        self.count(bodies.positions(), solvent, centre_count);
+        self.count(bodies.positions(), part.own_solvent(), centre_count);
         Ok(())
     }
 

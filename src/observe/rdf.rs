@@ -325,7 +325,7 @@ impl<S: Space> RadialDistribution<S> {
         }
         self.check_inside(centres.iter().chain(solvent))?;
         self.count_colloid_pairs(centres, solvent, true);
-        self.record_sums()
+        self.record()
     }
 
     /// [`Error::PositionOutsideBox`] for the first position outside the box.
@@ -371,7 +371,7 @@ impl<S: Space> RadialDistribution<S> {
         }
         self.check_inside(positions.iter())?;
         self.count_pairs(positions, species, positions.len(), self.selection);
-        self.record_sums()
+        self.record()
     }
 
     /// Sets the sums to the pairs of a colloid RDF around `centres`, partners from
@@ -465,26 +465,6 @@ impl<S: Space> RadialDistribution<S> {
                     });
             }
         }
-    }
-
-    /// Adds the sums of one sample (the whole system's) to the histogram and its
-    /// normalisation.
-    fn record_sums(&mut self) -> Result<(), Error> {
-        let bins = self.counts.len();
-        let same = match self.selection {
-            Selection::All | Selection::Colloids(ColloidPair::CentreCentre) => true,
-            Selection::Species(a, b) => a == b,
-            Selection::Colloids(ColloidPair::CentreSolvent) => false,
-        };
-        let (references, partners) = (self.sums[bins] as u64, self.sums[bins + 1] as u64);
-        let partners = partners.saturating_sub(u64::from(same));
-        self.partner_density_sum +=
-            references as f64 * partners as f64 / self.periodic_box.volume();
-        self.samples += 1;
-        for (count, &h) in self.counts.iter_mut().zip(&self.sums) {
-            *count += h as u64;
-        }
-        Ok(())
     }
 
     /// The distance `q` at the centre of each bin, `(k + 1/2) dq`, rounded to a multiple of
@@ -655,13 +635,7 @@ impl<S: Space> SummedObservable<S> for RadialDistribution<S> {
         let bodies = part.bodies;
         let mut solvent = std::mem::take(&mut self.scratch_solvent);
         solvent.clear();
-        solvent.extend(
-            part.positions[..part.owned]
-                .iter()
-                .zip(part.ids)
-                .filter(|&(_, &id)| bodies.body_of(id).is_none())
-                .map(|(&r, _)| r),
-        );
+        solvent.extend(part.own_solvent());
         let inside = self.check_inside(bodies.positions().iter().chain(&solvent));
         if inside.is_ok() {
             self.count_colloid_pairs(bodies.positions(), &solvent, part.counts_bodies);
@@ -674,7 +648,22 @@ impl<S: Space> SummedObservable<S> for RadialDistribution<S> {
         &mut self.sums
     }
 
+    /// Adds the whole system's sums of one sample to the histogram and its normalisation.
     fn record(&mut self) -> Result<(), Error> {
-        self.record_sums()
+        let bins = self.counts.len();
+        let same = match self.selection {
+            Selection::All | Selection::Colloids(ColloidPair::CentreCentre) => true,
+            Selection::Species(a, b) => a == b,
+            Selection::Colloids(ColloidPair::CentreSolvent) => false,
+        };
+        let (references, partners) = (self.sums[bins] as u64, self.sums[bins + 1] as u64);
+        let partners = partners.saturating_sub(u64::from(same));
+        self.partner_density_sum +=
+            references as f64 * partners as f64 / self.periodic_box.volume();
+        self.samples += 1;
+        for (count, &h) in self.counts.iter_mut().zip(&self.sums) {
+            *count += h as u64;
+        }
+        Ok(())
     }
 }

@@ -40,6 +40,15 @@ impl<S: Space> Part<'_, S> {
     pub fn owns(&self, k: usize) -> bool {
         k < self.owned
     }
+
+    /// The positions of the part's own particles that belong to no body: its solvent.
+    pub fn own_solvent(&self) -> impl Iterator<Item = S::Vector> + '_ {
+        self.positions[..self.owned]
+            .iter()
+            .zip(self.ids)
+            .filter(|&(_, &id)| self.bodies.body_of(id).is_none())
+            .map(|(&r, _)| r)
+    }
 }
 
 /// An observable whose sample is a sum of integers over the particles and pairs, so that
