@@ -62,7 +62,7 @@ use dpd::params;
 use dpd::prelude::*;
 use dpd::simulation::Checkpoint;
 use dpd::simulation::{Every, Observer, every, observe_fn};
-use runs::{Timed, finish, progress_bar, same_system};
+use runs::{Timed, finish, progress_bar, report_checkpoint, same_system};
 use std::io::BufWriter;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -340,11 +340,7 @@ fn run<S: Space>(args: &Args) -> Result<String, String> {
     outputs.write_rdf()?;
     if let Some(path) = &args.save {
         sim.save_checkpoint(path).map_err(text)?;
-        eprintln!(
-            "checkpoint of step {} written to {}",
-            sim.current_step(),
-            path.display()
-        );
+        report_checkpoint(sim.current_step(), path);
     }
     let state = (sim.particles().len(), sim.state_hash());
     Ok(summary::<S>(

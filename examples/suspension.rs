@@ -74,7 +74,7 @@ use dpd::params;
 use dpd::prelude::*;
 use dpd::simulation::Checkpoint;
 use dpd::simulation::{every, observe_fn};
-use runs::{Timed, finish, progress_bar, same_system};
+use runs::{Timed, finish, progress_bar, report_checkpoint, same_system};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -443,11 +443,7 @@ fn decomposed<S: Space>(
     if let Some(path) = &args.save {
         run.save_checkpoint(path).map_err(text)?;
         if run.rank() == 0 {
-            eprintln!(
-                "checkpoint of step {} written to {}",
-                run.current_step(),
-                path.display()
-            );
+            report_checkpoint(run.current_step(), path);
         }
     }
     let (ranks, state_hash) = (run.ranks(), run.state_hash().map_err(text)?);
@@ -481,11 +477,7 @@ fn save<S: Space>(args: &Args, sim: &Suspended<S>) -> Result<(), String> {
         return Ok(());
     };
     sim.save_checkpoint(path).map_err(|e| e.to_string())?;
-    eprintln!(
-        "checkpoint of step {} written to {}",
-        sim.current_step(),
-        path.display()
-    );
+    report_checkpoint(sim.current_step(), path);
     Ok(())
 }
 

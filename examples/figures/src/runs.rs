@@ -1,6 +1,7 @@
 //! What the end-to-end runs (`fluid`, `suspension`) share: the observer whose time is left out
 //! of the throughput, the progress bar, the check that a checkpoint is of the system the flags
-//! describe, and the exit convention with the `summary` line. Included by those examples only.
+//! describe, the line reporting a checkpoint written, and the exit convention with the `summary`
+//! line. Included by those examples only.
 
 use dpd::prelude::*;
 use dpd::simulation::{Needs, Observer};
@@ -77,6 +78,11 @@ pub fn same_system(path: &Path, differences: &[(&str, bool)]) -> Result<(), Stri
         )),
         None => Ok(()),
     }
+}
+
+/// The line on stderr that says a checkpoint of step `step` was written to `path`.
+pub fn report_checkpoint(step: u64, path: &Path) {
+    eprintln!("checkpoint of step {step} written to {}", path.display());
 }
 
 /// The runs' exit convention: the `summary` line last on stdout (none when it is empty: the
